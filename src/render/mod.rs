@@ -1,0 +1,1 @@
+//! Renderer (wgpu), shared by the page and the CLI.

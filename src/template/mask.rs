@@ -1,0 +1,353 @@
+//! §3.1 Foreground extraction: the paper removes the background by hand; we take the alpha channel
+//! where the picture has one and otherwise key out the background colour by a flood fill from the
+//! border, then keep the largest connected piece so the silhouette is one closed polygon.
+
+use super::TemplateError;
+use image::RgbaImage;
+use std::io::Cursor;
+
+/// Largest image side accepted, checked from the header before any pixel is decoded.
+pub const MAX_SIDE: u32 = 8192;
+/// Largest pixel count accepted (16 megapixels): keeps a decode under ~64 MiB of RGBA.
+pub const MAX_PIXELS: u64 = 4096 * 4096;
+
+/// A binary image: 1 for foreground, 0 for background, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    pub width: usize,
+    pub height: usize,
+    pub data: Vec<u8>,
+}
+
+impl Mask {
+    pub fn new(width: usize, height: usize) -> Self {
+        Mask {
+            width,
+            height,
+            data: vec![0; width * height],
+        }
+    }
+
+    /// Builds a mask from a predicate over pixel coordinates (used by tests and the sample).
+    pub fn from_fn(width: usize, height: usize, f: impl Fn(usize, usize) -> bool) -> Self {
+        let mut m = Mask::new(width, height);
+        for y in 0..height {
+            for x in 0..width {
+                m.data[y * width + x] = u8::from(f(x, y));
+            }
+        }
+        m
+    }
+
+    /// Foreground test that treats everything outside the image as background.
+    #[inline]
+    pub fn at(&self, x: i64, y: i64) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.data[y as usize * self.width + x as usize] != 0
+    }
+
+    pub fn count(&self) -> usize {
+        self.data.iter().filter(|&&v| v != 0).count()
+    }
+}
+
+/// How the foreground was found.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum MaskSource {
+    Alpha,
+    Keyed { colour: [u8; 3] },
+}
+
+#[derive(Clone, Debug)]
+pub struct MaskReport {
+    pub mask: Mask,
+    pub source: MaskSource,
+    /// Number of separate foreground pieces before the largest was kept.
+    pub components: usize,
+    /// Foreground pixels of the pieces that were dropped.
+    pub dropped_pixels: usize,
+}
+
+/// Decodes PNG, JPEG, BMP or GIF (first frame) bytes, refusing oversized images from the header alone.
+pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, TemplateError> {
+    let reader = || {
+        image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| TemplateError::Decode(e.to_string()))
+    };
+    let probe = reader()?;
+    if probe.format().is_none() {
+        return Err(TemplateError::Decode(
+            "not a PNG, JPEG, BMP or GIF image".to_string(),
+        ));
+    }
+    let (w, h) = probe
+        .into_dimensions()
+        .map_err(|e| TemplateError::Decode(e.to_string()))?;
+    check_size(w, h)?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    limits.max_alloc = Some(MAX_PIXELS * 8);
+    let mut r = reader()?;
+    r.limits(limits);
+    let img = r
+        .decode()
+        .map_err(|e| TemplateError::Decode(e.to_string()))?;
+    Ok(img.to_rgba8())
+}
+
+pub fn check_size(w: u32, h: u32) -> Result<(), TemplateError> {
+    if w == 0 || h == 0 {
+        return Err(TemplateError::Decode(
+            "the image is empty (0 pixels)".into(),
+        ));
+    }
+    if w > MAX_SIDE || h > MAX_SIDE || u64::from(w) * u64::from(h) > MAX_PIXELS {
+        return Err(TemplateError::TooLarge {
+            width: w,
+            height: h,
+        });
+    }
+    Ok(())
+}
+
+/// Finds the character: alpha if the picture has transparency, else background keying.
+/// `tolerance` is the RGB distance (0–441) within which a colour counts as the background.
+pub fn foreground(img: &RgbaImage, tolerance: f32) -> Result<MaskReport, TemplateError> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let has_alpha = img.pixels().any(|p| p[3] < 128);
+    let (raw, source) = if has_alpha {
+        let m = Mask {
+            width: w,
+            height: h,
+            data: img.pixels().map(|p| u8::from(p[3] >= 128)).collect(),
+        };
+        (m, MaskSource::Alpha)
+    } else {
+        let colour = border_colour(img);
+        (
+            key_out(img, colour, tolerance),
+            MaskSource::Keyed { colour },
+        )
+    };
+    let (mask, components, dropped_pixels) = largest_component(&raw);
+    if mask.count() == 0 {
+        return Err(TemplateError::NoForeground);
+    }
+    Ok(MaskReport {
+        mask,
+        source,
+        components,
+        dropped_pixels,
+    })
+}
+
+/// The per-channel median of the border pixels: robust to a character touching the edge.
+fn border_colour(img: &RgbaImage) -> [u8; 3] {
+    let (w, h) = (img.width(), img.height());
+    let mut ch: [Vec<u8>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    let mut push = |x: u32, y: u32| {
+        let p = img.get_pixel(x, y);
+        for c in 0..3 {
+            ch[c].push(p[c]);
+        }
+    };
+    for x in 0..w {
+        push(x, 0);
+        push(x, h - 1);
+    }
+    for y in 0..h {
+        push(0, y);
+        push(w - 1, y);
+    }
+    let mut out = [0u8; 3];
+    for c in 0..3 {
+        ch[c].sort_unstable();
+        out[c] = ch[c][ch[c].len() / 2];
+    }
+    out
+}
+
+/// Flood fill from every border pixel close to the background colour; what it cannot reach is
+/// foreground, so a white eye inside a character stays part of the character.
+fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let tol2 = tolerance * tolerance;
+    let raw = img.as_raw();
+    let is_bg = |i: usize| {
+        let p = &raw[i * 4..i * 4 + 3];
+        let d: f32 = (0..3)
+            .map(|c| {
+                let d = f32::from(p[c]) - f32::from(colour[c]);
+                d * d
+            })
+            .sum();
+        d <= tol2
+    };
+    let mut fg = vec![1u8; w * h];
+    let mut stack: Vec<usize> = Vec::new();
+    let mut seed = |i: usize, fg: &mut Vec<u8>, stack: &mut Vec<usize>| {
+        if fg[i] == 1 && is_bg(i) {
+            fg[i] = 0;
+            stack.push(i);
+        }
+    };
+    for x in 0..w {
+        seed(x, &mut fg, &mut stack);
+        seed((h - 1) * w + x, &mut fg, &mut stack);
+    }
+    for y in 0..h {
+        seed(y * w, &mut fg, &mut stack);
+        seed(y * w + w - 1, &mut fg, &mut stack);
+    }
+    while let Some(i) = stack.pop() {
+        let (x, y) = (i % w, i / w);
+        if x > 0 {
+            seed(i - 1, &mut fg, &mut stack);
+        }
+        if x + 1 < w {
+            seed(i + 1, &mut fg, &mut stack);
+        }
+        if y > 0 {
+            seed(i - w, &mut fg, &mut stack);
+        }
+        if y + 1 < h {
+            seed(i + w, &mut fg, &mut stack);
+        }
+    }
+    Mask {
+        width: w,
+        height: h,
+        data: fg,
+    }
+}
+
+/// Keeps the largest 4-connected foreground piece; returns it, the piece count and the dropped pixels.
+pub fn largest_component(m: &Mask) -> (Mask, usize, usize) {
+    let (w, h) = (m.width, m.height);
+    let mut label = vec![0u32; w * h];
+    let mut sizes: Vec<usize> = vec![0];
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if m.data[start] == 0 || label[start] != 0 {
+            continue;
+        }
+        let id = sizes.len() as u32;
+        let mut size = 0;
+        label[start] = id;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            size += 1;
+            let (x, y) = (i % w, i / w);
+            let mut visit = |j: usize| {
+                if m.data[j] != 0 && label[j] == 0 {
+                    label[j] = id;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                visit(i - 1);
+            }
+            if x + 1 < w {
+                visit(i + 1);
+            }
+            if y > 0 {
+                visit(i - w);
+            }
+            if y + 1 < h {
+                visit(i + w);
+            }
+        }
+        sizes.push(size);
+    }
+    let components = sizes.len() - 1;
+    let Some((best, &best_size)) = sizes.iter().enumerate().skip(1).max_by_key(|(_, s)| **s) else {
+        return (Mask::new(w, h), 0, 0);
+    };
+    let total: usize = sizes.iter().sum();
+    let out = Mask {
+        width: w,
+        height: h,
+        data: label.iter().map(|&l| u8::from(l == best as u32)).collect(),
+    };
+    (out, components, total - best_size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgba;
+
+    #[test]
+    fn keyed_background_keeps_enclosed_white_and_largest_piece() {
+        // A dark ring with a white centre, plus a small speck in the corner.
+        let mut img = RgbaImage::from_pixel(60, 60, Rgba([255, 255, 255, 255]));
+        for y in 0..60 {
+            for x in 0..60 {
+                let d = ((x as f32 - 30.0).powi(2) + (y as f32 - 30.0).powi(2)).sqrt();
+                if d < 20.0 && d > 8.0 {
+                    img.put_pixel(x, y, Rgba([20, 40, 200, 255]));
+                }
+            }
+        }
+        img.put_pixel(2, 2, Rgba([0, 0, 0, 255]));
+        let r = foreground(&img, 40.0).unwrap();
+        assert_eq!(r.components, 2);
+        assert_eq!(r.dropped_pixels, 1);
+        assert!(r.mask.at(30, 30), "enclosed white stays foreground");
+        assert!(!r.mask.at(2, 2));
+        assert!(matches!(
+            r.source,
+            MaskSource::Keyed {
+                colour: [255, 255, 255]
+            }
+        ));
+    }
+
+    #[test]
+    fn alpha_is_used_when_present_and_keeps_holes() {
+        let mut img = RgbaImage::from_pixel(40, 40, Rgba([0, 0, 0, 0]));
+        for y in 5..35 {
+            for x in 5..35 {
+                if !(15..25).contains(&x) || !(15..25).contains(&y) {
+                    img.put_pixel(x, y, Rgba([200, 10, 10, 255]));
+                }
+            }
+        }
+        let r = foreground(&img, 40.0).unwrap();
+        assert_eq!(r.source, MaskSource::Alpha);
+        assert!(!r.mask.at(20, 20));
+        assert_eq!(r.mask.count(), 30 * 30 - 100);
+    }
+
+    #[test]
+    fn blank_image_has_no_foreground() {
+        let img = RgbaImage::from_pixel(30, 30, Rgba([250, 250, 250, 255]));
+        assert!(matches!(
+            foreground(&img, 40.0),
+            Err(TemplateError::NoForeground)
+        ));
+    }
+
+    #[test]
+    fn garbage_and_oversized_are_refused() {
+        assert!(matches!(
+            decode_image(b"hello"),
+            Err(TemplateError::Decode(_))
+        ));
+        assert!(matches!(
+            check_size(9000, 10),
+            Err(TemplateError::TooLarge { .. })
+        ));
+        assert!(matches!(
+            check_size(5000, 5000),
+            Err(TemplateError::TooLarge { .. })
+        ));
+        assert!(check_size(4096, 4096).is_ok());
+    }
+}

@@ -1,0 +1,181 @@
+//! §3.1–3.2 The template-model pipeline: picture → mask → silhouette → CDT mesh → curve skeleton.
+
+use super::contour::{signed_area, silhouette};
+use super::mask::{foreground, MaskSource};
+use super::mesh::{min_angle_deg, triangle_area, triangulate};
+use super::skeleton::{curve_skeleton, CurveSkeleton};
+use super::TemplateError;
+use glam::DVec2;
+use image::RgbaImage;
+use serde::{Deserialize, Serialize};
+
+pub const MIN_DENSITY: f32 = 2.0;
+pub const MAX_DENSITY: f32 = 200.0;
+
+/// What the user controls when building the template.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct ModelParams {
+    /// Pixels between boundary samples; interior triangles are of about the same size.
+    pub density: f32,
+    /// RGB distance within which a pixel counts as background (pictures without alpha).
+    pub tolerance: f32,
+}
+
+impl Default for ModelParams {
+    fn default() -> Self {
+        ModelParams {
+            density: 12.0,
+            tolerance: 48.0,
+        }
+    }
+}
+
+impl ModelParams {
+    pub fn validate(&self) -> Result<(), TemplateError> {
+        if !(MIN_DENSITY..=MAX_DENSITY).contains(&self.density) {
+            return Err(TemplateError::BadDensity(self.density));
+        }
+        if !(0.0..=442.0).contains(&self.tolerance) {
+            return Err(TemplateError::BadTolerance(self.tolerance));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ModelStats {
+    pub vertices: usize,
+    pub triangles: usize,
+    pub boundary_loops: usize,
+    pub boundary_vertices: usize,
+    /// Foreground pixels of the kept piece.
+    pub mask_pixels: usize,
+    /// Area covered by the triangles, in square pixels.
+    pub mesh_area: f64,
+    /// Foreground pieces found before the largest was kept, and the pixels dropped with the rest.
+    pub components: usize,
+    pub dropped_pixels: usize,
+    /// "alpha" or "keyed".
+    pub mask_source: String,
+    pub min_angle_deg: f64,
+    /// Share of triangles whose every angle is at least 20°.
+    pub angle_ok_fraction: f64,
+    pub refinement_complete: bool,
+    pub density: f32,
+}
+
+/// The template model: the mesh the character is drawn with and the curve skeleton it is rigged on.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Model {
+    pub width: u32,
+    pub height: u32,
+    pub vertices: Vec<[f32; 2]>,
+    pub triangles: Vec<[u32; 3]>,
+    pub boundary: Vec<Vec<u32>>,
+    pub skeleton: CurveSkeleton,
+    pub stats: ModelStats,
+}
+
+pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, TemplateError> {
+    params.validate()?;
+    let report = foreground(img, params.tolerance)?;
+    let density = f64::from(params.density);
+    let loops = silhouette(&report.mask, density);
+    if loops.is_empty() || signed_area(&loops[0]) < density * density * 0.25 {
+        return Err(TemplateError::Mesh(
+            "the character is smaller than one triangle at this density".into(),
+        ));
+    }
+    // An equilateral triangle of side `density` has area ≈ 0.433·density².
+    let mesh = triangulate(&loops, 0.5 * density * density)?;
+    let skeleton = curve_skeleton(&report.mask);
+
+    let mut min_angle = 180.0f64;
+    let mut ok = 0usize;
+    let mut area = 0.0;
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        let m = min_angle_deg(a, b, c);
+        min_angle = min_angle.min(m);
+        ok += usize::from(m >= 20.0);
+        area += triangle_area(a, b, c).abs();
+    }
+    let stats = ModelStats {
+        vertices: mesh.vertices.len(),
+        triangles: mesh.triangles.len(),
+        boundary_loops: mesh.boundary.len(),
+        boundary_vertices: mesh.boundary.iter().map(Vec::len).sum(),
+        mask_pixels: report.mask.count(),
+        mesh_area: area,
+        components: report.components,
+        dropped_pixels: report.dropped_pixels,
+        mask_source: match report.source {
+            MaskSource::Alpha => "alpha".into(),
+            MaskSource::Keyed { .. } => "keyed".into(),
+        },
+        min_angle_deg: min_angle,
+        angle_ok_fraction: ok as f64 / mesh.triangles.len().max(1) as f64,
+        refinement_complete: mesh.refinement_complete,
+        density: params.density,
+    };
+    Ok(Model {
+        width: img.width(),
+        height: img.height(),
+        vertices: mesh
+            .vertices
+            .iter()
+            .map(|v: &DVec2| [v.x as f32, v.y as f32])
+            .collect(),
+        triangles: mesh.triangles,
+        boundary: mesh.boundary,
+        skeleton,
+        stats,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sample_character_builds_a_sound_model() {
+        let img = super::super::sample::character(512);
+        let m = build_model(&img, &ModelParams::default()).unwrap();
+        let s = &m.stats;
+        assert_eq!(s.mask_source, "alpha");
+        assert_eq!(s.boundary_loops, 1);
+        assert!(
+            (s.mesh_area - s.mask_pixels as f64).abs() / (s.mask_pixels as f64) < 0.03,
+            "{s:?}"
+        );
+        assert!(s.angle_ok_fraction >= 0.99, "{s:?}");
+        // Head, two hands, two feet at least.
+        assert!(
+            m.skeleton.endpoints.len() >= 5,
+            "{:?}",
+            m.skeleton.endpoints
+        );
+        assert!(!m.skeleton.branches.is_empty());
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        let img = super::super::sample::character(128);
+        for d in [0.0, -1.0, f32::NAN, f32::INFINITY, 1000.0] {
+            let p = ModelParams {
+                density: d,
+                ..Default::default()
+            };
+            assert!(matches!(
+                build_model(&img, &p),
+                Err(TemplateError::BadDensity(_))
+            ));
+        }
+        let p = ModelParams {
+            tolerance: f32::NAN,
+            ..Default::default()
+        };
+        assert!(build_model(&img, &p).is_err());
+    }
+}

@@ -1,0 +1,158 @@
+//! §3.1 The built-in template character: drawn in code from signed distance fields (a head,
+//! a body, two two-segment arms and legs spread apart), antialiased, on a transparent background,
+//! so the page opens with something to rig at any resolution and the benchmarks can scale it.
+
+use glam::Vec2;
+use image::{Rgba, RgbaImage};
+
+fn capsule(p: Vec2, a: Vec2, b: Vec2, r: f32) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+    p.distance(a + ab * t) - r
+}
+
+fn circle(p: Vec2, c: Vec2, r: f32) -> f32 {
+    p.distance(c) - r
+}
+
+struct Part {
+    sdf: fn(Vec2) -> f32,
+    colour: [u8; 3],
+}
+
+fn v(x: f32, y: f32) -> Vec2 {
+    Vec2::new(x, y)
+}
+
+// Body parts in unit coordinates (y down). Later parts are drawn over earlier ones.
+const SKIN: [u8; 3] = [244, 204, 166];
+const SHIRT: [u8; 3] = [66, 126, 206];
+const TROUSERS: [u8; 3] = [72, 74, 104];
+const SHOES: [u8; 3] = [128, 66, 36];
+const HAIR: [u8; 3] = [92, 56, 30];
+const INK: [u8; 3] = [38, 30, 34];
+
+fn parts() -> Vec<Part> {
+    vec![
+        Part {
+            sdf: |p| capsule(p, v(0.45, 0.62), v(0.40, 0.76), 0.045),
+            colour: TROUSERS,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.40, 0.76), v(0.37, 0.88), 0.04),
+            colour: TROUSERS,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.37, 0.91), v(0.30, 0.92), 0.032),
+            colour: SHOES,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.55, 0.62), v(0.60, 0.76), 0.045),
+            colour: TROUSERS,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.60, 0.76), v(0.63, 0.88), 0.04),
+            colour: TROUSERS,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.63, 0.91), v(0.70, 0.92), 0.032),
+            colour: SHOES,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.41, 0.37), v(0.29, 0.47), 0.04),
+            colour: SHIRT,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.29, 0.47), v(0.19, 0.57), 0.034),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| circle(p, v(0.17, 0.59), 0.045),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.59, 0.37), v(0.71, 0.47), 0.04),
+            colour: SHIRT,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.71, 0.47), v(0.81, 0.57), 0.034),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| circle(p, v(0.83, 0.59), 0.045),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.5, 0.25), v(0.5, 0.33), 0.035),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| capsule(p, v(0.5, 0.40), v(0.5, 0.56), 0.1),
+            colour: SHIRT,
+        },
+        Part {
+            sdf: |p| circle(p, v(0.5, 0.17), 0.105),
+            colour: SKIN,
+        },
+        Part {
+            sdf: |p| {
+                circle(p, v(0.5, 0.155), 0.108)
+                    .max(p.y - 0.115)
+                    .max(-circle(p, v(0.5, 0.20), 0.085))
+            },
+            colour: HAIR,
+        },
+    ]
+}
+
+// Face details are drawn in ink inside the head; they do not change the silhouette.
+fn face(p: Vec2) -> f32 {
+    let eyes = circle(p, v(0.46, 0.165), 0.012).min(circle(p, v(0.54, 0.165), 0.012));
+    let mouth = circle(p, v(0.5, 0.19), 0.035).abs().max(0.207 - p.y) - 0.005;
+    eyes.min(mouth)
+}
+
+/// The sample character on a `size`×`size` transparent canvas (straight, not premultiplied, alpha).
+pub fn character(size: u32) -> RgbaImage {
+    let size = size.max(16);
+    let s = size as f32;
+    let parts = parts();
+    let outline = (2.5 / 512.0 * s).max(1.0);
+    RgbaImage::from_fn(size, size, |x, y| {
+        let p = v((x as f32 + 0.5) / s, (y as f32 + 0.5) / s);
+        let mut union = f32::MAX;
+        let mut colour = [0u8; 3];
+        for part in &parts {
+            let d = (part.sdf)(p) * s;
+            union = union.min(d);
+            if d < 0.5 {
+                colour = part.colour;
+            }
+        }
+        let alpha = (0.5 - union).clamp(0.0, 1.0);
+        if alpha <= 0.0 {
+            return Rgba([0, 0, 0, 0]);
+        }
+        let ink = (outline + 0.5 + union)
+            .clamp(0.0, 1.0)
+            .max((0.5 - face(p) * s).clamp(0.0, 1.0));
+        let mix =
+            |c: usize| (f32::from(colour[c]) * (1.0 - ink) + f32::from(INK[c]) * ink).round() as u8;
+        Rgba([mix(0), mix(1), mix(2), (alpha * 255.0).round() as u8])
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn sample_has_transparent_border_and_a_body() {
+        let img = super::character(256);
+        assert_eq!(img.get_pixel(0, 0)[3], 0);
+        assert_eq!(img.get_pixel(128, 128)[3], 255);
+        let covered = img.pixels().filter(|p| p[3] > 128).count();
+        assert!(
+            covered > 256 * 256 / 10 && covered < 256 * 256 / 2,
+            "{covered}"
+        );
+    }
+}
