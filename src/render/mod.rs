@@ -1,1 +1,16 @@
-//! Renderer (wgpu), shared by the page and the CLI.
+//! Drawing the template model (§3.1–3.2 figures): the textured mesh plus wireframe, silhouette,
+//! curve skeleton and joint suggestions. `scene` turns a model into vertex data with no GPU at
+//! all; `gpu` draws that with wgpu for the page and the CLI alike; `offscreen` renders to an image
+//! natively for `--png`.
+
+pub mod gpu;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod offscreen;
+pub mod scene;
+
+pub use gpu::{RenderError, Renderer};
+pub use scene::{Fit, ViewOptions};
+
+/// The WGSL sources, compiled into the binary.
+pub const MESH_WGSL: &str = include_str!("../../shaders/mesh.wgsl");
+pub const FLAT_WGSL: &str = include_str!("../../shaders/flat.wgsl");

@@ -191,7 +191,7 @@ fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask {
     };
     let mut fg = vec![1u8; w * h];
     let mut stack: Vec<usize> = Vec::new();
-    let mut seed = |i: usize, fg: &mut Vec<u8>, stack: &mut Vec<usize>| {
+    let seed = |i: usize, fg: &mut Vec<u8>, stack: &mut Vec<usize>| {
         if fg[i] == 1 && is_bg(i) {
             fg[i] = 0;
             stack.push(i);

@@ -63,6 +63,9 @@ pub struct ModelStats {
     pub angle_ok_fraction: f64,
     pub refinement_complete: bool,
     pub density: f32,
+    /// Wall-clock build time, filled in by the caller (the core has no clock on the web).
+    #[serde(default)]
+    pub build_ms: f64,
 }
 
 /// The template model: the mesh the character is drawn with and the curve skeleton it is rigged on.
@@ -118,6 +121,7 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
         angle_ok_fraction: ok as f64 / mesh.triangles.len().max(1) as f64,
         refinement_complete: mesh.refinement_complete,
         density: params.density,
+        build_ms: 0.0,
     };
     Ok(Model {
         width: img.width(),

@@ -146,7 +146,7 @@ fn thin_grid(g: &mut Grid) {
         let p = g.neighbours(i, &ring);
         if count(&p) >= 2 && neighbour_pieces(&p) == 1 {
             let (n_, e, s, w) = (p[0] != 0, p[2] != 0, p[4] != 0, p[6] != 0);
-            if (n_ && e) || (e && s) || (s && w) || (w && n_) {
+            if (n_ || s) && (e || w) {
                 g.px[i] = 0;
             }
         }

@@ -1,0 +1,454 @@
+//! The wgpu renderer shared by the page (WebGPU or WebGL2) and the CLI (any native adapter).
+//! It owns pipelines and buffers; callers hand it plain vertex data and a target view.
+
+use super::scene::{ColorVertex, Fit, TexVertex};
+use super::{FLAT_WGSL, MESH_WGSL};
+use bytemuck::{Pod, Zeroable};
+use image::RgbaImage;
+use wgpu::util::DeviceExt;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("no graphics adapter is available: {0}")]
+    NoAdapter(String),
+    #[error("the graphics device could not be created: {0}")]
+    Device(String),
+    #[error("cannot draw to the canvas: {0}")]
+    Surface(String),
+    #[error("cannot read the rendered image back: {0}")]
+    Readback(String),
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Uniforms {
+    xform: [f32; 4],
+    tint: [f32; 4],
+}
+
+/// Background of the view (premultiplied, opaque).
+pub const CLEAR: wgpu::Color = wgpu::Color {
+    r: 0.93,
+    g: 0.94,
+    b: 0.96,
+    a: 1.0,
+};
+
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    format: wgpu::TextureFormat,
+    mesh_pipeline: wgpu::RenderPipeline,
+    flat_pipeline: wgpu::RenderPipeline,
+    texture_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    /// Uniforms for the mesh (opacity 1) and the faded backdrop.
+    mesh_uniforms: wgpu::Buffer,
+    backdrop_uniforms: wgpu::Buffer,
+    mesh_group: wgpu::BindGroup,
+    backdrop_group: wgpu::BindGroup,
+    texture_group: Option<wgpu::BindGroup>,
+    mesh: Option<(wgpu::Buffer, wgpu::Buffer, u32)>,
+    backdrop: wgpu::Buffer,
+    overlay: Option<(wgpu::Buffer, u32)>,
+}
+
+const BACKDROP_OPACITY: f32 = 0.3;
+
+fn vertex_layout<'a>(
+    stride: usize,
+    attrs: &'a [wgpu::VertexAttribute],
+) -> wgpu::VertexBufferLayout<'a> {
+    wgpu::VertexBufferLayout {
+        array_stride: stride as wgpu::BufferAddress,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: attrs,
+    }
+}
+
+impl Renderer {
+    pub fn new(device: wgpu::Device, queue: wgpu::Queue, format: wgpu::TextureFormat) -> Self {
+        let uniform_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("texture"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let mesh_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("mesh.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(MESH_WGSL.into()),
+        });
+        let flat_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("flat.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(FLAT_WGSL.into()),
+        });
+        let target = [Some(wgpu::ColorTargetState {
+            format,
+            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline = |label: &str,
+                        module: &wgpu::ShaderModule,
+                        groups: &[Option<&wgpu::BindGroupLayout>],
+                        buffer: wgpu::VertexBufferLayout<'_>| {
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(buffer)],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let tex_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2];
+        let col_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
+        let mesh_pipeline = pipeline(
+            "mesh",
+            &mesh_module,
+            &[Some(&uniform_layout), Some(&texture_layout)],
+            vertex_layout(std::mem::size_of::<TexVertex>(), &tex_attrs),
+        );
+        let flat_pipeline = pipeline(
+            "flat",
+            &flat_module,
+            &[Some(&uniform_layout)],
+            vertex_layout(std::mem::size_of::<ColorVertex>(), &col_attrs),
+        );
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("linear"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let uniforms = |label: &str| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<Uniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let mesh_uniforms = uniforms("mesh uniforms");
+        let backdrop_uniforms = uniforms("backdrop uniforms");
+        let group = |buf: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &uniform_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buf.as_entire_binding(),
+                }],
+            })
+        };
+        let mesh_group = group(&mesh_uniforms);
+        let backdrop_group = group(&backdrop_uniforms);
+        let backdrop = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("backdrop"),
+            size: (6 * std::mem::size_of::<TexVertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Renderer {
+            device,
+            queue,
+            format,
+            mesh_pipeline,
+            flat_pipeline,
+            texture_layout,
+            sampler,
+            mesh_uniforms,
+            backdrop_uniforms,
+            mesh_group,
+            backdrop_group,
+            texture_group: None,
+            mesh: None,
+            backdrop,
+            overlay: None,
+        }
+    }
+
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    /// Uploads the picture (straight alpha) as a premultiplied texture, shrunk if the device
+    /// cannot hold it at full size.
+    pub fn set_image(&mut self, img: &RgbaImage) {
+        let max = self.device.limits().max_texture_dimension_2d.max(1);
+        let shrunk;
+        let img = if img.width() > max || img.height() > max {
+            let s = max as f32 / img.width().max(img.height()) as f32;
+            let (w, h) = (
+                ((img.width() as f32 * s) as u32).max(1),
+                ((img.height() as f32 * s) as u32).max(1),
+            );
+            shrunk = image::imageops::resize(img, w, h, image::imageops::FilterType::Triangle);
+            &shrunk
+        } else {
+            img
+        };
+        let mut data = img.as_raw().clone();
+        for p in data.chunks_exact_mut(4) {
+            let a = u16::from(p[3]);
+            for c in &mut p[..3] {
+                *c = ((u16::from(*c) * a + 127) / 255) as u8;
+            }
+        }
+        let size = wgpu::Extent3d {
+            width: img.width(),
+            height: img.height(),
+            depth_or_array_layers: 1,
+        };
+        // Sample in the target's encoding, so the bytes written out are the picture's bytes.
+        let tex_format = if self.format.is_srgb() {
+            wgpu::TextureFormat::Rgba8UnormSrgb
+        } else {
+            wgpu::TextureFormat::Rgba8Unorm
+        };
+        let texture = self.device.create_texture_with_data(
+            &self.queue,
+            &wgpu::TextureDescriptor {
+                label: Some("picture"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: tex_format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &data,
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        self.texture_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("picture"),
+            layout: &self.texture_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
+        }));
+    }
+
+    /// The textured mesh and the image size it was built on (for the backdrop quad).
+    pub fn set_mesh(&mut self, vertices: &[TexVertex], triangles: &[[u32; 3]], image: [u32; 2]) {
+        let (w, h) = (image[0] as f32, image[1] as f32);
+        let quad = [
+            TexVertex {
+                pos: [0.0, 0.0],
+                uv: [0.0, 0.0],
+            },
+            TexVertex {
+                pos: [w, 0.0],
+                uv: [1.0, 0.0],
+            },
+            TexVertex {
+                pos: [w, h],
+                uv: [1.0, 1.0],
+            },
+            TexVertex {
+                pos: [0.0, 0.0],
+                uv: [0.0, 0.0],
+            },
+            TexVertex {
+                pos: [w, h],
+                uv: [1.0, 1.0],
+            },
+            TexVertex {
+                pos: [0.0, h],
+                uv: [0.0, 1.0],
+            },
+        ];
+        self.queue
+            .write_buffer(&self.backdrop, 0, bytemuck::cast_slice(&quad));
+        if vertices.is_empty() || triangles.is_empty() {
+            self.mesh = None;
+            return;
+        }
+        let vb = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh vertices"),
+                contents: bytemuck::cast_slice(vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let ib = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh indices"),
+                contents: bytemuck::cast_slice(triangles),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+        self.mesh = Some((vb, ib, (triangles.len() * 3) as u32));
+    }
+
+    /// Overlay triangles; colours are premultiplied sRGB and converted here if the target is linear.
+    pub fn set_overlay(&mut self, vertices: &[ColorVertex]) {
+        if vertices.is_empty() {
+            self.overlay = None;
+            return;
+        }
+        let converted: Vec<ColorVertex>;
+        let data = if self.format.is_srgb() {
+            converted = vertices
+                .iter()
+                .map(|v| ColorVertex {
+                    pos: v.pos,
+                    colour: to_linear(v.colour),
+                })
+                .collect();
+            &converted
+        } else {
+            vertices
+        };
+        let vb = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("overlay"),
+                contents: bytemuck::cast_slice(data),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        self.overlay = Some((vb, vertices.len() as u32));
+    }
+
+    /// Draws backdrop (optional), textured mesh (optional) and overlay into `view`.
+    pub fn render(&self, view: &wgpu::TextureView, fit: &Fit, textured: bool, backdrop: bool) {
+        let xform = fit.clip_xform();
+        let u = |opacity: f32| Uniforms {
+            xform,
+            tint: [opacity, 0.0, 0.0, 0.0],
+        };
+        self.queue
+            .write_buffer(&self.mesh_uniforms, 0, bytemuck::bytes_of(&u(1.0)));
+        self.queue.write_buffer(
+            &self.backdrop_uniforms,
+            0,
+            bytemuck::bytes_of(&u(BACKDROP_OPACITY)),
+        );
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(CLEAR),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(tex) = &self.texture_group {
+                pass.set_pipeline(&self.mesh_pipeline);
+                pass.set_bind_group(1, tex, &[]);
+                if backdrop {
+                    pass.set_bind_group(0, &self.backdrop_group, &[]);
+                    pass.set_vertex_buffer(0, self.backdrop.slice(..));
+                    pass.draw(0..6, 0..1);
+                }
+                if let (true, Some((vb, ib, n))) = (textured, &self.mesh) {
+                    pass.set_bind_group(0, &self.mesh_group, &[]);
+                    pass.set_vertex_buffer(0, vb.slice(..));
+                    pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..*n, 0, 0..1);
+                }
+            }
+            if let Some((vb, n)) = &self.overlay {
+                pass.set_pipeline(&self.flat_pipeline);
+                pass.set_bind_group(0, &self.mesh_group, &[]);
+                pass.set_vertex_buffer(0, vb.slice(..));
+                pass.draw(0..*n, 0..1);
+            }
+        }
+        self.queue.submit(Some(encoder.finish()));
+    }
+}
+
+fn to_linear(c: [f32; 4]) -> [f32; 4] {
+    // Un-premultiply, decode sRGB, premultiply again.
+    let a = c[3];
+    if a <= 0.0 {
+        return [0.0; 4];
+    }
+    let dec = |v: f32| {
+        let v = (v / a).clamp(0.0, 1.0);
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    [dec(c[0]) * a, dec(c[1]) * a, dec(c[2]) * a, a]
+}
