@@ -3,6 +3,7 @@
 //! with wgpu for both the browser and the command line, and `web` is the only module that knows
 //! about the browser.
 
+pub mod doc;
 pub mod render;
 pub mod template;
 #[cfg(target_arch = "wasm32")]

@@ -1,0 +1,308 @@
+//! `skelanim model` on pictures it has never seen (made here): the JSON has the documented shape
+//! and the mesh is sound; bad input exits with status 2 and one line on stderr.
+
+use image::{Rgba, RgbaImage};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn skelanim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skelanim"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn dir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn save(img: &RgbaImage, dir: &Path, name: &str) -> PathBuf {
+    let p = dir.join(name);
+    if name.ends_with(".jpg") {
+        image::DynamicImage::ImageRgba8(img.clone())
+            .to_rgb8()
+            .save(&p)
+            .unwrap();
+    } else {
+        img.save(&p).unwrap();
+    }
+    p
+}
+
+/// Signed distance to a capsule, for drawing limbs.
+fn capsule(p: (f32, f32), a: (f32, f32), b: (f32, f32), r: f32) -> f32 {
+    let (abx, aby) = (b.0 - a.0, b.1 - a.1);
+    let t = (((p.0 - a.0) * abx + (p.1 - a.1) * aby) / (abx * abx + aby * aby)).clamp(0.0, 1.0);
+    ((p.0 - a.0 - abx * t).powi(2) + (p.1 - a.1 - aby * t).powi(2)).sqrt() - r
+}
+
+/// A dark, running stick creature on white: four limbs, a tail and a head.
+fn creature_on_white(w: u32, h: u32) -> RgbaImage {
+    RgbaImage::from_fn(w, h, |x, y| {
+        let p = (x as f32 / w as f32, y as f32 / h as f32);
+        let d = [
+            capsule(p, (0.3, 0.45), (0.7, 0.45), 0.09),
+            capsule(p, (0.75, 0.3), (0.75, 0.3), 0.1),
+            capsule(p, (0.35, 0.5), (0.2, 0.85), 0.035),
+            capsule(p, (0.42, 0.5), (0.45, 0.88), 0.035),
+            capsule(p, (0.62, 0.5), (0.55, 0.88), 0.035),
+            capsule(p, (0.67, 0.5), (0.8, 0.86), 0.035),
+            capsule(p, (0.3, 0.42), (0.1, 0.2), 0.025),
+        ]
+        .into_iter()
+        .fold(f32::MAX, f32::min);
+        if d < 0.0 {
+            Rgba([40, 60, 30, 255])
+        } else {
+            Rgba([255, 255, 255, 255])
+        }
+    })
+}
+
+/// An antialiased sprite with alpha: a ring (one hole) with two ears.
+fn ring_sprite(size: u32) -> RgbaImage {
+    RgbaImage::from_fn(size, size, |x, y| {
+        let s = size as f32;
+        let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+        let r = ((px - s * 0.5).powi(2) + (py - s * 0.55).powi(2)).sqrt();
+        let ring = (r - s * 0.3).max(s * 0.14 - r);
+        let ear = |cx: f32| ((px - cx).powi(2) + (py - s * 0.24).powi(2)).sqrt() - s * 0.1;
+        let d = ring.min(ear(s * 0.3)).min(ear(s * 0.7));
+        let a = (0.5 - d).clamp(0.0, 1.0);
+        Rgba([200, 120, 40, (a * 255.0) as u8])
+    })
+}
+
+fn model_json(image: &Path, density: f32, out: &Path) -> Value {
+    let o = skelanim(&[
+        "model",
+        image.to_str().unwrap(),
+        "--density",
+        &density.to_string(),
+        "--json",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&std::fs::read(out).unwrap()).unwrap()
+}
+
+fn pts(v: &Value) -> Vec<[f64; 2]> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
+}
+
+/// Checks the mesh against the picture's own foreground (`fg` says which pixels are foreground).
+fn assert_sound(m: &Value, fg: &dyn Fn(u32, u32) -> bool, loops: usize) {
+    for key in [
+        "width",
+        "height",
+        "vertices",
+        "triangles",
+        "boundary",
+        "skeleton",
+        "stats",
+    ] {
+        assert!(m.get(key).is_some(), "missing {key}");
+    }
+    for key in ["polylines", "endpoints", "branches"] {
+        assert!(m["skeleton"].get(key).is_some(), "missing skeleton.{key}");
+    }
+    let (w, h) = (
+        m["width"].as_u64().unwrap() as u32,
+        m["height"].as_u64().unwrap() as u32,
+    );
+    let v = pts(&m["vertices"]);
+    let tris: Vec<[usize; 3]> = m["triangles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| [0, 1, 2].map(|k| t[k].as_u64().unwrap() as usize))
+        .collect();
+    let mask_pixels = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| fg(x, y))
+        .count() as f64;
+    let mut area = 0.0;
+    let (mut inside, mut good) = (0usize, 0usize);
+    for t in &tris {
+        let [a, b, c] = t.map(|i| v[i]);
+        area += 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+        let (cx, cy) = ((a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0);
+        if cx >= 0.0 && cy >= 0.0 && (cx as u32) < w && (cy as u32) < h && fg(cx as u32, cy as u32)
+        {
+            inside += 1;
+        }
+        let ang = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+            let (u, w) = ([q[0] - p[0], q[1] - p[1]], [r[0] - p[0], r[1] - p[1]]);
+            ((u[0] * w[0] + u[1] * w[1]) / (u[0].hypot(u[1]) * w[0].hypot(w[1])))
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        };
+        if ang(a, b, c).min(ang(b, c, a)).min(ang(c, a, b)) >= 20.0 {
+            good += 1;
+        }
+    }
+    let n = tris.len() as f64;
+    assert!(
+        (area - mask_pixels).abs() / mask_pixels < 0.03,
+        "area {area} vs mask {mask_pixels}"
+    );
+    assert!(
+        inside as f64 / n >= 0.98,
+        "centroids inside: {}",
+        inside as f64 / n
+    );
+    assert!(good as f64 / n >= 0.99, "angles ≥ 20°: {}", good as f64 / n);
+    // One closed loop per boundary: consecutive loop vertices are joined by a mesh edge.
+    let boundary = m["boundary"].as_array().unwrap();
+    assert_eq!(boundary.len(), loops);
+    let edges: std::collections::HashSet<(usize, usize)> = tris
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+        .collect();
+    for l in boundary {
+        let l: Vec<usize> = l
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|i| i.as_u64().unwrap() as usize)
+            .collect();
+        assert!(l.len() >= 3);
+        for k in 0..l.len() {
+            let (a, b) = (l[k], l[(k + 1) % l.len()]);
+            assert!(
+                edges.contains(&(a.min(b), a.max(b))),
+                "boundary step {a}->{b} is not a mesh edge"
+            );
+        }
+    }
+    let s = &m["stats"];
+    assert_eq!(s["vertices"].as_u64().unwrap() as usize, v.len());
+    assert!(s["build_ms"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn silhouette_on_white_gives_a_sound_mesh_and_skeleton() {
+    let d = dir();
+    let img = creature_on_white(640, 480);
+    let path = save(&img, d.path(), "creature.png");
+    for density in [6.0, 12.0] {
+        let m = model_json(&path, density, &d.path().join("m.json"));
+        let fg = |x: u32, y: u32| img.get_pixel(x, y)[0] < 128;
+        assert_sound(&m, &fg, 1);
+        assert_eq!(m["stats"]["mask_source"], "keyed");
+        // Four feet, a tail tip and the head.
+        let ends = m["skeleton"]["endpoints"].as_array().unwrap().len();
+        assert!((5..=7).contains(&ends), "{ends} endpoints");
+        assert!(!m["skeleton"]["branches"].as_array().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn jpeg_silhouette_is_keyed_despite_compression_noise() {
+    let d = dir();
+    let img = creature_on_white(400, 300);
+    let path = save(&img, d.path(), "creature.jpg");
+    let m = model_json(&path, 8.0, &d.path().join("m.json"));
+    assert_sound(&m, &|x, y| img.get_pixel(x, y)[0] < 128, 1);
+}
+
+#[test]
+fn sprite_with_alpha_and_a_hole() {
+    let d = dir();
+    for size in [200, 512] {
+        let img = ring_sprite(size);
+        let path = save(&img, d.path(), "ring.png");
+        let m = model_json(&path, 8.0, &d.path().join("m.json"));
+        assert_sound(&m, &|x, y| img.get_pixel(x, y)[3] >= 128, 2);
+        assert_eq!(m["stats"]["mask_source"], "alpha");
+    }
+}
+
+#[test]
+fn png_shows_the_mesh_over_the_picture() {
+    let d = dir();
+    let img = creature_on_white(320, 240);
+    let path = save(&img, d.path(), "c.png");
+    let out = d.path().join("out.png");
+    let o = skelanim(&[
+        "model",
+        path.to_str().unwrap(),
+        "--png",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = image::open(&out).unwrap().to_rgba8();
+    assert_eq!(png.dimensions(), (320, 240));
+    // The creature's dark green fills the body; the silhouette overlay is red; the skeleton green.
+    let count = |f: &dyn Fn(&Rgba<u8>) -> bool| png.pixels().filter(|p| f(p)).count();
+    assert!(
+        count(&|p| p[0] < 90 && p[1] < 100 && p[2] < 80) > 2000,
+        "body not drawn"
+    );
+    assert!(
+        count(&|p| p[0] > 180 && p[1] < 110 && p[2] < 90) > 200,
+        "silhouette not drawn"
+    );
+    assert!(
+        count(&|p| p[1] > 140 && p[0] < 80 && p[2] < 130) > 100,
+        "skeleton not drawn"
+    );
+}
+
+fn assert_bad_input(args: &[&str], needle: &str) {
+    let o = skelanim(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "one line on stderr, got: {err}");
+    assert!(err.contains(needle), "{err:?} should mention {needle:?}");
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+
+    std::fs::write(p("text.png"), b"hello, not a picture").unwrap();
+    assert_bad_input(&["model", &p("text.png")], "cannot read the image");
+
+    let good = save(&creature_on_white(100, 80), d.path(), "good.png");
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(p("truncated.png"), &bytes[..bytes.len() / 2]).unwrap();
+    assert_bad_input(&["model", &p("truncated.png")], "cannot read the image");
+
+    assert_bad_input(&["model", &p("missing.png")], "cannot read");
+
+    save(
+        &RgbaImage::from_pixel(64, 64, Rgba([255, 255, 255, 255])),
+        d.path(),
+        "blank.png",
+    );
+    assert_bad_input(&["model", &p("blank.png")], "no character found");
+
+    // A BMP header claiming 60000×60000 pixels: refused before any pixel is decoded.
+    let mut bmp = Vec::new();
+    bmp.extend_from_slice(b"BM");
+    bmp.extend_from_slice(&(54u32 + 16).to_le_bytes());
+    bmp.extend_from_slice(&[0; 4]);
+    bmp.extend_from_slice(&54u32.to_le_bytes());
+    bmp.extend_from_slice(&40u32.to_le_bytes());
+    bmp.extend_from_slice(&60000i32.to_le_bytes());
+    bmp.extend_from_slice(&60000i32.to_le_bytes());
+    bmp.extend_from_slice(&1u16.to_le_bytes());
+    bmp.extend_from_slice(&24u16.to_le_bytes());
+    bmp.extend_from_slice(&[0; 24]);
+    bmp.extend_from_slice(&[0; 16]);
+    std::fs::write(p("huge.bmp"), &bmp).unwrap();
+    assert_bad_input(&["model", &p("huge.bmp")], "over the limit");
+
+    let g = good.to_str().unwrap();
+    assert_bad_input(&["model", g, "--density", "NaN"], "density");
+    assert_bad_input(&["model", g, "--density", "0"], "density");
+    assert_bad_input(&["model", g, "--density", "1e9"], "density");
+}

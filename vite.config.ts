@@ -1,0 +1,8 @@
+import { defineConfig } from "vite";
+
+// The page is index.html at the root; the wasm package is built into pkg/ by wasm-pack.
+export default defineConfig({
+  server: { host: "127.0.0.1", port: 5173, strictPort: true },
+  preview: { host: "127.0.0.1", port: 4173, strictPort: true },
+  build: { outDir: "dist", target: "es2022" },
+});
