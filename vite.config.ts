@@ -1,8 +1,13 @@
 import { defineConfig } from "vite";
 
-// The page is index.html at the root; the wasm package is built into pkg/ by wasm-pack.
+// The page is index.html at the root; bench.html is the wasm timing page. The wasm package is
+// built into pkg/ by wasm-pack.
 export default defineConfig({
   server: { host: "127.0.0.1", port: 5173, strictPort: true },
   preview: { host: "127.0.0.1", port: 4173, strictPort: true },
-  build: { outDir: "dist", target: "es2022" },
+  build: {
+    outDir: "dist",
+    target: "es2022",
+    rollupOptions: { input: { main: "index.html", bench: "bench.html" } },
+  },
 });

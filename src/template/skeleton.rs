@@ -64,7 +64,7 @@ fn count(p: &[u8; 8]) -> u32 {
 /// Zhang–Suen thinning to an 8-connected curve one pixel wide, then removal of staircase corners.
 pub fn thin(mask: &Mask) -> Mask {
     let mut g = Grid::from_mask(mask);
-    thin_grid(&mut g);
+    let _ = thin_grid(&mut g);
     let mut out = Mask::new(mask.width, mask.height);
     for y in 0..mask.height {
         for x in 0..mask.width {
@@ -74,7 +74,8 @@ pub fn thin(mask: &Mask) -> Mask {
     out
 }
 
-fn thin_grid(g: &mut Grid) {
+/// Thins in place and returns the skeleton pixels in raster order.
+fn thin_grid(g: &mut Grid) -> Vec<usize> {
     let ring = g.ring();
     let n = g.px.len();
     let mut cand: Vec<usize> = (0..n)
@@ -121,14 +122,18 @@ fn thin_grid(g: &mut Grid) {
             // Only pixels next to a deletion can become deletable: that keeps the work on the front.
             gen += 1;
             let mut next = Vec::with_capacity(cand.len());
-            for &i in cand.iter().chain(del.iter()) {
-                let around = std::iter::once(0isize).chain(ring.iter().copied());
-                for o in around {
-                    let j = (i as isize + o) as usize;
-                    if g.px[j] != 0 && stamp[j] != gen {
-                        stamp[j] = gen;
-                        next.push(j);
-                    }
+            let mut keep = |j: usize, next: &mut Vec<usize>| {
+                if g.px[j] != 0 && stamp[j] != gen {
+                    stamp[j] = gen;
+                    next.push(j);
+                }
+            };
+            for &i in &cand {
+                keep(i, &mut next);
+            }
+            for &i in &del {
+                for &o in &ring {
+                    keep((i as isize + o) as usize, &mut next);
                 }
             }
             cand = next;
@@ -137,12 +142,13 @@ fn thin_grid(g: &mut Grid) {
             break;
         }
     }
+    // Every surviving pixel was a candidate at some point (it had a deleted or background
+    // neighbour), so the skeleton is what is left of the candidates.
+    cand.retain(|&i| g.px[i] != 0);
+    cand.sort_unstable();
     // Zhang–Suen leaves two-pixel staircases: drop every pixel whose neighbours stay one
     // 8-connected piece without it and that has two 4-neighbours at a right angle.
-    for i in 0..n {
-        if g.px[i] == 0 {
-            continue;
-        }
+    for &i in &cand {
         let p = g.neighbours(i, &ring);
         if count(&p) >= 2 && neighbour_pieces(&p) == 1 {
             let (n_, e, s, w) = (p[0] != 0, p[2] != 0, p[4] != 0, p[6] != 0);
@@ -151,6 +157,8 @@ fn thin_grid(g: &mut Grid) {
             }
         }
     }
+    cand.retain(|&i| g.px[i] != 0);
+    cand
 }
 
 /// Number of 8-connected pieces among the ring of neighbours (P2..P9). Ring neighbours touch,
@@ -235,7 +243,7 @@ impl Edge {
 pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     let mut g = Grid::from_mask(mask);
     let dt = distance_transform(&g);
-    thin_grid(&mut g);
+    let skel = thin_grid(&mut g);
     let ring = g.ring();
     let n = g.px.len();
     let on = |i: usize| g.px[i] != 0;
@@ -244,15 +252,16 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
             .map(move |&o| (i as isize + o) as usize)
             .filter(|&j| g.px[j] != 0)
     };
-    let degree: Vec<u8> = (0..n)
-        .map(|i| if on(i) { nbrs(i).count() as u8 } else { 0 })
-        .collect();
+    let mut degree = vec![0u8; n];
+    for &i in &skel {
+        degree[i] = nbrs(i).count() as u8;
+    }
     let is_node = |i: usize| on(i) && degree[i] != 2;
 
     // Cluster node pixels (junction pixels touch each other) into graph nodes.
     let mut node_of = vec![usize::MAX; n];
     let mut nodes: Vec<Node> = Vec::new();
-    for s in 0..n {
+    for &s in &skel {
         if !is_node(s) || node_of[s] != usize::MAX {
             continue;
         }
@@ -282,7 +291,7 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
 
     let mut edges: Vec<Edge> = Vec::new();
     let mut visited = vec![false; n];
-    for s in 0..n {
+    for &s in &skel {
         if node_of[s] == usize::MAX {
             continue;
         }
@@ -340,8 +349,8 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     }
     // Rings with no node at all (a skeleton around a hole): one closed polyline each.
     let mut rings: Vec<Vec<DVec2>> = Vec::new();
-    for s in 0..n {
-        if !on(s) || visited[s] || node_of[s] != usize::MAX {
+    for &s in &skel {
+        if visited[s] || node_of[s] != usize::MAX {
             continue;
         }
         let mut pts = vec![g.pos(s)];

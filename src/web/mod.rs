@@ -235,3 +235,38 @@ impl App {
         self.dirty = true;
     }
 }
+
+/// The wasm timing page's measurement: builds the sample character's model at `size`² pixels
+/// `runs` times and reports each wall-clock time in milliseconds with the mesh size.
+#[wasm_bindgen]
+pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, JsError> {
+    #[derive(serde::Serialize)]
+    struct Timing {
+        size: u32,
+        density: f32,
+        times_ms: Vec<f64>,
+        vertices: usize,
+        triangles: usize,
+    }
+    let picture = crate::template::sample::character(size.clamp(16, 4096));
+    let params = ModelParams {
+        density,
+        ..ModelParams::default()
+    };
+    let mut times_ms = Vec::new();
+    let mut counts = (0, 0);
+    for _ in 0..runs.clamp(1, 100) {
+        let t0 = now_ms();
+        let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
+        times_ms.push(now_ms() - t0);
+        counts = (model.stats.vertices, model.stats.triangles);
+    }
+    let t = Timing {
+        size,
+        density,
+        times_ms,
+        vertices: counts.0,
+        triangles: counts.1,
+    };
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}
