@@ -213,6 +213,17 @@ fn jpeg_silhouette_is_keyed_despite_compression_noise() {
 }
 
 #[test]
+fn gif_first_frame_and_bmp_open() {
+    let d = dir();
+    let img = creature_on_white(300, 240);
+    for name in ["creature.gif", "creature.bmp"] {
+        let path = save(&img, d.path(), name);
+        let m = model_json(&path, 8.0, &d.path().join("m.json"));
+        assert_sound(&m, &|x, y| img.get_pixel(x, y)[0] < 128, 1);
+    }
+}
+
+#[test]
 fn sprite_with_alpha_and_a_hole() {
     let d = dir();
     for size in [200, 512] {

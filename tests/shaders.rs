@@ -18,10 +18,18 @@ fn all_shaders_validate() {
         )
         .validate(&module)
         .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+        if path.file_name().and_then(|n| n.to_str()) == Some("draw.wgsl") {
+            // The renderer's pipelines name these entry points.
+            let names: Vec<&str> = module
+                .entry_points
+                .iter()
+                .map(|e| e.name.as_str())
+                .collect();
+            for want in ["vs_mesh", "fs_mesh", "vs_flat", "fs_flat"] {
+                assert!(names.contains(&want), "draw.wgsl lacks {want}: {names:?}");
+            }
+        }
         checked += 1;
     }
-    assert!(
-        checked >= 2,
-        "expected the mesh and flat shaders, found {checked}"
-    );
+    assert!(checked >= 1, "no shaders found in {}", dir.display());
 }

@@ -2,7 +2,7 @@
 //! It owns pipelines and buffers; callers hand it plain vertex data and a target view.
 
 use super::scene::{ColorVertex, Fit, TexVertex};
-use super::{FLAT_WGSL, MESH_WGSL};
+use super::DRAW_WGSL;
 use bytemuck::{Pod, Zeroable};
 use image::RgbaImage;
 use wgpu::util::DeviceExt;
@@ -102,13 +102,9 @@ impl Renderer {
                 },
             ],
         });
-        let mesh_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("mesh.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(MESH_WGSL.into()),
-        });
-        let flat_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("flat.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(FLAT_WGSL.into()),
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("draw.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(DRAW_WGSL.into()),
         });
         let target = [Some(wgpu::ColorTargetState {
             format,
@@ -116,7 +112,7 @@ impl Renderer {
             write_mask: wgpu::ColorWrites::ALL,
         })];
         let pipeline = |label: &str,
-                        module: &wgpu::ShaderModule,
+                        entry: (&str, &str),
                         groups: &[Option<&wgpu::BindGroupLayout>],
                         buffer: wgpu::VertexBufferLayout<'_>| {
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -128,8 +124,8 @@ impl Renderer {
                 label: Some(label),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some("vs_main"),
+                    module: &module,
+                    entry_point: Some(entry.0),
                     compilation_options: Default::default(),
                     buffers: &[Some(buffer)],
                 },
@@ -137,8 +133,8 @@ impl Renderer {
                 depth_stencil: None,
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_main"),
+                    module: &module,
+                    entry_point: Some(entry.1),
                     compilation_options: Default::default(),
                     targets: &target,
                 }),
@@ -150,13 +146,13 @@ impl Renderer {
         let col_attrs = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
         let mesh_pipeline = pipeline(
             "mesh",
-            &mesh_module,
+            ("vs_mesh", "fs_mesh"),
             &[Some(&uniform_layout), Some(&texture_layout)],
             vertex_layout(std::mem::size_of::<TexVertex>(), &tex_attrs),
         );
         let flat_pipeline = pipeline(
             "flat",
-            &flat_module,
+            ("vs_flat", "fs_flat"),
             &[Some(&uniform_layout)],
             vertex_layout(std::mem::size_of::<ColorVertex>(), &col_attrs),
         );
@@ -221,10 +217,6 @@ impl Renderer {
 
     pub fn queue(&self) -> &wgpu::Queue {
         &self.queue
-    }
-
-    pub fn format(&self) -> wgpu::TextureFormat {
-        self.format
     }
 
     /// Uploads the picture (straight alpha) as a premultiplied texture, shrunk if the device

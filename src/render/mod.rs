@@ -11,6 +11,5 @@ pub mod scene;
 pub use gpu::{RenderError, Renderer};
 pub use scene::{Fit, ViewOptions};
 
-/// The WGSL sources, compiled into the binary.
-pub const MESH_WGSL: &str = include_str!("../../shaders/mesh.wgsl");
-pub const FLAT_WGSL: &str = include_str!("../../shaders/flat.wgsl");
+/// The WGSL source, compiled into the binary.
+pub const DRAW_WGSL: &str = include_str!("../../shaders/draw.wgsl");

@@ -120,6 +120,9 @@ pub fn check_size(w: u32, h: u32) -> Result<(), TemplateError> {
 /// `tolerance` is the RGB distance (0–441) within which a colour counts as the background.
 pub fn foreground(img: &RgbaImage, tolerance: f32) -> Result<MaskReport, TemplateError> {
     let (w, h) = (img.width() as usize, img.height() as usize);
+    if w == 0 || h == 0 {
+        return Err(TemplateError::NoForeground);
+    }
     let has_alpha = img.pixels().any(|p| p[3] < 128);
     let (raw, source) = if has_alpha {
         let m = Mask {
@@ -330,6 +333,18 @@ mod tests {
         let img = RgbaImage::from_pixel(30, 30, Rgba([250, 250, 250, 255]));
         assert!(matches!(
             foreground(&img, 40.0),
+            Err(TemplateError::NoForeground)
+        ));
+    }
+
+    #[test]
+    fn empty_image_is_an_error_not_a_panic() {
+        assert!(matches!(
+            foreground(&RgbaImage::new(0, 0), 40.0),
+            Err(TemplateError::NoForeground)
+        ));
+        assert!(matches!(
+            foreground(&RgbaImage::new(5, 0), 40.0),
             Err(TemplateError::NoForeground)
         ));
     }

@@ -259,15 +259,17 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     let is_node = |i: usize| on(i) && degree[i] != 2;
 
     // Cluster node pixels (junction pixels touch each other) into graph nodes.
-    let mut node_of = vec![usize::MAX; n];
+    // u32 rather than usize: this array spans the whole (padded) picture.
+    const NONE: u32 = u32::MAX;
+    let mut node_of = vec![NONE; n];
     let mut nodes: Vec<Node> = Vec::new();
     for &s in &skel {
-        if !is_node(s) || node_of[s] != usize::MAX {
+        if !is_node(s) || node_of[s] != NONE {
             continue;
         }
         let id = nodes.len();
         let mut stack = vec![s];
-        node_of[s] = id;
+        node_of[s] = id as u32;
         let (mut sum, mut k, mut r) = (DVec2::ZERO, 0.0, 0.0f64);
         while let Some(i) = stack.pop() {
             sum += g.pos(i);
@@ -276,8 +278,8 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
             // Endpoints never merge with a neighbour; junction pixels merge with junction pixels.
             if degree[i] >= 3 {
                 for j in nbrs(i) {
-                    if degree[j] >= 3 && node_of[j] == usize::MAX {
-                        node_of[j] = id;
+                    if degree[j] >= 3 && node_of[j] == NONE {
+                        node_of[j] = id as u32;
                         stack.push(j);
                     }
                 }
@@ -292,15 +294,15 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     let mut edges: Vec<Edge> = Vec::new();
     let mut visited = vec![false; n];
     for &s in &skel {
-        if node_of[s] == usize::MAX {
+        if node_of[s] == NONE {
             continue;
         }
         for v in nbrs(s) {
-            if node_of[v] != usize::MAX {
+            if node_of[v] != NONE {
                 if node_of[v] != node_of[s] && s < v {
                     edges.push(Edge {
-                        a: node_of[s],
-                        b: node_of[v],
+                        a: node_of[s] as usize,
+                        b: node_of[v] as usize,
                         pts: vec![g.pos(s), g.pos(v)],
                         alive: true,
                     });
@@ -320,7 +322,7 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
                     if j == prev {
                         continue;
                     }
-                    if node_of[j] != usize::MAX {
+                    if node_of[j] != NONE {
                         end = Some(j);
                         break;
                     }
@@ -338,9 +340,9 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
                 prev = cur;
                 cur = j;
             }
-            let b = end.map(|e| node_of[e]).unwrap_or(node_of[s]);
+            let b = end.map(|e| node_of[e]).unwrap_or(node_of[s]) as usize;
             edges.push(Edge {
-                a: node_of[s],
+                a: node_of[s] as usize,
                 b,
                 pts,
                 alive: true,
@@ -350,7 +352,7 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     // Rings with no node at all (a skeleton around a hole): one closed polyline each.
     let mut rings: Vec<Vec<DVec2>> = Vec::new();
     for &s in &skel {
-        if visited[s] || node_of[s] != usize::MAX {
+        if visited[s] || node_of[s] != NONE {
             continue;
         }
         let mut pts = vec![g.pos(s)];
