@@ -3,8 +3,10 @@
 //! with wgpu for both the browser and the command line, and `web` is the only module that knows
 //! about the browser.
 
+pub mod deform;
 pub mod doc;
 pub mod render;
+pub mod rig;
 pub mod template;
 #[cfg(target_arch = "wasm32")]
 pub mod web;

@@ -1,11 +1,14 @@
-//! The command-line tool over the same core as the page (§3.1–3.2 today): batch jobs, tests and
+//! The command-line tool over the same core as the page (§3.1–3.3): batch jobs, tests and
 //! benchmarks. Bad input exits with status 2 and one line on stderr.
 
 use clap::{Parser, Subcommand};
+use serde::Serialize;
+use skelanim::deform::{DeformError, DeformParams, Deformer};
 use skelanim::render::offscreen::{native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
+use skelanim::rig::{Pose, Rig};
 use skelanim::template::mask::decode_image;
-use skelanim::template::{build_model, ModelParams, TemplateError};
+use skelanim::template::{build_model, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -40,6 +43,27 @@ enum Command {
         #[arg(long)]
         png: Option<PathBuf>,
     },
+    /// Deform the character to a pose: Stage 1 (needle model) then Stage 2 (joint areas).
+    Deform {
+        image: PathBuf,
+        /// rig.json: {"joints": [[x,y],...], "bones": [[a,b],...]} on the template image.
+        #[arg(long)]
+        rig: PathBuf,
+        /// pose.json: {"joints": [[x,y],...]}, same joints, new positions.
+        #[arg(long)]
+        pose: PathBuf,
+        /// Skip Stage 2 (the joint-area solve).
+        #[arg(long)]
+        stage1_only: bool,
+        #[arg(long, default_value_t = ModelParams::default().density)]
+        density: f32,
+        /// Write the deformed mesh as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Draw the deformed, textured character into this PNG.
+        #[arg(long)]
+        png: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +79,15 @@ enum CliError {
 impl From<TemplateError> for CliError {
     fn from(e: TemplateError) -> Self {
         CliError::Input(e.to_string())
+    }
+}
+
+impl From<DeformError> for CliError {
+    fn from(e: DeformError) -> Self {
+        match e {
+            DeformError::Solver(_) => CliError::Other(e.to_string()),
+            _ => CliError::Input(e.to_string()),
+        }
     }
 }
 
@@ -76,6 +109,69 @@ fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 /// Largest side of a `--png` picture.
 const PNG_MAX_SIDE: u32 = 2048;
 
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError> {
+    serde_json::from_slice(&read_input(path)?)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+}
+
+fn png_size(model: &Model) -> [u32; 2] {
+    let scale = (PNG_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
+    [
+        ((model.width as f32 * scale).round() as u32).max(1),
+        ((model.height as f32 * scale).round() as u32).max(1),
+    ]
+}
+
+fn write_png(
+    path: &Path,
+    model: &Model,
+    rest: &[[f32; 2]],
+    picture: &image::RgbaImage,
+    view: &ViewOptions,
+) -> Result<(), CliError> {
+    let mut renderer = native_renderer()?;
+    let out = render_model(&mut renderer, model, rest, picture, view, png_size(model))?;
+    let mut bytes = Vec::new();
+    out.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| CliError::Other(e.to_string()))?;
+    write_output(path, &bytes)
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+#[derive(Serialize)]
+struct DeformStats {
+    rest_area: f64,
+    area: f64,
+    inverted_triangles: usize,
+    stage1_inverted_triangles: usize,
+    stage2_iterations: usize,
+    stage2_converged: bool,
+    joint_vertices: usize,
+    energy_stage1: f64,
+    energy: f64,
+    precompute_ms: f64,
+    stage1_ms: f64,
+    stage2_ms: f64,
+}
+
+#[derive(Serialize)]
+struct DeformOutput<'a> {
+    width: u32,
+    height: u32,
+    vertices: Vec<[f32; 2]>,
+    rest_vertices: &'a [[f32; 2]],
+    triangles: &'a [[u32; 3]],
+    region: &'a [u32],
+    class: &'a [skelanim::rig::VertexClass],
+    stats: DeformStats,
+}
+
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Model {
@@ -95,24 +191,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 write_output(path, &text)?;
             }
             if let Some(path) = &png {
-                let scale = (PNG_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
-                let size = [
-                    ((model.width as f32 * scale).round() as u32).max(1),
-                    ((model.height as f32 * scale).round() as u32).max(1),
-                ];
-                let mut renderer = native_renderer()?;
                 let view = ViewOptions {
                     backdrop: true,
                     ..ViewOptions::default()
                 };
-                let out = render_model(&mut renderer, &model, &picture, &view, size)?;
-                let mut bytes = Vec::new();
-                out.write_to(
-                    &mut std::io::Cursor::new(&mut bytes),
-                    image::ImageFormat::Png,
-                )
-                .map_err(|e| CliError::Other(e.to_string()))?;
-                write_output(path, &bytes)?;
+                write_png(path, &model, &model.vertices, &picture, &view)?;
             }
             let s = &model.stats;
             println!(
@@ -124,6 +207,103 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 model.skeleton.branches.len(),
                 s.build_ms
             );
+            Ok(())
+        }
+        Command::Deform {
+            image,
+            rig,
+            pose,
+            stage1_only,
+            density,
+            json,
+            png,
+        } => {
+            let picture = decode_image(&read_input(&image)?)?;
+            let rig: Rig = read_json(&rig)?;
+            let pose: Pose = read_json(&pose)?;
+            rig.validate().map_err(DeformError::from)?;
+            rig.check_pose(&pose.joints).map_err(DeformError::from)?;
+            let model = build_model(
+                &picture,
+                &ModelParams {
+                    density,
+                    ..ModelParams::default()
+                },
+            )?;
+            let t = Instant::now();
+            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+            let precompute_ms = ms(t);
+            let t = Instant::now();
+            let frames = deformer.pose_frames(&pose)?;
+            let stage1 = deformer.stage1(&frames);
+            let stage1_ms = ms(t);
+            let t = Instant::now();
+            let result = (!stage1_only).then(|| deformer.stage2(&frames, &stage1, None));
+            let stage2_ms = if stage1_only { 0.0 } else { ms(t) };
+            let positions = result
+                .as_ref()
+                .map(|r| r.positions.as_slice())
+                .unwrap_or(&stage1);
+            let energy_stage1 = result.as_ref().map(|r| r.energy_stage1).unwrap_or(f64::NAN);
+            let stats = DeformStats {
+                rest_area: deformer.area(deformer.rest()),
+                area: deformer.area(positions),
+                inverted_triangles: deformer.inverted_triangles(positions),
+                stage1_inverted_triangles: deformer.inverted_triangles(&stage1),
+                stage2_iterations: result.as_ref().map(|r| r.iterations).unwrap_or(0),
+                stage2_converged: result.as_ref().is_none_or(|r| r.converged),
+                joint_vertices: deformer.joint_vertex_count(),
+                energy_stage1,
+                energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
+                precompute_ms,
+                stage1_ms,
+                stage2_ms,
+            };
+            let vertices: Vec<[f32; 2]> =
+                positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+            println!(
+                "area {:.1} of {:.1} ({:+.2}%), {} inverted triangles (Stage 1: {}), {} Stage 2 iterations, {:.2} ms + {:.2} ms",
+                stats.area,
+                stats.rest_area,
+                100.0 * (stats.area / stats.rest_area - 1.0),
+                stats.inverted_triangles,
+                stats.stage1_inverted_triangles,
+                stats.stage2_iterations,
+                stats.stage1_ms,
+                stats.stage2_ms
+            );
+            if let Some(path) = &png {
+                let mut posed = model.clone();
+                posed.vertices.clone_from(&vertices);
+                // The sketched skeleton in place of the curve skeleton.
+                posed.skeleton.polylines = rig
+                    .bones
+                    .iter()
+                    .map(|&[a, b]| vec![pose.joints[a], pose.joints[b]])
+                    .collect();
+                posed.skeleton.endpoints.clone_from(&pose.joints);
+                posed.skeleton.branches.clear();
+                let view = ViewOptions {
+                    wireframe: false,
+                    ..ViewOptions::default()
+                };
+                write_png(path, &posed, &model.vertices, &picture, &view)?;
+            }
+            if let Some(path) = &json {
+                let d = deformer.decomposition();
+                let out = DeformOutput {
+                    width: model.width,
+                    height: model.height,
+                    vertices,
+                    rest_vertices: &model.vertices,
+                    triangles: &model.triangles,
+                    region: &d.region,
+                    class: &d.vertex_class,
+                    stats,
+                };
+                let text = serde_json::to_vec(&out).map_err(|e| CliError::Other(e.to_string()))?;
+                write_output(path, &text)?;
+            }
             Ok(())
         }
     }

@@ -2,7 +2,7 @@
 //! texture that is copied back to memory. A software adapter such as llvmpipe is enough.
 
 use super::gpu::{RenderError, Renderer};
-use super::scene::{model_overlay, textured_mesh, Fit, ViewOptions};
+use super::scene::{model_overlay, textured, Fit, ViewOptions};
 use crate::template::Model;
 use image::RgbaImage;
 
@@ -25,20 +25,23 @@ pub fn native_renderer() -> Result<Renderer, RenderError> {
     Ok(Renderer::new(device, queue, FORMAT))
 }
 
-/// Draws the model over its picture at `size` pixels and returns the pixels.
+/// Draws the model over its picture at `size` pixels and returns the pixels. `rest` are the
+/// texture positions of the model's vertices (the model's own vertices if it is not deformed).
 pub fn render_model(
     renderer: &mut Renderer,
     model: &Model,
+    rest: &[[f32; 2]],
     picture: &RgbaImage,
     view: &ViewOptions,
     size: [u32; 2],
 ) -> Result<RgbaImage, RenderError> {
     let fit = Fit::contain([model.width, model.height], size, 0.0);
+    let image = [model.width, model.height];
     renderer.set_image(picture);
     renderer.set_mesh(
-        &textured_mesh(model),
+        &textured(&model.vertices, rest, image),
         &model.triangles,
-        [model.width, model.height],
+        image,
     );
     renderer.set_overlay(&model_overlay(model, view, &fit, 1.0));
     render_to_image(renderer, &fit, view.texture, view.backdrop)

@@ -162,13 +162,22 @@ impl Overlay {
 
 /// Textured vertices of the mesh: texture coordinates are the rest positions over the image size.
 pub fn textured_mesh(model: &Model) -> Vec<TexVertex> {
-    let (w, h) = (model.width.max(1) as f32, model.height.max(1) as f32);
-    model
-        .vertices
+    textured(
+        &model.vertices,
+        &model.vertices,
+        [model.width, model.height],
+    )
+}
+
+/// Textured vertices at `positions`, sampling the picture where the rest mesh had them.
+pub fn textured(positions: &[[f32; 2]], rest: &[[f32; 2]], size: [u32; 2]) -> Vec<TexVertex> {
+    let (w, h) = (size[0].max(1) as f32, size[1].max(1) as f32);
+    positions
         .iter()
-        .map(|&p| TexVertex {
-            pos: p,
-            uv: [p[0] / w, p[1] / h],
+        .zip(rest)
+        .map(|(&pos, &r)| TexVertex {
+            pos,
+            uv: [r[0] / w, r[1] / h],
         })
         .collect()
 }

@@ -1,0 +1,338 @@
+//! §3.3 Shape deformation in two stages: Stage 1 moves every vertex with its bone (the needle
+//! model), Stage 2 re-solves only the joint areas. `Deformer` holds what depends on the rig and the
+//! mesh (decomposition, needles, the factorised Stage 2 system); each pose is then cheap.
+
+pub mod stage1;
+pub mod stage2;
+
+use crate::rig::decompose::{decompose, Adjacency};
+use crate::rig::{BoneFrame, Decomposition, Pose, Rig, RigError, TriangleClass};
+use crate::template::Model;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use stage1::{stretch, Needles};
+use stage2::{JointSolver, Stage2Params, Stage2Result};
+
+#[derive(Debug, thiserror::Error)]
+pub enum DeformError {
+    #[error(transparent)]
+    Rig(#[from] RigError),
+    #[error("{0}")]
+    BadParams(String),
+    #[error("the joint-area solver failed: {0}")]
+    Solver(String),
+}
+
+/// What the user can adjust about the deformation.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct DeformParams {
+    /// Needle lengths follow the reciprocal of the bone stretch (area preservation, Fig. 3).
+    pub preserve_area: bool,
+    pub w_laplacian: f64,
+    pub w_edge: f64,
+    /// Radius of the joint area around each shared joint, in units of the limb's half-width
+    /// there (the distance from the joint to the silhouette). Joint triangles always belong to it.
+    pub joint_area: f64,
+    pub max_iterations: usize,
+    pub tolerance: f64,
+}
+
+impl Default for DeformParams {
+    fn default() -> Self {
+        let s = Stage2Params::default();
+        DeformParams {
+            preserve_area: true,
+            w_laplacian: s.w_laplacian,
+            w_edge: s.w_edge,
+            joint_area: 2.0,
+            max_iterations: s.max_iterations,
+            tolerance: s.tolerance,
+        }
+    }
+}
+
+impl DeformParams {
+    fn stage2(&self) -> Result<Stage2Params, DeformError> {
+        if !(self.joint_area.is_finite() && self.joint_area >= 0.0) {
+            return Err(DeformError::BadParams(
+                "the joint area must be a non-negative number".into(),
+            ));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(DeformError::BadParams(
+                "the tolerance must be a non-negative number".into(),
+            ));
+        }
+        Ok(Stage2Params {
+            w_laplacian: self.w_laplacian,
+            w_edge: self.w_edge,
+            max_iterations: self.max_iterations.min(10_000),
+            tolerance: self.tolerance,
+        })
+    }
+}
+
+/// The result of deforming to one pose.
+#[derive(Clone, Debug)]
+pub struct Deformation {
+    pub stage1: Vec<DVec2>,
+    pub stage2: Stage2Result,
+}
+
+impl Deformation {
+    pub fn vertices(&self) -> &[DVec2] {
+        &self.stage2.positions
+    }
+}
+
+pub struct Deformer {
+    rest: Vec<DVec2>,
+    triangles: Vec<[u32; 3]>,
+    rig: Rig,
+    rest_frames: Vec<BoneFrame>,
+    decomposition: Decomposition,
+    needles: Needles,
+    solver: JointSolver,
+    /// For each Stage 2 edge: its rest vector and the bones of its two ends (for the targets).
+    edge_rest: Vec<(DVec2, u32, u32)>,
+    joint_area: Vec<bool>,
+    params: DeformParams,
+}
+
+impl Deformer {
+    /// Decomposes the mesh for the rig and factorises the joint-area system (the precomputation).
+    pub fn new(model: &Model, rig: &Rig, params: DeformParams) -> Result<Self, DeformError> {
+        Self::build(model, rig, params, false)
+    }
+
+    /// The same energy solved over every vertex of the mesh, as whole-mesh methods do (the
+    /// paper's comparison with [13]); for benchmarks.
+    pub fn whole_mesh(model: &Model, rig: &Rig, params: DeformParams) -> Result<Self, DeformError> {
+        Self::build(model, rig, params, true)
+    }
+
+    fn build(
+        model: &Model,
+        rig: &Rig,
+        params: DeformParams,
+        whole: bool,
+    ) -> Result<Self, DeformError> {
+        rig.validate()?;
+        let stage2 = params.stage2()?;
+        let rest: Vec<DVec2> = model
+            .vertices
+            .iter()
+            .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+            .collect();
+        let mut silhouette = vec![false; rest.len()];
+        for l in &model.boundary {
+            for &v in l {
+                silhouette[v as usize] = true;
+            }
+        }
+        let adjacency = Adjacency::new(rest.len(), &model.triangles);
+        let rest_frames = rig.rest_frames();
+        let decomposition = decompose(
+            &rest,
+            &model.triangles,
+            &silhouette,
+            &adjacency,
+            &rest_frames,
+        );
+        let needles = Needles::new(&rest, &decomposition.region, &rest_frames);
+        let joint_area = if whole {
+            vec![true; rest.len()]
+        } else {
+            joint_area(
+                &rest,
+                &model.triangles,
+                &silhouette,
+                rig,
+                &decomposition,
+                params.joint_area,
+            )
+        };
+        let solver = JointSolver::new(
+            &rest,
+            adjacency.edges(),
+            &model.triangles,
+            &model.boundary,
+            &joint_area,
+            stage2,
+        )?;
+        let edge_rest = solver
+            .edges()
+            .iter()
+            .map(|&(i, j)| {
+                let (i, j) = (i as usize, j as usize);
+                (
+                    rest[j] - rest[i],
+                    decomposition.region[i],
+                    decomposition.region[j],
+                )
+            })
+            .collect();
+        Ok(Deformer {
+            rest,
+            triangles: model.triangles.clone(),
+            rig: rig.clone(),
+            rest_frames,
+            decomposition,
+            needles,
+            solver,
+            edge_rest,
+            joint_area,
+            params,
+        })
+    }
+
+    pub fn decomposition(&self) -> &Decomposition {
+        &self.decomposition
+    }
+
+    pub fn rest(&self) -> &[DVec2] {
+        &self.rest
+    }
+
+    pub fn rig(&self) -> &Rig {
+        &self.rig
+    }
+
+    /// Vertices that Stage 2 solves for.
+    pub fn joint_area(&self) -> &[bool] {
+        &self.joint_area
+    }
+
+    pub fn joint_vertex_count(&self) -> usize {
+        self.solver.unknown_count()
+    }
+
+    /// Checks the pose and returns its bone frames.
+    pub fn pose_frames(&self, pose: &Pose) -> Result<Vec<BoneFrame>, DeformError> {
+        self.rig.check_pose(&pose.joints)?;
+        Ok(self.rig.pose_frames(&pose.joints))
+    }
+
+    pub fn stage1(&self, frames: &[BoneFrame]) -> Vec<DVec2> {
+        self.needles
+            .apply(&self.rest_frames, frames, self.params.preserve_area)
+    }
+
+    /// Target edges (rest orientation, second vertex minus first): each rest edge squashed and
+    /// stretched the way Stage 1 squashes and stretches its bones, so Stage 2 keeps Stage 1's area
+    /// preservation instead of undoing it.
+    pub fn edge_targets(&self, frames: &[BoneFrame]) -> Vec<DVec2> {
+        let scaled = |e: DVec2, b: u32| {
+            let (r, p) = (&self.rest_frames[b as usize], &frames[b as usize]);
+            let s = stretch(r, p);
+            let across = if self.params.preserve_area {
+                1.0 / s
+            } else {
+                1.0
+            };
+            let (a, c) = (e.dot(r.dir), e.dot(r.dir.perp()));
+            r.dir * (a * s) + r.dir.perp() * (c * across)
+        };
+        self.edge_rest
+            .iter()
+            .map(|&(e, bi, bj)| (scaled(e, bi) + scaled(e, bj)) * 0.5)
+            .collect()
+    }
+
+    /// Stage 2 from Stage 1's result; `warm` (a previous solution, all vertices) is where the
+    /// iterations start if it fits this pose's targets better than Stage 1 does.
+    pub fn stage2(
+        &self,
+        frames: &[BoneFrame],
+        stage1: &[DVec2],
+        warm: Option<&[DVec2]>,
+    ) -> Stage2Result {
+        let targets = self.edge_targets(frames);
+        let warm = warm.filter(|w| {
+            w.len() == stage1.len()
+                && self.solver.energy(w, &targets) < self.solver.energy(stage1, &targets)
+        });
+        self.solver.solve(stage1, &targets, warm)
+    }
+
+    /// Both stages for one pose.
+    pub fn deform(&self, pose: &Pose) -> Result<Deformation, DeformError> {
+        let frames = self.pose_frames(pose)?;
+        let stage1 = self.stage1(&frames);
+        let stage2 = self.stage2(&frames, &stage1, None);
+        Ok(Deformation { stage1, stage2 })
+    }
+
+    /// Triangles whose orientation flipped relative to the rest mesh.
+    pub fn inverted_triangles(&self, positions: &[DVec2]) -> usize {
+        self.triangles
+            .iter()
+            .filter(|t| {
+                let area = |p: &[DVec2]| {
+                    let [a, b, c] = t.map(|i| p[i as usize]);
+                    (b - a).perp_dot(c - a)
+                };
+                area(&self.rest).signum() != area(positions).signum()
+            })
+            .count()
+    }
+
+    pub fn area(&self, positions: &[DVec2]) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                0.5 * (b - a).perp_dot(c - a)
+            })
+            .sum::<f64>()
+            .abs()
+    }
+}
+
+/// The vertices Stage 2 solves for: every vertex of a joint triangle (§3.2), plus, around every
+/// joint that two or more bones share, the vertices of those bones within `radius` half-widths.
+fn joint_area(
+    rest: &[DVec2],
+    triangles: &[[u32; 3]],
+    silhouette: &[bool],
+    rig: &Rig,
+    d: &Decomposition,
+    radius: f64,
+) -> Vec<bool> {
+    let mut area = vec![false; rest.len()];
+    for (t, c) in triangles.iter().zip(&d.triangle_class) {
+        if *c == TriangleClass::Joint {
+            for &v in t {
+                area[v as usize] = true;
+            }
+        }
+    }
+    let contour: Vec<DVec2> = rest
+        .iter()
+        .zip(silhouette)
+        .filter(|(_, &s)| s)
+        .map(|(p, _)| *p)
+        .collect();
+    for j in rig.shared_joints() {
+        let centre = rig.joint(j);
+        let half_width = contour
+            .iter()
+            .map(|p| p.distance(centre))
+            .fold(f64::INFINITY, f64::min);
+        if !half_width.is_finite() {
+            continue;
+        }
+        let reach = radius * half_width;
+        let bones: Vec<u32> = (0..rig.bones.len())
+            .filter(|&b| rig.bones[b].contains(&j))
+            .map(|b| b as u32)
+            .collect();
+        for (v, p) in rest.iter().enumerate() {
+            if p.distance(centre) <= reach && bones.contains(&d.region[v]) {
+                area[v] = true;
+            }
+        }
+    }
+    area
+}

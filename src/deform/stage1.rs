@@ -1,0 +1,126 @@
+//! §3.3.1–3.3.2 Stage 1, the variable-length needle model: each vertex keeps its coordinates in
+//! its bone's frame (how far along the bone, how far out to the side); a posed bone carries them
+//! along, and the needle length (the sideways distance) scales by the reciprocal of the bone's
+//! stretch, so each region keeps its area under squash and stretch (Fig. 3).
+
+use crate::rig::BoneFrame;
+use glam::DVec2;
+
+/// Stretch is clamped to this range so a collapsed or wildly stretched bone stays finite.
+pub const MIN_STRETCH: f64 = 1e-2;
+pub const MAX_STRETCH: f64 = 1e2;
+
+/// How much a posed bone is stretched relative to its rest length.
+pub fn stretch(rest: &BoneFrame, posed: &BoneFrame) -> f64 {
+    (posed.length / rest.length).clamp(MIN_STRETCH, MAX_STRETCH)
+}
+
+/// Every vertex's needle: its bone, and its (along, across) coordinates in the rest bone frame.
+#[derive(Clone, Debug)]
+pub struct Needles {
+    bone: Vec<u32>,
+    local: Vec<(f64, f64)>,
+}
+
+impl Needles {
+    pub fn new(rest: &[DVec2], region: &[u32], rest_frames: &[BoneFrame]) -> Self {
+        let local = rest
+            .iter()
+            .zip(region)
+            .map(|(p, &b)| rest_frames[b as usize].local(*p))
+            .collect();
+        Needles {
+            bone: region.to_vec(),
+            local,
+        }
+    }
+
+    /// Stage 1 positions for posed bone frames. With `preserve_area` off the needles keep their
+    /// length and the character grows or shrinks with its bones (the squash-and-stretch demo).
+    pub fn apply(
+        &self,
+        rest: &[BoneFrame],
+        posed: &[BoneFrame],
+        preserve_area: bool,
+    ) -> Vec<DVec2> {
+        let scale: Vec<(f64, f64)> = rest
+            .iter()
+            .zip(posed)
+            .map(|(r, p)| {
+                let s = stretch(r, p);
+                (s, if preserve_area { 1.0 / s } else { 1.0 })
+            })
+            .collect();
+        self.bone
+            .iter()
+            .zip(&self.local)
+            .map(|(&b, &(along, across))| {
+                let (sa, sc) = scale[b as usize];
+                let f = &posed[b as usize];
+                // Measure along the posed bone from its origin; the rest length times the
+                // stretch is the posed length (unless clamped), which keeps regions continuous.
+                f.point(along * sa, across * sc)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stretching_a_bone_preserves_area_exactly_within_its_region() {
+        let rest = [BoneFrame {
+            origin: DVec2::ZERO,
+            dir: DVec2::X,
+            length: 10.0,
+        }];
+        let square = [
+            DVec2::new(0.0, -2.0),
+            DVec2::new(10.0, -2.0),
+            DVec2::new(10.0, 2.0),
+            DVec2::new(0.0, 2.0),
+        ];
+        let n = Needles::new(&square, &[0; 4], &rest);
+        let posed = [BoneFrame {
+            origin: DVec2::new(5.0, 5.0),
+            dir: DVec2::Y,
+            length: 20.0,
+        }];
+        let out = n.apply(&rest, &posed, true);
+        let area = |p: &[DVec2]| {
+            (0..p.len())
+                .map(|i| p[i].perp_dot(p[(i + 1) % p.len()]))
+                .sum::<f64>()
+                .abs()
+                * 0.5
+        };
+        assert!((area(&out) - 40.0).abs() < 1e-9);
+        assert!(
+            (out[1] - DVec2::new(5.0 + 1.0, 25.0)).length() < 1e-9,
+            "{:?}",
+            out[1]
+        );
+        let grown = n.apply(&rest, &posed, false);
+        assert!((area(&grown) - 80.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn collapsed_and_huge_bones_stay_finite() {
+        let rest = [BoneFrame {
+            origin: DVec2::ZERO,
+            dir: DVec2::X,
+            length: 10.0,
+        }];
+        let n = Needles::new(&[DVec2::new(3.0, 4.0)], &[0], &rest);
+        for length in [0.0, 1e-12, 1e9] {
+            let posed = [BoneFrame {
+                origin: DVec2::ZERO,
+                dir: DVec2::X,
+                length,
+            }];
+            assert!(n.apply(&rest, &posed, true)[0].is_finite());
+        }
+    }
+}

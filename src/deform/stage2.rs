@@ -1,0 +1,522 @@
+//! §3.3.3 Stage 2, nonlinear deformation in the joint areas: the joint-area vertices are the
+//! unknowns, everything else stays where Stage 1 put it. The energy is
+//! `w1·Σ‖RSI Laplacian residual‖² + w2·Σ(|edge| − target)²`. The RSI Laplacian term is linear once
+//! its two coefficients come from the rest shape; the edge term is solved in constant-matrix
+//! Gauss–Newton form (edge vector minus target length times a unit direction), so the normal
+//! matrix depends only on the rig and the mesh. It is factorised once (faer sparse Cholesky) and
+//! every iteration is a right-hand side and two triangular solves.
+//!
+//! The unit direction of each edge comes from the rotation that best fits its triangles' current
+//! shape to their target shape (as in as-rigid-as-possible solvers) rather than from the edge
+//! alone: Stage 1 leaves crossed triangles on the inside of a bent joint, and an edge's own
+//! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
+
+use super::DeformError;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use glam::DVec2;
+use std::collections::HashMap;
+
+/// Pulls every unknown weakly towards its Stage 1 position so the system is positive definite
+/// even for a joint area that touches no fixed vertex.
+const ANCHOR: f64 = 1e-6;
+/// How often a fold left by the iterations is relaxed and re-solved, and how many smoothing
+/// sweeps each relaxation makes.
+const UNTANGLE_ROUNDS: usize = 8;
+const UNTANGLE_SWEEPS: usize = 8;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage2Params {
+    /// Weight of the RSI Laplacian (silhouette shape) term; normalised with `w_edge` to sum to 1.
+    pub w_laplacian: f64,
+    /// Weight of the edge-length (local area) term.
+    pub w_edge: f64,
+    pub max_iterations: usize,
+    /// Stop when an iteration lowers the energy by less than this fraction.
+    pub tolerance: f64,
+}
+
+impl Default for Stage2Params {
+    fn default() -> Self {
+        Stage2Params {
+            w_laplacian: 0.5,
+            w_edge: 0.5,
+            max_iterations: 100,
+            tolerance: 1e-4,
+        }
+    }
+}
+
+/// One linear residual row: Σ coeff·x[vertex][coord] − target.
+#[derive(Clone, Debug)]
+struct Row {
+    entries: Vec<(u32, u8, f64)>,
+    weight: f64,
+    /// `None` for RSI Laplacian rows (target 0); `Some((edge, coord))` for edge rows.
+    edge: Option<(u32, u8)>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Stage2Result {
+    /// Positions of all vertices.
+    pub positions: Vec<DVec2>,
+    pub iterations: usize,
+    pub converged: bool,
+    /// Energy of the Stage 1 positions and of the result (never higher).
+    pub energy_stage1: f64,
+    pub energy: f64,
+}
+
+/// The factorised joint-area problem for one rig on one mesh.
+pub struct JointSolver {
+    /// Unknown index of each vertex, or `u32::MAX` if the vertex is fixed.
+    unknown_of: Vec<u32>,
+    unknowns: Vec<u32>,
+    /// Edges with at least one unknown end: (i, j).
+    edges: Vec<(u32, u32)>,
+    /// Triangles with an unknown vertex, as their three edges: (edge, +1 if it runs a→b in the
+    /// triangle's order, −1 if reversed).
+    triangles: Vec<[(u32, f64); 3]>,
+    /// The same triangles by vertex, with the sign of their rest orientation.
+    tri_vertices: Vec<[u32; 3]>,
+    tri_sign: Vec<f64>,
+    /// Neighbours of each unknown, in compressed rows indexed by unknown number.
+    nbr_start: Vec<u32>,
+    nbr_list: Vec<u32>,
+    /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
+    contour_nbrs: HashMap<u32, (u32, u32)>,
+    rows: Vec<Row>,
+    llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
+    w_edge: f64,
+    params: Stage2Params,
+}
+
+fn rsi_coefficients(prev: DVec2, v: DVec2, next: DVec2) -> (f64, f64) {
+    // δ = v − (prev+next)/2 = a·t + b·perp(t) with t = next − prev: invariant to rotation and scale.
+    let t = next - prev;
+    let len2 = t.length_squared().max(1e-12);
+    let d = v - (prev + next) * 0.5;
+    (d.dot(t) / len2, d.dot(t.perp()) / len2)
+}
+
+impl JointSolver {
+    /// `unknown[v]` says which vertices move; `loops` are the silhouette loops (vertex indices).
+    pub fn new(
+        rest: &[DVec2],
+        edges_all: impl Iterator<Item = (usize, usize)>,
+        mesh_triangles: &[[u32; 3]],
+        loops: &[Vec<u32>],
+        unknown: &[bool],
+        params: Stage2Params,
+    ) -> Result<Self, DeformError> {
+        let valid = |w: f64| w.is_finite() && w >= 0.0;
+        if !valid(params.w_laplacian)
+            || !valid(params.w_edge)
+            || params.w_laplacian + params.w_edge <= 0.0
+        {
+            return Err(DeformError::BadParams(
+                "Stage 2 weights must be non-negative and not both zero".into(),
+            ));
+        }
+        let sum = params.w_laplacian + params.w_edge;
+        let (w_lap, w_edge) = (params.w_laplacian / sum, params.w_edge / sum);
+        let mut unknown_of = vec![u32::MAX; rest.len()];
+        let mut unknowns = Vec::new();
+        for (v, &u) in unknown.iter().enumerate() {
+            if u {
+                unknown_of[v] = unknowns.len() as u32;
+                unknowns.push(v as u32);
+            }
+        }
+        let edges: Vec<(u32, u32)> = edges_all
+            .filter(|&(i, j)| unknown[i] || unknown[j])
+            .map(|(i, j)| (i as u32, j as u32))
+            .collect();
+        let edge_index: HashMap<(u32, u32), u32> = edges
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| (e, k as u32))
+            .collect();
+        let moving: Vec<[u32; 3]> = mesh_triangles
+            .iter()
+            .filter(|t| t.iter().any(|&v| unknown[v as usize]))
+            .copied()
+            .collect();
+        let tri_sign = moving
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| rest[v as usize]);
+                (b - a).perp_dot(c - a).signum()
+            })
+            .collect();
+        let triangles = moving
+            .iter()
+            .filter_map(|t| {
+                let side = |a: u32, b: u32| {
+                    edge_index
+                        .get(&(a, b))
+                        .map(|&k| (k, 1.0))
+                        .or_else(|| edge_index.get(&(b, a)).map(|&k| (k, -1.0)))
+                };
+                Some([side(t[0], t[1])?, side(t[1], t[2])?, side(t[2], t[0])?])
+            })
+            .collect();
+        let mut rows = Vec::with_capacity(edges.len() * 2);
+        for (k, &(i, j)) in edges.iter().enumerate() {
+            for c in 0..2u8 {
+                rows.push(Row {
+                    entries: vec![(i, c, 1.0), (j, c, -1.0)],
+                    weight: w_edge,
+                    edge: Some((k as u32, c)),
+                });
+            }
+        }
+        if w_lap > 0.0 {
+            for l in loops {
+                let n = l.len();
+                for k in 0..n {
+                    let (p, v, q) = (l[(k + n - 1) % n], l[k], l[(k + 1) % n]);
+                    if !unknown[v as usize] {
+                        continue;
+                    }
+                    let (a, b) =
+                        rsi_coefficients(rest[p as usize], rest[v as usize], rest[q as usize]);
+                    // x: x_v − ½x_p − ½x_q − a(x_q − x_p) + b(y_q − y_p)
+                    // y: y_v − ½y_p − ½y_q − a(y_q − y_p) − b(x_q − x_p)
+                    rows.push(Row {
+                        entries: vec![
+                            (v, 0, 1.0),
+                            (p, 0, a - 0.5),
+                            (q, 0, -0.5 - a),
+                            (q, 1, b),
+                            (p, 1, -b),
+                        ],
+                        weight: w_lap,
+                        edge: None,
+                    });
+                    rows.push(Row {
+                        entries: vec![
+                            (v, 1, 1.0),
+                            (p, 1, a - 0.5),
+                            (q, 1, -0.5 - a),
+                            (q, 0, -b),
+                            (p, 0, b),
+                        ],
+                        weight: w_lap,
+                        edge: None,
+                    });
+                }
+            }
+        }
+        let mut nbr: Vec<Vec<u32>> = vec![Vec::new(); unknowns.len()];
+        for &(i, j) in &edges {
+            for (a, b) in [(i, j), (j, i)] {
+                if unknown_of[a as usize] != u32::MAX {
+                    nbr[unknown_of[a as usize] as usize].push(b);
+                }
+            }
+        }
+        let mut nbr_start = vec![0u32];
+        let mut nbr_list = Vec::new();
+        for l in nbr {
+            nbr_list.extend(l);
+            nbr_start.push(nbr_list.len() as u32);
+        }
+        let mut contour_nbrs = HashMap::new();
+        for l in loops {
+            let n = l.len();
+            for k in 0..n {
+                if unknown[l[k] as usize] {
+                    contour_nbrs.insert(l[k], (l[(k + n - 1) % n], l[(k + 1) % n]));
+                }
+            }
+        }
+        let mut solver = JointSolver {
+            unknown_of,
+            unknowns,
+            edges,
+            triangles,
+            tri_vertices: moving,
+            tri_sign,
+            nbr_start,
+            nbr_list,
+            contour_nbrs,
+            rows,
+            llt: None,
+            w_edge,
+            params,
+        };
+        solver.factorise()?;
+        Ok(solver)
+    }
+
+    fn var(&self, v: u32, c: u8) -> Option<usize> {
+        let u = self.unknown_of[v as usize];
+        (u != u32::MAX).then(|| 2 * u as usize + c as usize)
+    }
+
+    fn factorise(&mut self) -> Result<(), DeformError> {
+        let n = 2 * self.unknowns.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let mut triplets = Vec::new();
+        for i in 0..n {
+            triplets.push(Triplet::new(i, i, ANCHOR));
+        }
+        for r in &self.rows {
+            for &(v1, c1, a1) in &r.entries {
+                let Some(i) = self.var(v1, c1) else { continue };
+                for &(v2, c2, a2) in &r.entries {
+                    // Lower triangle only: the factorisation reads that side.
+                    if let Some(j) = self.var(v2, c2) {
+                        if i >= j {
+                            triplets.push(Triplet::new(i, j, r.weight * a1 * a2));
+                        }
+                    }
+                }
+            }
+        }
+        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| DeformError::Solver(format!("{e:?}")))?;
+        let llt = mat
+            .sp_cholesky(Side::Lower)
+            .map_err(|e| DeformError::Solver(format!("{e:?}")))?;
+        self.llt = Some(llt);
+        Ok(())
+    }
+
+    pub fn unknown_count(&self) -> usize {
+        self.unknowns.len()
+    }
+
+    pub fn edges(&self) -> &[(u32, u32)] {
+        &self.edges
+    }
+
+    /// The energy of `x` (all vertices) for the given edge targets (their lengths count).
+    pub fn energy(&self, x: &[DVec2], targets: &[DVec2]) -> f64 {
+        let mut e = 0.0;
+        for r in self.rows.iter().filter(|r| r.edge.is_none()) {
+            let s: f64 = r
+                .entries
+                .iter()
+                .map(|&(v, c, a)| a * x[v as usize][c as usize])
+                .sum();
+            e += r.weight * s * s;
+        }
+        for (k, &(i, j)) in self.edges.iter().enumerate() {
+            let d = x[i as usize].distance(x[j as usize]) - targets[k].length();
+            e += self.w_edge * d * d;
+        }
+        e
+    }
+
+    /// The unit direction of every edge: its triangles' best-fit rotations applied to its target.
+    fn directions(&self, x: &[DVec2], targets: &[DVec2], stage1: &[DVec2]) -> Vec<DVec2> {
+        let mut sum = vec![DVec2::ZERO; self.edges.len()];
+        for tri in &self.triangles {
+            let (mut dot, mut cross) = (0.0, 0.0);
+            for &(k, sign) in tri {
+                let (i, j) = self.edges[k as usize];
+                let cur = (x[j as usize] - x[i as usize]) * sign;
+                let want = targets[k as usize] * sign;
+                dot += want.dot(cur);
+                cross += want.perp_dot(cur);
+            }
+            let rot = DVec2::new(dot, cross).try_normalize().unwrap_or(DVec2::X);
+            for &(k, _) in tri {
+                sum[k as usize] += rot.rotate(targets[k as usize].normalize_or_zero());
+            }
+        }
+        sum.iter()
+            .enumerate()
+            .map(|(k, d)| {
+                let (i, j) = self.edges[k];
+                // An edge with no triangle here (or cancelling fits) keeps its own direction.
+                d.try_normalize()
+                    .or_else(|| (x[j as usize] - x[i as usize]).try_normalize())
+                    .or_else(|| (stage1[j as usize] - stage1[i as usize]).try_normalize())
+                    .unwrap_or(DVec2::X)
+            })
+            .collect()
+    }
+
+    /// Solves from the Stage 1 positions `stage1` (all vertices) with one target edge vector per
+    /// `edges()` entry, in rest orientation (running from the edge's first to its second vertex).
+    /// `start` (all vertices; only the unknowns are read) is where the iterations begin, Stage 1
+    /// if `None`. The result is never worse than Stage 1.
+    pub fn solve(
+        &self,
+        stage1: &[DVec2],
+        targets: &[DVec2],
+        start: Option<&[DVec2]>,
+    ) -> Stage2Result {
+        let energy_stage1 = self.energy(stage1, targets);
+        let mut result = Stage2Result {
+            positions: stage1.to_vec(),
+            iterations: 0,
+            converged: true,
+            energy_stage1,
+            energy: energy_stage1,
+        };
+        let Some(llt) = &self.llt else {
+            return result;
+        };
+        let mut x = stage1.to_vec();
+        if let Some(w) = start.filter(|w| w.len() == stage1.len()) {
+            for &v in &self.unknowns {
+                if w[v as usize].is_finite() {
+                    x[v as usize] = w[v as usize];
+                }
+            }
+        }
+        // Fixed vertices' share of every row is constant during the iterations.
+        let fixed: Vec<f64> = self
+            .rows
+            .iter()
+            .map(|r| {
+                r.entries
+                    .iter()
+                    .filter(|&&(v, c, _)| self.var(v, c).is_none())
+                    .map(|&(v, c, a)| a * stage1[v as usize][c as usize])
+                    .sum()
+            })
+            .collect();
+        // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
+        let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
+        for round in 0..=UNTANGLE_ROUNDS {
+            let budget = self.params.max_iterations;
+            let (iterations, converged, energy) =
+                self.iterate(llt, &mut x, stage1, targets, &fixed, budget);
+            result.iterations += iterations;
+            result.converged = converged;
+            let inverted = self.inverted(&x);
+            if energy.is_finite()
+                && energy <= energy_stage1
+                && (inverted, energy) < (best.0, best.1)
+            {
+                best = (inverted, energy, x.clone());
+            }
+            if inverted == 0 || round == UNTANGLE_ROUNDS {
+                break;
+            }
+            // A fold that the iterations settled into: relax the interior vertices around the
+            // flipped triangles towards their neighbours' centroid, then iterate again.
+            self.untangle(&mut x);
+        }
+        result.energy = best.1;
+        result.positions = best.2;
+        result
+    }
+
+    /// Local–global iterations from `x` (updated in place); returns (iterations, converged, energy).
+    fn iterate(
+        &self,
+        llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+        x: &mut [DVec2],
+        stage1: &[DVec2],
+        targets: &[DVec2],
+        fixed: &[f64],
+        max_iterations: usize,
+    ) -> (usize, bool, f64) {
+        let n = 2 * self.unknowns.len();
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        let mut energy = self.energy(x, targets);
+        let mut iterations = 0;
+        while iterations < max_iterations {
+            iterations += 1;
+            let dirs = self.directions(x, targets, stage1);
+            for (k, &v) in self.unknowns.iter().enumerate() {
+                rhs[(2 * k, 0)] = ANCHOR * stage1[v as usize].x;
+                rhs[(2 * k + 1, 0)] = ANCHOR * stage1[v as usize].y;
+            }
+            for (r, f) in self.rows.iter().zip(fixed) {
+                let target = match r.edge {
+                    None => 0.0,
+                    // Rows read x_i − x_j, the reverse of the target's i → j direction.
+                    Some((k, c)) => -targets[k as usize].length() * dirs[k as usize][c as usize],
+                };
+                let t = target - f;
+                for &(v, c, a) in &r.entries {
+                    if let Some(i) = self.var(v, c) {
+                        rhs[(i, 0)] += r.weight * a * t;
+                    }
+                }
+            }
+            llt.solve_in_place(rhs.as_mut());
+            let mut moved = 0.0f64;
+            for (k, &v) in self.unknowns.iter().enumerate() {
+                let p = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]);
+                moved = moved.max(p.distance(x[v as usize]));
+                x[v as usize] = p;
+            }
+            let prev = energy;
+            energy = self.energy(x, targets);
+            if !energy.is_finite() {
+                return (iterations, false, energy);
+            }
+            if (prev - energy).abs() <= self.params.tolerance * prev.max(1e-300) || moved < 1e-4 {
+                return (iterations, true, energy);
+            }
+        }
+        (iterations, false, energy)
+    }
+
+    /// Flipped triangles among those Stage 2 moves.
+    fn inverted(&self, x: &[DVec2]) -> usize {
+        self.tri_vertices
+            .iter()
+            .zip(&self.tri_sign)
+            .filter(|(t, &sign)| {
+                let [a, b, c] = t.map(|v| x[v as usize]);
+                (b - a).perp_dot(c - a) * sign <= 0.0
+            })
+            .count()
+    }
+
+    fn untangle(&self, x: &mut [DVec2]) {
+        let mut free: Vec<u32> = Vec::new();
+        for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
+            let [a, b, c] = t.map(|v| x[v as usize]);
+            if (b - a).perp_dot(c - a) * sign <= 0.0 {
+                for &v in t {
+                    free.push(v);
+                    free.extend(self.neighbours(v));
+                }
+            }
+        }
+        // Two rings: a fold is wider than the triangles that show it.
+        let ring: Vec<u32> = free
+            .iter()
+            .flat_map(|&v| self.neighbours(v).iter().copied())
+            .collect();
+        free.extend(ring);
+        free.sort_unstable();
+        free.dedup();
+        free.retain(|&v| self.unknown_of[v as usize] != u32::MAX);
+        for _ in 0..UNTANGLE_SWEEPS {
+            for &v in &free {
+                // Silhouette vertices relax along the contour, the others within the mesh.
+                if let Some(&(p, q)) = self.contour_nbrs.get(&v) {
+                    x[v as usize] = (x[p as usize] + x[q as usize]) * 0.5;
+                    continue;
+                }
+                let nb = self.neighbours(v);
+                if !nb.is_empty() {
+                    x[v as usize] =
+                        nb.iter().map(|&u| x[u as usize]).sum::<DVec2>() / nb.len() as f64;
+                }
+            }
+        }
+    }
+
+    fn neighbours(&self, v: u32) -> &[u32] {
+        let u = self.unknown_of[v as usize];
+        if u == u32::MAX {
+            return &[];
+        }
+        &self.nbr_list[self.nbr_start[u as usize] as usize..self.nbr_start[u as usize + 1] as usize]
+    }
+}

@@ -1,0 +1,370 @@
+//! §3.2 Decomposition: every mesh vertex is attached to a bone by region growing over the mesh
+//! edges from the triangles each bone passes through (a geodesic Dijkstra, so a leg never takes
+//! vertices from the other leg across a gap), then triangles are classified interior/joint and
+//! vertices silhouette/interior/joint exactly as the paper defines them.
+
+use super::skeleton::BoneFrame;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TriangleClass {
+    /// All three vertices belong to one bone.
+    Interior,
+    /// The vertices belong to different bones.
+    Joint,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VertexClass {
+    /// On the contour of the character.
+    Silhouette,
+    /// Not on the contour, and every triangle around it is interior.
+    Interior,
+    /// Not on the contour, and touching a joint triangle.
+    Joint,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decomposition {
+    /// Bone index of each vertex.
+    pub region: Vec<u32>,
+    pub triangle_class: Vec<TriangleClass>,
+    pub vertex_class: Vec<VertexClass>,
+}
+
+/// Vertex adjacency in compressed rows, built once from the triangles.
+pub struct Adjacency {
+    start: Vec<usize>,
+    list: Vec<u32>,
+}
+
+impl Adjacency {
+    pub fn new(n: usize, triangles: &[[u32; 3]]) -> Self {
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
+        for t in triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                pairs.push((a, b));
+                pairs.push((b, a));
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut start = vec![0usize; n + 1];
+        for &(a, _) in &pairs {
+            start[a as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        Adjacency {
+            start,
+            list: pairs.into_iter().map(|p| p.1).collect(),
+        }
+    }
+
+    pub fn neighbours(&self, v: usize) -> &[u32] {
+        &self.list[self.start[v]..self.start[v + 1]]
+    }
+
+    /// Each undirected edge once, as (smaller, larger).
+    pub fn edges(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.start.len() - 1)
+            .flat_map(move |a| self.neighbours(a).iter().map(move |&b| (a, b as usize)))
+            .filter(|(a, b)| a < b)
+    }
+}
+
+fn in_triangle(p: DVec2, a: DVec2, b: DVec2, c: DVec2) -> bool {
+    let d1 = (b - a).perp_dot(p - a);
+    let d2 = (c - b).perp_dot(p - b);
+    let d3 = (a - c).perp_dot(p - c);
+    (d1 >= 0.0 && d2 >= 0.0 && d3 >= 0.0) || (d1 <= 0.0 && d2 <= 0.0 && d3 <= 0.0)
+}
+
+/// Vertices of the triangles that the bone segment passes through (sampled finely along it).
+fn seeds_of(
+    bone: &BoneFrame,
+    vertices: &[DVec2],
+    triangles: &[[u32; 3]],
+    grid: &TriangleGrid,
+) -> Vec<u32> {
+    let step = (grid.cell * 0.25).max(0.25);
+    let n = (bone.length / step).ceil().max(1.0) as usize;
+    let mut out = Vec::new();
+    for k in 0..=n {
+        let p = bone.point(bone.length * k as f64 / n as f64, 0.0);
+        for &t in grid.candidates(p) {
+            let [a, b, c] = triangles[t as usize];
+            if in_triangle(
+                p,
+                vertices[a as usize],
+                vertices[b as usize],
+                vertices[c as usize],
+            ) {
+                out.extend_from_slice(&[a, b, c]);
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// A uniform grid of triangle bounding boxes, for locating points in the mesh.
+struct TriangleGrid {
+    origin: DVec2,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl TriangleGrid {
+    fn new(vertices: &[DVec2], triangles: &[[u32; 3]]) -> Self {
+        let (mut lo, mut hi) = (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN));
+        for v in vertices {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+        let area = ((hi - lo).x * (hi - lo).y).max(1.0);
+        let cell = (area / triangles.len().max(1) as f64).sqrt().max(1e-3) * 2.0;
+        let cols = (((hi - lo).x / cell).ceil() as usize).clamp(1, 4096);
+        let rows = (((hi - lo).y / cell).ceil() as usize).clamp(1, 4096);
+        let mut cells = vec![Vec::new(); cols * rows];
+        let key = |p: DVec2| {
+            let q = (p - lo) / cell;
+            (
+                (q.x.max(0.0) as usize).min(cols - 1),
+                (q.y.max(0.0) as usize).min(rows - 1),
+            )
+        };
+        for (t, tri) in triangles.iter().enumerate() {
+            let ps = tri.map(|i| vertices[i as usize]);
+            let (a, b) = (
+                key(ps[0].min(ps[1]).min(ps[2])),
+                key(ps[0].max(ps[1]).max(ps[2])),
+            );
+            for y in a.1..=b.1 {
+                for x in a.0..=b.0 {
+                    cells[y * cols + x].push(t as u32);
+                }
+            }
+        }
+        TriangleGrid {
+            origin: lo,
+            cell,
+            cols,
+            rows,
+            cells,
+        }
+    }
+
+    fn candidates(&self, p: DVec2) -> &[u32] {
+        let q = (p - self.origin) / self.cell;
+        if q.x < 0.0 || q.y < 0.0 || q.x >= self.cols as f64 || q.y >= self.rows as f64 {
+            return &[];
+        }
+        &self.cells[q.y as usize * self.cols + q.x as usize]
+    }
+}
+
+/// Attaches vertices to bones and classifies. `boundary` marks silhouette vertices.
+pub fn decompose(
+    vertices: &[DVec2],
+    triangles: &[[u32; 3]],
+    boundary: &[bool],
+    adjacency: &Adjacency,
+    bones: &[BoneFrame],
+) -> Decomposition {
+    let n = vertices.len();
+    let grid = TriangleGrid::new(vertices, triangles);
+    let mut dist = vec![f64::INFINITY; n];
+    let mut region = vec![u32::MAX; n];
+    let mut heap = BinaryHeap::new();
+    // Distances are non-negative, so their bit patterns order like the numbers.
+    let push = |v: usize,
+                d: f64,
+                b: u32,
+                dist: &mut Vec<f64>,
+                region: &mut Vec<u32>,
+                heap: &mut BinaryHeap<_>| {
+        if d < dist[v] {
+            dist[v] = d;
+            region[v] = b;
+            heap.push(Reverse((d.to_bits(), v as u32, b)));
+        }
+    };
+    for (b, bone) in bones.iter().enumerate() {
+        let mut seeds = seeds_of(bone, vertices, triangles, &grid);
+        if seeds.is_empty() {
+            // A bone drawn wholly outside the mesh claims the vertices it is the nearest bone to
+            // (or at least the one vertex nearest to it), and grows from there like the others.
+            let nearest_bone = |p: DVec2| {
+                (0..bones.len())
+                    .min_by(|&i, &j| bones[i].distance(p).total_cmp(&bones[j].distance(p)))
+            };
+            seeds = (0..n)
+                .filter(|&v| nearest_bone(vertices[v]) == Some(b))
+                .map(|v| v as u32)
+                .collect();
+            if seeds.is_empty() {
+                if let Some(v) = (0..n).min_by(|&i, &j| {
+                    bone.distance(vertices[i])
+                        .total_cmp(&bone.distance(vertices[j]))
+                }) {
+                    seeds.push(v as u32);
+                }
+            }
+        }
+        for v in seeds {
+            let d = bone.distance(vertices[v as usize]);
+            push(v as usize, d, b as u32, &mut dist, &mut region, &mut heap);
+        }
+    }
+    while let Some(Reverse((bits, v, b))) = heap.pop() {
+        let (v, d) = (v as usize, f64::from_bits(bits));
+        if d > dist[v] || region[v] != b {
+            continue;
+        }
+        for &u in adjacency.neighbours(v) {
+            let u = u as usize;
+            push(
+                u,
+                d + vertices[v].distance(vertices[u]),
+                b,
+                &mut dist,
+                &mut region,
+                &mut heap,
+            );
+        }
+    }
+    // Vertices no growth reached (a separate piece of mesh): nearest bone in the plane.
+    for v in 0..n {
+        if region[v] == u32::MAX {
+            region[v] = (0..bones.len())
+                .min_by(|&i, &j| {
+                    bones[i]
+                        .distance(vertices[v])
+                        .total_cmp(&bones[j].distance(vertices[v]))
+                })
+                .unwrap_or(0) as u32;
+        }
+    }
+    classify(region, triangles, boundary)
+}
+
+/// §3.2's definitions, given the regions.
+pub fn classify(region: Vec<u32>, triangles: &[[u32; 3]], boundary: &[bool]) -> Decomposition {
+    let triangle_class: Vec<TriangleClass> = triangles
+        .iter()
+        .map(|t| {
+            let r = t.map(|v| region[v as usize]);
+            if r[0] == r[1] && r[1] == r[2] {
+                TriangleClass::Interior
+            } else {
+                TriangleClass::Joint
+            }
+        })
+        .collect();
+    let mut touches_joint = vec![false; region.len()];
+    for (t, c) in triangles.iter().zip(&triangle_class) {
+        if *c == TriangleClass::Joint {
+            for &v in t {
+                touches_joint[v as usize] = true;
+            }
+        }
+    }
+    let vertex_class = (0..region.len())
+        .map(|v| {
+            if boundary[v] {
+                VertexClass::Silhouette
+            } else if touches_joint[v] {
+                VertexClass::Joint
+            } else {
+                VertexClass::Interior
+            }
+        })
+        .collect();
+    Decomposition {
+        region,
+        triangle_class,
+        vertex_class,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::skeleton::Rig;
+    use super::*;
+    use crate::template::contour::resample_closed;
+    use crate::template::mesh::triangulate;
+
+    fn mesh_of(poly: Vec<DVec2>, spacing: f64) -> (Vec<DVec2>, Vec<[u32; 3]>, Vec<bool>) {
+        let m = triangulate(&[resample_closed(&poly, spacing)], spacing * spacing * 0.5).unwrap();
+        let mut b = vec![false; m.vertices.len()];
+        for l in &m.boundary {
+            for &v in l {
+                b[v as usize] = true;
+            }
+        }
+        (m.vertices, m.triangles, b)
+    }
+
+    #[test]
+    fn two_legs_with_a_thin_gap_keep_their_own_vertices() {
+        // An upside-down U: two legs 4 px apart joined by a hip bar at the top.
+        let p = |x: f64, y: f64| DVec2::new(x, y);
+        let poly = vec![
+            p(0.0, 0.0),
+            p(84.0, 0.0),
+            p(84.0, 200.0),
+            p(44.0, 200.0),
+            p(44.0, 40.0),
+            p(40.0, 40.0),
+            p(40.0, 200.0),
+            p(0.0, 200.0),
+        ];
+        let (v, t, b) = mesh_of(poly, 6.0);
+        let rig = Rig {
+            joints: vec![[42.0, 20.0], [20.0, 195.0], [64.0, 195.0]],
+            bones: vec![[0, 1], [0, 2]],
+        };
+        let adj = Adjacency::new(v.len(), &t);
+        let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
+        for (i, p) in v.iter().enumerate() {
+            if p.y > 45.0 {
+                let want = if p.x < 42.0 { 0 } else { 1 };
+                assert_eq!(d.region[i], want, "vertex {p} went to the other leg");
+            }
+        }
+        assert!(d.triangle_class.contains(&TriangleClass::Joint));
+        assert!(d.vertex_class.contains(&VertexClass::Interior));
+        // Classes follow the definitions.
+        for (i, c) in d.vertex_class.iter().enumerate() {
+            assert_eq!(*c == VertexClass::Silhouette, b[i]);
+        }
+    }
+
+    #[test]
+    fn bones_outside_the_mesh_still_get_regions() {
+        let p = |x: f64, y: f64| DVec2::new(x, y);
+        let (v, t, b) = mesh_of(
+            vec![p(0.0, 0.0), p(100.0, 0.0), p(100.0, 20.0), p(0.0, 20.0)],
+            5.0,
+        );
+        let rig = Rig {
+            joints: vec![[-20.0, 40.0], [50.0, 40.0], [130.0, 40.0]],
+            bones: vec![[0, 1], [1, 2]],
+        };
+        let adj = Adjacency::new(v.len(), &t);
+        let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
+        assert!(d.region.iter().all(|&r| r < 2));
+        assert!(d.region.contains(&0) && d.region.contains(&1));
+    }
+}

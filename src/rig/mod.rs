@@ -1,0 +1,38 @@
+//! §3.2 The animation skeleton the user places on the template (joints and bones), and the
+//! decomposition that attaches every mesh vertex to a bone and classifies vertices and triangles.
+
+pub mod decompose;
+pub mod skeleton;
+
+pub use decompose::{Decomposition, TriangleClass, VertexClass};
+pub use skeleton::{BoneFrame, Keys, Pose, Rig};
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum RigError {
+    #[error("the rig needs at least one bone")]
+    NoBones,
+    #[error("joint {0} has a coordinate that is not a finite number")]
+    NonFiniteJoint(usize),
+    #[error("bone {bone} refers to joint {joint}, but there are only {count} joints")]
+    BadJointIndex {
+        bone: usize,
+        joint: usize,
+        count: usize,
+    },
+    #[error("bone {0} joins a joint to itself")]
+    SelfBone(usize),
+    #[error("bones {0} and {1} join the same two joints")]
+    DuplicateBone(usize, usize),
+    #[error("bone {0} closes a cycle; the bones must form a tree or a forest")]
+    Cycle(usize),
+    #[error("bone {0} has zero length in the rest pose")]
+    ZeroLengthBone(usize),
+    #[error("the pose has {got} joints but the rig has {want}")]
+    JointCount { got: usize, want: usize },
+    #[error("key {0}: {1}")]
+    Key(usize, Box<RigError>),
+    #[error("keys must be in increasing frame order (frame {0} after {1})")]
+    KeyOrder(i64, i64),
+    #[error("there are no keys")]
+    NoKeys,
+}

@@ -1,0 +1,264 @@
+//! §3.2 The animation skeleton: joints and bones in the rig.json shape, checked once at the
+//! boundary, and the per-bone frames (origin, direction, length) that Stage 1 moves vertices by.
+
+use super::RigError;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// Rest-pose joints on the template image and the bones joining them (a tree or a forest).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Rig {
+    pub joints: Vec<[f32; 2]>,
+    pub bones: Vec<[usize; 2]>,
+}
+
+/// New positions of the rig's joints, same order.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Pose {
+    pub joints: Vec<[f32; 2]>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Key {
+    pub frame: i64,
+    pub joints: Vec<[f32; 2]>,
+}
+
+/// Key poses at frame numbers (keys.json).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Keys {
+    pub keys: Vec<Key>,
+}
+
+/// Shortest rest bone accepted, in pixels.
+const MIN_BONE_LENGTH: f64 = 0.5;
+
+fn check_finite(joints: &[[f32; 2]]) -> Result<(), RigError> {
+    match joints
+        .iter()
+        .position(|j| !j[0].is_finite() || !j[1].is_finite())
+    {
+        Some(i) => Err(RigError::NonFiniteJoint(i)),
+        None => Ok(()),
+    }
+}
+
+impl Rig {
+    /// Checks indices, cycles, duplicates, finiteness and rest lengths.
+    pub fn validate(&self) -> Result<(), RigError> {
+        if self.bones.is_empty() {
+            return Err(RigError::NoBones);
+        }
+        check_finite(&self.joints)?;
+        let n = self.joints.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        let mut seen = std::collections::HashMap::new();
+        for (b, &[i, j]) in self.bones.iter().enumerate() {
+            for joint in [i, j] {
+                if joint >= n {
+                    return Err(RigError::BadJointIndex {
+                        bone: b,
+                        joint,
+                        count: n,
+                    });
+                }
+            }
+            if i == j {
+                return Err(RigError::SelfBone(b));
+            }
+            if let Some(&other) = seen.get(&(i.min(j), i.max(j))) {
+                return Err(RigError::DuplicateBone(other, b));
+            }
+            seen.insert((i.min(j), i.max(j)), b);
+            let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+            if ri == rj {
+                return Err(RigError::Cycle(b));
+            }
+            parent[ri] = rj;
+            if self.joint(i).distance(self.joint(j)) < MIN_BONE_LENGTH {
+                return Err(RigError::ZeroLengthBone(b));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn joint(&self, i: usize) -> DVec2 {
+        to_dvec(self.joints[i])
+    }
+
+    /// Rest frames of all bones.
+    pub fn rest_frames(&self) -> Vec<BoneFrame> {
+        frames(&self.bones, &self.joints, None)
+    }
+
+    /// Checks that a pose fits this rig.
+    pub fn check_pose(&self, joints: &[[f32; 2]]) -> Result<(), RigError> {
+        if joints.len() != self.joints.len() {
+            return Err(RigError::JointCount {
+                got: joints.len(),
+                want: self.joints.len(),
+            });
+        }
+        check_finite(joints)
+    }
+
+    /// Bone frames of a (checked) pose. A bone collapsed to a point keeps its rest direction.
+    pub fn pose_frames(&self, joints: &[[f32; 2]]) -> Vec<BoneFrame> {
+        frames(&self.bones, joints, Some(&self.rest_frames()))
+    }
+
+    /// Joints shared by two or more bones: where joint areas form.
+    pub fn shared_joints(&self) -> Vec<usize> {
+        let mut count = vec![0usize; self.joints.len()];
+        for &[i, j] in &self.bones {
+            count[i] += 1;
+            count[j] += 1;
+        }
+        (0..self.joints.len()).filter(|&j| count[j] >= 2).collect()
+    }
+}
+
+impl Keys {
+    pub fn validate(&self, rig: &Rig) -> Result<(), RigError> {
+        if self.keys.is_empty() {
+            return Err(RigError::NoKeys);
+        }
+        for (k, key) in self.keys.iter().enumerate() {
+            rig.check_pose(&key.joints)
+                .map_err(|e| RigError::Key(k, Box::new(e)))?;
+            if k > 0 && key.frame <= self.keys[k - 1].frame {
+                return Err(RigError::KeyOrder(key.frame, self.keys[k - 1].frame));
+            }
+        }
+        Ok(())
+    }
+}
+
+pub fn to_dvec(p: [f32; 2]) -> DVec2 {
+    DVec2::new(f64::from(p[0]), f64::from(p[1]))
+}
+
+/// A bone as a frame: origin at its first joint, unit direction towards the second, and length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoneFrame {
+    pub origin: DVec2,
+    pub dir: DVec2,
+    pub length: f64,
+}
+
+impl BoneFrame {
+    /// Angle of the bone direction (radians, image axes).
+    pub fn angle(&self) -> f64 {
+        self.dir.y.atan2(self.dir.x)
+    }
+
+    /// Point at distance `along` the bone and `across` to its left (image axes: perp = (-y, x)).
+    pub fn point(&self, along: f64, across: f64) -> DVec2 {
+        self.origin + self.dir * along + self.dir.perp() * across
+    }
+
+    /// Coordinates of `p` in this frame: (along, across).
+    pub fn local(&self, p: DVec2) -> (f64, f64) {
+        let d = p - self.origin;
+        (d.dot(self.dir), d.dot(self.dir.perp()))
+    }
+
+    /// Distance from `p` to the bone segment.
+    pub fn distance(&self, p: DVec2) -> f64 {
+        let (a, _) = self.local(p);
+        (self.point(a.clamp(0.0, self.length), 0.0) - p).length()
+    }
+}
+
+fn frames(bones: &[[usize; 2]], joints: &[[f32; 2]], rest: Option<&[BoneFrame]>) -> Vec<BoneFrame> {
+    bones
+        .iter()
+        .enumerate()
+        .map(|(b, &[i, j])| {
+            let (p, q) = (to_dvec(joints[i]), to_dvec(joints[j]));
+            let length = p.distance(q);
+            let dir = if length > 1e-9 {
+                (q - p) / length
+            } else {
+                rest.map(|r| r[b].dir).unwrap_or(DVec2::X)
+            };
+            BoneFrame {
+                origin: p,
+                dir,
+                length,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn arm() -> Rig {
+        Rig {
+            joints: vec![[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]],
+            bones: vec![[0, 1], [1, 2]],
+        }
+    }
+
+    #[test]
+    fn valid_rig_passes_and_bad_ones_say_why() {
+        assert_eq!(arm().validate(), Ok(()));
+        let mut r = arm();
+        r.bones.push([2, 0]);
+        assert_eq!(r.validate(), Err(RigError::Cycle(2)));
+        let mut r = arm();
+        r.bones[1] = [1, 7];
+        assert!(matches!(
+            r.validate(),
+            Err(RigError::BadJointIndex {
+                bone: 1,
+                joint: 7,
+                ..
+            })
+        ));
+        let mut r = arm();
+        r.joints[2] = [10.0, 0.1];
+        assert_eq!(r.validate(), Err(RigError::ZeroLengthBone(1)));
+        let mut r = arm();
+        r.joints[0][0] = f32::NAN;
+        assert_eq!(r.validate(), Err(RigError::NonFiniteJoint(0)));
+        let mut r = arm();
+        r.bones.push([1, 0]);
+        assert_eq!(r.validate(), Err(RigError::DuplicateBone(0, 2)));
+        assert_eq!(
+            Rig {
+                joints: vec![[0.0, 0.0]],
+                bones: vec![]
+            }
+            .validate(),
+            Err(RigError::NoBones)
+        );
+        assert_eq!(
+            arm().check_pose(&[[0.0, 0.0]]),
+            Err(RigError::JointCount { got: 1, want: 3 })
+        );
+        assert_eq!(arm().shared_joints(), vec![1]);
+    }
+
+    #[test]
+    fn frames_measure_angle_and_length() {
+        let r = arm();
+        let f = r.pose_frames(&[[0.0, 0.0], [0.0, 10.0], [0.0, 10.0]]);
+        assert!((f[0].angle() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(f[0].length, 10.0);
+        // A collapsed bone keeps its rest direction.
+        assert_eq!(f[1].dir, DVec2::X);
+        let (a, c) = f[0].local(DVec2::new(-2.0, 3.0));
+        assert!((a - 3.0).abs() < 1e-12 && (c - 2.0).abs() < 1e-12);
+        assert!((f[0].point(a, c) - DVec2::new(-2.0, 3.0)).length() < 1e-12);
+    }
+}

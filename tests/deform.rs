@@ -1,0 +1,141 @@
+//! Two-stage deformation on shapes made here: area under squash and stretch (Fig. 3), elbow bends
+//! without inverted triangles and with less joint distortion than Stage 1 (§3.3).
+
+use glam::DVec2;
+use image::{Rgba, RgbaImage};
+use skelanim::deform::{DeformParams, Deformer};
+use skelanim::rig::{Pose, Rig};
+use skelanim::{build_model, Model, ModelParams};
+
+fn model_of(w: u32, h: u32, inside: impl Fn(f32, f32) -> bool, density: f32) -> Model {
+    let img = RgbaImage::from_fn(w, h, |x, y| {
+        if inside(x as f32 + 0.5, y as f32 + 0.5) {
+            Rgba([90, 40, 160, 255])
+        } else {
+            Rgba([255, 255, 255, 255])
+        }
+    });
+    build_model(
+        &img,
+        &ModelParams {
+            density,
+            ..ModelParams::default()
+        },
+    )
+    .unwrap()
+}
+
+/// A bottle: a wide body and a narrow neck, upright.
+fn bottle() -> Model {
+    model_of(
+        200,
+        400,
+        |x, y| {
+            let body = (x - 100.0).abs() < 60.0 && (150.0..380.0).contains(&y);
+            let shoulder = ((x - 100.0).powi(2) + (y - 150.0).powi(2)).sqrt() < 60.0;
+            let neck = (x - 100.0).abs() < 22.0 && (30.0..150.0).contains(&y);
+            body || shoulder || neck
+        },
+        10.0,
+    )
+}
+
+/// A straight arm, 56 px thick, lying along y = 100.
+fn arm() -> (Model, Rig) {
+    let m = model_of(
+        480,
+        200,
+        |x, y| {
+            let d = if x < 60.0 {
+                ((x - 60.0).powi(2) + (y - 100.0).powi(2)).sqrt()
+            } else if x > 420.0 {
+                ((x - 420.0).powi(2) + (y - 100.0).powi(2)).sqrt()
+            } else {
+                (y - 100.0).abs()
+            };
+            d < 28.0
+        },
+        8.0,
+    );
+    let rig = Rig {
+        joints: vec![[60.0, 100.0], [240.0, 100.0], [420.0, 100.0]],
+        bones: vec![[0, 1], [1, 2]],
+    };
+    (m, rig)
+}
+
+fn bend(rig: &Rig, degrees: f64) -> Pose {
+    let (c, tip) = (DVec2::new(240.0, 100.0), DVec2::new(420.0, 100.0));
+    let a = degrees.to_radians();
+    let d = tip - c;
+    let r = DVec2::new(d.x * a.cos() - d.y * a.sin(), d.x * a.sin() + d.y * a.cos());
+    let mut joints = rig.joints.clone();
+    joints[2] = [(c.x + r.x) as f32, (c.y + r.y) as f32];
+    Pose { joints }
+}
+
+#[test]
+fn bottle_keeps_its_area_under_squash_and_stretch() {
+    let m = bottle();
+    let rig = Rig {
+        joints: vec![[100.0, 375.0], [100.0, 35.0]],
+        bones: vec![[0, 1]],
+    };
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    let rest_area = d.area(d.rest());
+    for s in [0.5, 0.75, 1.25, 1.5, 2.0] {
+        let top = 375.0 - 340.0 * s;
+        let pose = Pose {
+            joints: vec![[100.0, 375.0], [100.0, top as f32]],
+        };
+        let out = d.deform(&pose).unwrap();
+        let area = d.area(out.vertices());
+        assert!(
+            (area - rest_area).abs() / rest_area < 0.01,
+            "stretch {s}: area {area} vs {rest_area}"
+        );
+        assert_eq!(d.inverted_triangles(out.vertices()), 0);
+    }
+    // With area preservation off the bottle grows with its bone (the other half of Fig. 3).
+    let grow = Deformer::new(
+        &m,
+        &rig,
+        DeformParams {
+            preserve_area: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let out = grow
+        .deform(&Pose {
+            joints: vec![[100.0, 375.0], [100.0, -305.0]],
+        })
+        .unwrap();
+    assert!(grow.area(out.vertices()) > 1.9 * rest_area);
+}
+
+#[test]
+fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
+    let (m, rig) = arm();
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    assert!(d.joint_vertex_count() > 10);
+    for degrees in [90.0, -90.0, 135.0, -135.0] {
+        let pose = bend(&rig, degrees);
+        let out = d.deform(&pose).unwrap();
+        let s2 = &out.stage2;
+        assert!(out.vertices().iter().all(|p| p.is_finite()));
+        assert_eq!(
+            d.inverted_triangles(out.vertices()),
+            0,
+            "{degrees}°: inverted after Stage 2 ({} in Stage 1)",
+            d.inverted_triangles(&out.stage1)
+        );
+        assert!(
+            s2.energy < s2.energy_stage1,
+            "{degrees}°: {} !< {}",
+            s2.energy,
+            s2.energy_stage1
+        );
+        assert!(s2.iterations >= 1);
+    }
+}
