@@ -4,6 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --test
 cargo bench --bench model
+cargo bench --bench deform
 bash scripts/build.sh
 npx vite preview --host 127.0.0.1 --port 4173 --strictPort > /dev/null 2>&1 &
 server=$!

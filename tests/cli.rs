@@ -317,3 +317,224 @@ fn bad_input_exits_2_with_one_line() {
     assert_bad_input(&["model", g, "--density", "0"], "density");
     assert_bad_input(&["model", g, "--density", "1e9"], "density");
 }
+
+/// A horizontal bar 50 px thick on white, for `deform`.
+fn bar() -> RgbaImage {
+    RgbaImage::from_fn(420, 160, |x, y| {
+        let d = capsule(
+            (x as f32 + 0.5, y as f32 + 0.5),
+            (50.0, 80.0),
+            (370.0, 80.0),
+            25.0,
+        );
+        if d < 0.0 {
+            Rgba([30, 90, 200, 255])
+        } else {
+            Rgba([255, 255, 255, 255])
+        }
+    })
+}
+
+#[test]
+fn deform_bends_an_arm_and_writes_the_documented_json() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    std::fs::write(
+        p("rig.json"),
+        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
+    )
+    .unwrap();
+    // The forearm turned 90° about the elbow.
+    std::fs::write(
+        p("pose.json"),
+        r#"{"joints": [[50,80],[210,80],[210,240]]}"#,
+    )
+    .unwrap();
+    let o = skelanim(&[
+        "deform",
+        img.to_str().unwrap(),
+        "--rig",
+        &p("rig.json"),
+        "--pose",
+        &p("pose.json"),
+        "--json",
+        &p("out.json"),
+        "--png",
+        &p("out.png"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: Value = serde_json::from_slice(&std::fs::read(p("out.json")).unwrap()).unwrap();
+    let n = m["vertices"].as_array().unwrap().len();
+    assert_eq!(m["rest_vertices"].as_array().unwrap().len(), n);
+    assert_eq!(m["region"].as_array().unwrap().len(), n);
+    let classes: Vec<&str> = m["class"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(classes.len(), n);
+    for c in ["silhouette", "interior", "joint"] {
+        assert!(classes.contains(&c), "no {c} vertex");
+    }
+    let s = &m["stats"];
+    for key in [
+        "rest_area",
+        "area",
+        "inverted_triangles",
+        "stage2_iterations",
+        "stage1_ms",
+        "stage2_ms",
+    ] {
+        assert!(s.get(key).is_some(), "stats.{key} missing");
+    }
+    assert_eq!(s["inverted_triangles"], 0);
+    assert!(s["stage2_iterations"].as_u64().unwrap() >= 1);
+    assert!(s["energy"].as_f64().unwrap() < s["energy_stage1"].as_f64().unwrap());
+    // A bend squeezes the inside of the elbow; the area stays close (the 2% promise is for
+    // squash and stretch, tested below).
+    let (a, r) = (
+        s["area"].as_f64().unwrap(),
+        s["rest_area"].as_f64().unwrap(),
+    );
+    assert!((a - r).abs() / r < 0.05, "area {a} vs {r}");
+    // The forearm now points down: vertices of bone 1 lie below the bar's rest position.
+    let regions = m["region"].as_array().unwrap();
+    let v = pts(&m["vertices"]);
+    let forearm_low = v
+        .iter()
+        .zip(regions)
+        .filter(|(p, r)| r.as_u64() == Some(1) && p[1] > 150.0)
+        .count();
+    assert!(forearm_low > 20);
+    assert!(image::open(p("out.png")).is_ok());
+}
+
+#[test]
+fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    std::fs::write(
+        p("rig.json"),
+        r#"{"joints": [[50,80],[370,80]], "bones": [[0,1]]}"#,
+    )
+    .unwrap();
+    for (len, name) in [(160.0, "half"), (640.0, "double")] {
+        std::fs::write(
+            p("pose.json"),
+            format!(r#"{{"joints": [[50,80],[{},80]]}}"#, 50.0 + len),
+        )
+        .unwrap();
+        let o = skelanim(&[
+            "deform",
+            img.to_str().unwrap(),
+            "--rig",
+            &p("rig.json"),
+            "--pose",
+            &p("pose.json"),
+            "--stage1-only",
+            "--json",
+            &p("o.json"),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let m: Value = serde_json::from_slice(&std::fs::read(p("o.json")).unwrap()).unwrap();
+        let s = &m["stats"];
+        let (a, r) = (
+            s["area"].as_f64().unwrap(),
+            s["rest_area"].as_f64().unwrap(),
+        );
+        assert!((a - r).abs() / r < 0.02, "{name}: area {a} vs {r}");
+        assert_eq!(s["stage2_iterations"], 0);
+    }
+}
+
+#[test]
+fn deform_bad_input_exits_2_with_one_line() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    let i = img.to_str().unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    std::fs::write(
+        p("rig.json"),
+        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
+    )
+    .unwrap();
+    std::fs::write(p("short.json"), r#"{"joints": [[50,80],[210,80]]}"#).unwrap();
+    assert_bad_input(
+        &[
+            "deform",
+            i,
+            "--rig",
+            &p("rig.json"),
+            "--pose",
+            &p("short.json"),
+        ],
+        "the pose has 2 joints but the rig has 3",
+    );
+    std::fs::write(p("broken.json"), r#"{"joints": [[50,80],"#).unwrap();
+    assert_bad_input(
+        &[
+            "deform",
+            i,
+            "--rig",
+            &p("rig.json"),
+            "--pose",
+            &p("broken.json"),
+        ],
+        "broken.json",
+    );
+    std::fs::write(
+        p("nan.json"),
+        r#"{"joints": [[50,80],[210,80],[1e999,80]]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &[
+            "deform",
+            i,
+            "--rig",
+            &p("rig.json"),
+            "--pose",
+            &p("nan.json"),
+        ],
+        "nan.json",
+    );
+    std::fs::write(
+        p("cycle.json"),
+        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2],[2,0]]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &[
+            "deform",
+            i,
+            "--rig",
+            &p("cycle.json"),
+            "--pose",
+            &p("short.json"),
+        ],
+        "cycle",
+    );
+    std::fs::write(
+        p("index.json"),
+        r#"{"joints": [[50,80],[210,80]], "bones": [[0,5]]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &[
+            "deform",
+            i,
+            "--rig",
+            &p("index.json"),
+            "--pose",
+            &p("short.json"),
+        ],
+        "only 2 joints",
+    );
+}
