@@ -458,83 +458,43 @@ fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
 fn deform_bad_input_exits_2_with_one_line() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
-    let i = img.to_str().unwrap();
-    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(
-        p("rig.json"),
-        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
-    )
-    .unwrap();
-    std::fs::write(p("short.json"), r#"{"joints": [[50,80],[210,80]]}"#).unwrap();
-    assert_bad_input(
-        &[
+    let rig3 = r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#;
+    let pose2 = r#"{"joints": [[50,80],[210,80]]}"#;
+    // Writes the rig and pose as given and expects a refusal naming `needle`.
+    let refused = |rig: &str, pose: &str, needle: &str| {
+        let (r, p) = (d.path().join("rig.json"), d.path().join("pose.json"));
+        std::fs::write(&r, rig).unwrap();
+        std::fs::write(&p, pose).unwrap();
+        let args = [
             "deform",
-            i,
+            img.to_str().unwrap(),
             "--rig",
-            &p("rig.json"),
+            r.to_str().unwrap(),
             "--pose",
-            &p("short.json"),
-        ],
-        "the pose has 2 joints but the rig has 3",
-    );
-    std::fs::write(p("broken.json"), r#"{"joints": [[50,80],"#).unwrap();
-    assert_bad_input(
-        &[
-            "deform",
-            i,
-            "--rig",
-            &p("rig.json"),
-            "--pose",
-            &p("broken.json"),
-        ],
-        "broken.json",
-    );
-    std::fs::write(
-        p("nan.json"),
+            p.to_str().unwrap(),
+        ];
+        assert_bad_input(&args, needle);
+    };
+    refused(rig3, pose2, "the pose has 2 joints but the rig has 3");
+    refused(rig3, r#"{"joints": [[50,80],"#, "pose.json");
+    refused(
+        rig3,
         r#"{"joints": [[50,80],[210,80],[1e999,80]]}"#,
-    )
-    .unwrap();
-    assert_bad_input(
-        &[
-            "deform",
-            i,
-            "--rig",
-            &p("rig.json"),
-            "--pose",
-            &p("nan.json"),
-        ],
-        "nan.json",
+        "pose.json",
     );
-    std::fs::write(
-        p("cycle.json"),
+    refused(
         r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2],[2,0]]}"#,
-    )
-    .unwrap();
-    assert_bad_input(
-        &[
-            "deform",
-            i,
-            "--rig",
-            &p("cycle.json"),
-            "--pose",
-            &p("short.json"),
-        ],
+        pose2,
         "cycle",
     );
-    std::fs::write(
-        p("index.json"),
+    refused(
         r#"{"joints": [[50,80],[210,80]], "bones": [[0,5]]}"#,
-    )
-    .unwrap();
-    assert_bad_input(
-        &[
-            "deform",
-            i,
-            "--rig",
-            &p("index.json"),
-            "--pose",
-            &p("short.json"),
-        ],
+        pose2,
         "only 2 joints",
+    );
+    refused(
+        r#"{"joints": [[50,80],[50,80]], "bones": [[0,1]]}"#,
+        pose2,
+        "zero length",
     );
 }
