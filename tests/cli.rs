@@ -498,3 +498,94 @@ fn deform_bad_input_exits_2_with_one_line() {
         "zero length",
     );
 }
+
+#[test]
+fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
+    use image::AnimationDecoder;
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    std::fs::write(
+        p("rig.json"),
+        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        p("keys.json"),
+        r#"{"keys": [{"frame": 0, "joints": [[50,80],[210,80],[370,80]]},
+                     {"frame": 5, "joints": [[50,80],[210,80],[210,200]]},
+                     {"frame": 9, "joints": [[50,80],[210,80],[370,80]]}]}"#,
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let (rig, keys, gif) = (p("rig.json"), p("keys.json"), p("out.gif"));
+        let mut args = vec![
+            "animate",
+            img.to_str().unwrap(),
+            "--rig",
+            &rig,
+            "--keys",
+            &keys,
+            "--gif",
+            &gif,
+        ];
+        args.extend_from_slice(extra);
+        let o = skelanim(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let f = std::fs::File::open(&gif).unwrap();
+        let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(f)).unwrap();
+        decoder.into_frames().collect_frames().unwrap()
+    };
+    let frames = run(&[]);
+    assert_eq!(frames.len(), 10);
+    // The bar is drawn, and frame 5 (the bent key) differs from frame 0.
+    let blue = |f: &image::Frame| {
+        f.buffer()
+            .pixels()
+            .filter(|q| q[2] > 150 && q[0] < 80)
+            .count()
+    };
+    assert!(blue(&frames[0]) > 1000);
+    let changed = frames[0]
+        .buffer()
+        .pixels()
+        .zip(frames[5].buffer().pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(changed > 1000);
+    assert_eq!(run(&["--inbetweens", "3"]).len(), 9);
+
+    std::fs::write(p("keys.json"), r#"{"keys": [{"frame": 3, "joints": [[50,80],[210,80],[370,80]]}, {"frame": 1, "joints": [[50,80],[210,80],[370,80]]}]}"#).unwrap();
+    let (keys, gif) = (p("keys.json"), p("bad.gif"));
+    assert_bad_input(
+        &[
+            "animate",
+            img.to_str().unwrap(),
+            "--rig",
+            &p("rig.json"),
+            "--keys",
+            &keys,
+            "--gif",
+            &gif,
+        ],
+        "increasing frame order",
+    );
+    std::fs::write(
+        p("keys.json"),
+        r#"{"keys": [{"frame": 0, "joints": [[50,80]]}]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &[
+            "animate",
+            img.to_str().unwrap(),
+            "--rig",
+            &p("rig.json"),
+            "--keys",
+            &keys,
+            "--gif",
+            &gif,
+        ],
+        "key 0",
+    );
+}

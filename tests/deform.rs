@@ -139,3 +139,62 @@ fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
         assert!(s2.iterations >= 1);
     }
 }
+
+#[test]
+fn inbetweens_equal_the_keys_at_the_ends_and_move_between() {
+    let (m, rig) = arm();
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    let (pa, pb) = (bend(&rig, 20.0), bend(&rig, 110.0));
+    let solve = |p: &Pose| d.deform(p).unwrap().stage2.positions;
+    let a = d.key_shape(&pa.joints, solve(&pa)).unwrap();
+    let b = d.key_shape(&pb.joints, solve(&pb)).unwrap();
+    let gap = |x: &[DVec2], y: &[DVec2]| {
+        x.iter()
+            .zip(y)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max)
+    };
+    // The formula itself, approached from inside the interval, lands on the keys.
+    assert!(gap(&d.inbetween(&a, &b, 1e-9), &a.positions) < 1e-4);
+    assert!(gap(&d.inbetween(&a, &b, 1.0 - 1e-9), &b.positions) < 1e-4);
+    // Halfway, the arm is on average close to the arm solved at the 65° bend (the joint area
+    // differs most: there the in-between blends displacements instead of solving).
+    let mid = d.inbetween(&a, &b, 0.5);
+    let halfway = solve(&bend(&rig, 65.0));
+    let mean = mid
+        .iter()
+        .zip(&halfway)
+        .map(|(p, q)| p.distance(*q))
+        .sum::<f64>()
+        / mid.len() as f64;
+    assert!(mean < 3.0, "mean distance {mean}");
+    assert!(mid.iter().all(|p| p.is_finite()));
+
+    let keys = skelanim::rig::Keys {
+        keys: vec![
+            skelanim::rig::Key {
+                frame: 0,
+                joints: pa.joints.clone(),
+            },
+            skelanim::rig::Key {
+                frame: 6,
+                joints: pb.joints.clone(),
+            },
+        ],
+    };
+    let frames = d.animate(&keys, None).unwrap();
+    assert_eq!(frames.len(), 7);
+    assert!(gap(&frames[0], &a.positions) < 1e-9);
+    // The last key was warm-started from the first, so it may settle slightly differently
+    // from a cold solve, but it is that pose.
+    let cold = d.deform(&pb).unwrap().stage2.positions;
+    let mean = frames[6]
+        .iter()
+        .zip(&cold)
+        .map(|(p, q)| p.distance(*q))
+        .sum::<f64>()
+        / cold.len() as f64;
+    assert!(mean < 2.0, "mean distance {mean}");
+    assert_eq!(d.inverted_triangles(&frames[6]), 0);
+    assert_eq!(d.animate(&keys, Some(2)).unwrap().len(), 4);
+}

@@ -6,7 +6,7 @@ use serde::Serialize;
 use skelanim::deform::{DeformError, DeformParams, Deformer};
 use skelanim::render::offscreen::{native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
-use skelanim::rig::{Pose, Rig};
+use skelanim::rig::{Keys, Pose, Rig};
 use skelanim::template::mask::decode_image;
 use skelanim::template::{build_model, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
@@ -63,6 +63,25 @@ enum Command {
         /// Draw the deformed, textured character into this PNG.
         #[arg(long)]
         png: Option<PathBuf>,
+    },
+    /// Animate through key poses (with in-betweens) into a looping GIF.
+    Animate {
+        image: PathBuf,
+        #[arg(long)]
+        rig: PathBuf,
+        /// keys.json: {"keys": [{"frame": 0, "joints": [[x,y],...]}, ...]}
+        #[arg(long)]
+        keys: PathBuf,
+        /// Frames between consecutive keys (default: one frame per frame number).
+        #[arg(long)]
+        inbetweens: Option<usize>,
+        /// Frames per second.
+        #[arg(long, default_value_t = 12.0)]
+        fps: f32,
+        #[arg(long, default_value_t = ModelParams::default().density)]
+        density: f32,
+        #[arg(long)]
+        gif: PathBuf,
     },
 }
 
@@ -138,6 +157,49 @@ fn write_png(
     )
     .map_err(|e| CliError::Other(e.to_string()))?;
     write_output(path, &bytes)
+}
+
+/// Largest side of an animation frame.
+const GIF_MAX_SIDE: u32 = 800;
+
+fn write_gif(
+    path: &Path,
+    model: &Model,
+    picture: &image::RgbaImage,
+    frames: &[Vec<glam::DVec2>],
+    fps: f32,
+) -> Result<(), CliError> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    let scale = (GIF_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
+    let size = [
+        ((model.width as f32 * scale).round() as u32).max(1),
+        ((model.height as f32 * scale).round() as u32).max(1),
+    ];
+    let fit = skelanim::render::Fit::contain([model.width, model.height], size, 0.0);
+    let mut renderer = native_renderer()?;
+    renderer.set_image(picture);
+    renderer.set_overlay(&[]);
+    let file = std::fs::File::create(path)
+        .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))?;
+    let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+    let gif_err =
+        |e: image::ImageError| CliError::Other(format!("cannot write {}: {e}", path.display()));
+    encoder.set_repeat(Repeat::Infinite).map_err(gif_err)?;
+    let delay = image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).clamp(1, 100));
+    let image_size = [model.width, model.height];
+    for positions in frames {
+        let v: Vec<[f32; 2]> = positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+        renderer.set_mesh(
+            &skelanim::render::scene::textured(&v, &model.vertices, image_size),
+            &model.triangles,
+            image_size,
+        );
+        let pixels = skelanim::render::offscreen::render_to_image(&renderer, &fit, true, false)?;
+        encoder
+            .encode_frame(image::Frame::from_parts(pixels, 0, 0, delay))
+            .map_err(gif_err)?;
+    }
+    Ok(())
 }
 
 fn ms(t: Instant) -> f64 {
@@ -304,6 +366,51 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 let text = serde_json::to_vec(&out).map_err(|e| CliError::Other(e.to_string()))?;
                 write_output(path, &text)?;
             }
+            Ok(())
+        }
+        Command::Animate {
+            image,
+            rig,
+            keys,
+            inbetweens,
+            fps,
+            density,
+            gif,
+        } => {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(CliError::Input(format!(
+                    "--fps must be a positive number, got {fps}"
+                )));
+            }
+            let picture = decode_image(&read_input(&image)?)?;
+            let rig: Rig = read_json(&rig)?;
+            let keys: Keys = read_json(&keys)?;
+            rig.validate().map_err(DeformError::from)?;
+            keys.validate(&rig).map_err(DeformError::from)?;
+            let model = build_model(
+                &picture,
+                &ModelParams {
+                    density,
+                    ..ModelParams::default()
+                },
+            )?;
+            let t = Instant::now();
+            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+            let frames = deformer.animate(&keys, inbetweens)?;
+            let solve_ms = ms(t);
+            let inverted = frames
+                .iter()
+                .map(|f| deformer.inverted_triangles(f))
+                .max()
+                .unwrap_or(0);
+            write_gif(&gif, &model, &picture, &frames, fps)?;
+            println!(
+                "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
+                frames.len(),
+                keys.keys.len(),
+                solve_ms,
+                inverted
+            );
             Ok(())
         }
     }

@@ -2,6 +2,7 @@
 //! model), Stage 2 re-solves only the joint areas. `Deformer` holds what depends on the rig and the
 //! mesh (decomposition, needles, the factorised Stage 2 system); each pose is then cheap.
 
+pub mod inbetween;
 pub mod stage1;
 pub mod stage2;
 

@@ -5,7 +5,7 @@ pub mod decompose;
 pub mod skeleton;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};
-pub use skeleton::{BoneFrame, Keys, Pose, Rig};
+pub use skeleton::{BoneFrame, Key, Keys, Pose, Rig};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RigError {
@@ -35,4 +35,6 @@ pub enum RigError {
     KeyOrder(i64, i64),
     #[error("there are no keys")]
     NoKeys,
+    #[error("the animation would have {0} frames; the limit is {1}")]
+    TooManyFrames(usize, usize),
 }

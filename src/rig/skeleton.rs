@@ -114,6 +114,54 @@ impl Rig {
         frames(&self.bones, joints, Some(&self.rest_frames()))
     }
 
+    /// §3.5 The skeleton between two poses at `t` ∈ [0, 1]: every bone's angle moves along the
+    /// shorter arc and its length linearly, and joints are rebuilt from each tree's root (its
+    /// lowest-numbered joint, which moves linearly), so bones stay connected. Joints no bone
+    /// reaches move linearly.
+    pub fn interpolate(&self, a: &[[f32; 2]], b: &[[f32; 2]], t: f64) -> Vec<[f32; 2]> {
+        let n = self.joints.len();
+        let lerp = |i: usize| to_dvec(a[i]).lerp(to_dvec(b[i]), t);
+        let (fa, fb) = (self.pose_frames(a), self.pose_frames(b));
+        let mut out: Vec<Option<DVec2>> = vec![None; n];
+        let mut incident: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (k, &[i, j]) in self.bones.iter().enumerate() {
+            incident[i].push(k);
+            incident[j].push(k);
+        }
+        for root in 0..n {
+            if out[root].is_some() {
+                continue;
+            }
+            out[root] = Some(lerp(root));
+            let mut stack = vec![root];
+            while let Some(p) = stack.pop() {
+                let Some(pp) = out[p] else { continue };
+                for &k in &incident[p] {
+                    let [i, j] = self.bones[k];
+                    let q = if i == p { j } else { i };
+                    if out[q].is_some() {
+                        continue;
+                    }
+                    let mut turn = fb[k].angle() - fa[k].angle();
+                    turn -= std::f64::consts::TAU * (turn / std::f64::consts::TAU).round();
+                    let angle = fa[k].angle() + turn * t;
+                    let length = fa[k].length + (fb[k].length - fa[k].length) * t;
+                    let v = DVec2::from_angle(angle) * length;
+                    // The bone runs i → j; walking from j to i goes against it.
+                    out[q] = Some(if i == p { pp + v } else { pp - v });
+                    stack.push(q);
+                }
+            }
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let p = p.unwrap_or_else(|| lerp(i));
+                [p.x as f32, p.y as f32]
+            })
+            .collect()
+    }
+
     /// Joints shared by two or more bones: where joint areas form.
     pub fn shared_joints(&self) -> Vec<usize> {
         let mut count = vec![0usize; self.joints.len()];
@@ -247,6 +295,24 @@ mod tests {
             Err(RigError::JointCount { got: 1, want: 3 })
         );
         assert_eq!(arm().shared_joints(), vec![1]);
+    }
+
+    #[test]
+    fn interpolation_turns_the_short_way_and_hits_both_ends() {
+        let r = arm();
+        let a = r.joints.clone();
+        // The forearm turned by 170° one way is the same as −190°: halfway is 85°, not −95°.
+        let c = DVec2::new(10.0, 0.0);
+        let tip = c + DVec2::from_angle(170f64.to_radians()) * 10.0;
+        let b = vec![a[0], a[1], [tip.x as f32, tip.y as f32]];
+        assert_eq!(r.interpolate(&a, &b, 0.0), a);
+        let end = r.interpolate(&a, &b, 1.0);
+        assert!((to_dvec(end[2]) - tip).length() < 1e-4);
+        let mid = to_dvec(r.interpolate(&a, &b, 0.5)[2]) - c;
+        assert!(
+            (mid.y.atan2(mid.x).to_degrees() - 85.0).abs() < 1e-3,
+            "{mid}"
+        );
     }
 
     #[test]

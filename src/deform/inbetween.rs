@@ -1,0 +1,125 @@
+//! §3.5 In-betweening (formula 4): between two keys every bone's angle (shorter arc) and length
+//! are interpolated, Stage 1 runs on that skeleton, and the two keys' nonlinear displacements
+//! (Stage 2 and fine tuning: final shape minus Stage 1) are blended linearly on top. The
+//! displacements are kept in their bones' frames so they turn with the limbs they belong to.
+//! At t = 0 and t = 1 the in-between is the key itself.
+
+use super::{DeformError, Deformer};
+use crate::rig::{Keys, RigError};
+use glam::DVec2;
+
+/// Most frames one animation may have.
+pub const MAX_FRAMES: usize = 10_000;
+
+/// A key ready for in-betweening.
+#[derive(Clone, Debug)]
+pub struct KeyShape {
+    pub joints: Vec<[f32; 2]>,
+    /// Final minus Stage 1 position of every vertex, as (along, across) in its bone's frame.
+    offsets: Vec<DVec2>,
+    pub positions: Vec<DVec2>,
+}
+
+impl Deformer {
+    /// Records a key whose final shape is `positions` (Stage 2, plus any fine tuning).
+    pub fn key_shape(
+        &self,
+        joints: &[[f32; 2]],
+        positions: Vec<DVec2>,
+    ) -> Result<KeyShape, DeformError> {
+        self.rig().check_pose(joints)?;
+        let frames = self.rig().pose_frames(joints);
+        let stage1 = self.stage1(&frames);
+        let region = &self.decomposition().region;
+        let offsets = positions
+            .iter()
+            .zip(&stage1)
+            .zip(region)
+            .map(|((p, s), &b)| {
+                let f = &frames[b as usize];
+                let d = *p - *s;
+                DVec2::new(d.dot(f.dir), d.dot(f.dir.perp()))
+            })
+            .collect();
+        Ok(KeyShape {
+            joints: joints.to_vec(),
+            offsets,
+            positions,
+        })
+    }
+
+    /// The shape at `t` ∈ [0, 1] between keys `a` and `b`.
+    pub fn inbetween(&self, a: &KeyShape, b: &KeyShape, t: f64) -> Vec<DVec2> {
+        if t <= 0.0 {
+            return a.positions.clone();
+        }
+        if t >= 1.0 {
+            return b.positions.clone();
+        }
+        let joints = self.rig().interpolate(&a.joints, &b.joints, t);
+        let frames = self.rig().pose_frames(&joints);
+        let offsets: Vec<DVec2> = a
+            .offsets
+            .iter()
+            .zip(&b.offsets)
+            .map(|(p, q)| p.lerp(*q, t))
+            .collect();
+        self.with_offsets(&frames, &offsets)
+    }
+
+    /// Stage 1 for `frames` plus per-vertex offsets given in the vertices' bone frames.
+    fn with_offsets(&self, frames: &[crate::rig::BoneFrame], offsets: &[DVec2]) -> Vec<DVec2> {
+        let region = &self.decomposition().region;
+        self.stage1(frames)
+            .iter()
+            .enumerate()
+            .map(|(v, s)| {
+                let f = &frames[region[v] as usize];
+                *s + f.dir * offsets[v].x + f.dir.perp() * offsets[v].y
+            })
+            .collect()
+    }
+
+    /// Every frame of an animation: one per frame number from the first key to the last, or,
+    /// with `inbetweens`, that many frames between each pair of keys. Each key is solved once,
+    /// warm-started from the key before it (its joint-area displacements carried onto this pose).
+    pub fn animate(
+        &self,
+        keys: &Keys,
+        inbetweens: Option<usize>,
+    ) -> Result<Vec<Vec<DVec2>>, DeformError> {
+        keys.validate(self.rig())?;
+        let mut shapes: Vec<KeyShape> = Vec::with_capacity(keys.keys.len());
+        for key in &keys.keys {
+            let frames = self.rig().pose_frames(&key.joints);
+            let stage1 = self.stage1(&frames);
+            let warm = shapes
+                .last()
+                .map(|s| self.with_offsets(&frames, &s.offsets));
+            let solved = self.stage2(&frames, &stage1, warm.as_deref());
+            shapes.push(self.key_shape(&key.joints, solved.positions)?);
+        }
+        let steps: Vec<usize> = keys
+            .keys
+            .windows(2)
+            .map(|w| match inbetweens {
+                Some(n) => n + 1,
+                None => (w[1].frame - w[0].frame).max(1) as usize,
+            })
+            .collect();
+        let total = steps.iter().sum::<usize>() + 1;
+        if total > MAX_FRAMES {
+            return Err(DeformError::Rig(RigError::TooManyFrames(total, MAX_FRAMES)));
+        }
+        let mut out = Vec::with_capacity(total);
+        for (k, &n) in steps.iter().enumerate() {
+            for i in 0..n {
+                out.push(self.inbetween(&shapes[k], &shapes[k + 1], i as f64 / n as f64));
+            }
+        }
+        if let Some(last) = shapes.last() {
+            out.push(last.positions.clone());
+        }
+        Ok(out)
+    }
+}
