@@ -1,0 +1,78 @@
+//! Property tests over random rigs and poses on the sample character: the deformer never panics,
+//! its output is always finite, and Stage 2 never ends worse than Stage 1 (in energy or in
+//! inverted triangles).
+
+use proptest::prelude::*;
+use skelanim::deform::{DeformParams, Deformer};
+use skelanim::rig::{Pose, Rig};
+use skelanim::template::sample::character;
+use skelanim::{build_model, Model, ModelParams};
+use std::sync::OnceLock;
+
+fn model() -> &'static Model {
+    static MODEL: OnceLock<Model> = OnceLock::new();
+    MODEL.get_or_init(|| build_model(&character(192), &ModelParams { density: 10.0, ..Default::default() }).unwrap())
+}
+
+/// A random tree: joint k+1 hangs off one of the joints before it.
+fn rig_strategy() -> impl Strategy<Value = Rig> {
+    (2usize..7).prop_flat_map(|n| {
+        (
+            prop::collection::vec((-40.0f32..232.0, -40.0f32..232.0), n),
+            prop::collection::vec(any::<prop::sample::Index>(), n - 1),
+        )
+            .prop_map(|(joints, parents)| Rig {
+                joints: joints.into_iter().map(|(x, y)| [x, y]).collect(),
+                bones: parents.iter().enumerate().map(|(k, p)| [p.index(k + 1), k + 1]).collect(),
+            })
+    })
+}
+
+/// Joint moves from gentle to wild: far away, onto another joint, or stretched 100×.
+fn coordinate() -> impl Strategy<Value = f32> {
+    prop_oneof![6 => -30.0f32..30.0, 1 => -5000.0f32..5000.0, 1 => Just(0.0)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_rigs_and_poses_stay_finite_and_stage2_is_never_worse(
+        rig in rig_strategy(),
+        moves in prop::collection::vec((coordinate(), coordinate()), 7),
+        collapse in any::<bool>(),
+    ) {
+        let m = model();
+        let Ok(d) = Deformer::new(m, &rig, DeformParams::default()) else {
+            // Invalid rigs (too-short bones) are refused with an error, which is fine.
+            return Ok(());
+        };
+        let mut joints: Vec<[f32; 2]> =
+            rig.joints.iter().zip(&moves).map(|(j, (dx, dy))| [j[0] + dx, j[1] + dy]).collect();
+        if collapse {
+            // Put the first bone's second joint onto its first: a zero-length bone.
+            let [a, b] = rig.bones[0];
+            joints[b] = joints[a];
+        }
+        let out = d.deform(&Pose { joints }).unwrap();
+        prop_assert!(out.stage1.iter().all(|p| p.is_finite()));
+        prop_assert!(out.vertices().iter().all(|p| p.is_finite()));
+        let s = &out.stage2;
+        prop_assert!(s.energy.is_finite());
+        prop_assert!(s.energy <= s.energy_stage1 * (1.0 + 1e-9) + 1e-9, "{} > {}", s.energy, s.energy_stage1);
+        prop_assert!(d.inverted_triangles(out.vertices()) <= d.inverted_triangles(&out.stage1));
+    }
+
+    #[test]
+    fn wrong_poses_are_errors_not_panics(n in 0usize..9, x in prop::num::f32::ANY) {
+        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]] };
+        let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
+        let pose = Pose { joints: vec![[x, 50.0]; n] };
+        let r = d.deform(&pose);
+        if n != 3 || !x.is_finite() {
+            prop_assert!(r.is_err());
+        } else {
+            prop_assert!(r.unwrap().vertices().iter().all(|p| p.is_finite()));
+        }
+    }
+}
