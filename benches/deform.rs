@@ -1,46 +1,35 @@
 //! §3.3 / Table 1: Stage 1 per pose, Stage 2 precompute / one iteration / to convergence, on the
-//! sample character rigged with tests/fixtures/sample_rig.json at several mesh sizes, beside the
+//! sample character rigged with assets/sample_rig.json at several mesh sizes, beside the
 //! same energy solved over the whole mesh (the paper's comparison with [13]).
 //! Run with `cargo bench --bench deform`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};
-use skelanim::rig::{Pose, Rig};
-use skelanim::template::sample::character;
+use skelanim::template::sample::{character, pose, rig};
 use skelanim::{build_model, ModelParams};
 use std::hint::black_box;
 
-fn scaled(joints: &[[f32; 2]], s: f32) -> Vec<[f32; 2]> {
-    joints.iter().map(|p| [p[0] * s, p[1] * s]).collect()
-}
-
 fn deform(c: &mut Criterion) {
-    let rig: Rig = serde_json::from_str(include_str!("../tests/fixtures/sample_rig.json")).unwrap();
-    let pose: Pose =
-        serde_json::from_str(include_str!("../tests/fixtures/sample_pose.json")).unwrap();
     let mut group = c.benchmark_group("deform");
     group.sample_size(10);
     // (picture side, density): about the paper's flower, then ~1k, ~5k and ~20k vertices.
     for (size, density) in [(256u32, 12.0f32), (512, 11.0), (512, 4.6), (1024, 4.6)] {
-        let model = build_model(
-            &character(size),
-            &ModelParams {
-                density,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let s = size as f32 / 512.0;
-        let rig = Rig {
-            joints: scaled(&rig.joints, s),
-            bones: rig.bones.clone(),
+        let params = ModelParams {
+            density,
+            ..Default::default()
         };
-        let pose = Pose {
-            joints: scaled(&pose.joints, s),
+        let (Ok(model), Ok(rig), Ok(pose)) = (
+            build_model(&character(size), &params),
+            rig(size),
+            pose(size),
+        ) else {
+            continue;
         };
         let label = format!("{}v", model.vertices.len());
+        // One bare local–global iteration: no fold relaxation rounds.
         let one = DeformParams {
             max_iterations: 1,
+            untangle: false,
             ..Default::default()
         };
         for (name, whole) in [("joint", false), ("whole_mesh", true)] {
@@ -51,20 +40,21 @@ fn deform(c: &mut Criterion) {
                     Deformer::new(&model, &rig, p)
                 }
             };
-            let Ok(d) = make(DeformParams::default()) else {
+            let (Ok(d), Ok(d1)) = (make(DeformParams::default()), make(one)) else {
                 continue;
             };
-            let Ok(d1) = make(one) else { continue };
             let Ok(frames) = d.pose_frames(&pose) else {
                 continue;
             };
             let stage1 = d.stage1(&frames);
             let r = d.stage2(&frames, &stage1, None);
             eprintln!(
-                "{name} {label}: {} unknowns, {} boundary vertices, {} iterations to converge",
+                "{name} {label}: {} unknowns, {} boundary vertices, {} iterations, {} inverted (Stage 1: {})",
                 d.joint_vertex_count(),
                 model.stats.boundary_vertices,
-                r.iterations
+                r.iterations,
+                d.inverted_triangles(&r.positions),
+                d.inverted_triangles(&stage1)
             );
             group.bench_function(
                 BenchmarkId::new(format!("{name}/precompute"), &label),

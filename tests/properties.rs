@@ -11,7 +11,16 @@ use std::sync::OnceLock;
 
 fn model() -> &'static Model {
     static MODEL: OnceLock<Model> = OnceLock::new();
-    MODEL.get_or_init(|| build_model(&character(192), &ModelParams { density: 10.0, ..Default::default() }).unwrap())
+    MODEL.get_or_init(|| {
+        build_model(
+            &character(192),
+            &ModelParams {
+                density: 10.0,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    })
 }
 
 /// A random tree: joint k+1 hangs off one of the joints before it.
@@ -23,7 +32,11 @@ fn rig_strategy() -> impl Strategy<Value = Rig> {
         )
             .prop_map(|(joints, parents)| Rig {
                 joints: joints.into_iter().map(|(x, y)| [x, y]).collect(),
-                bones: parents.iter().enumerate().map(|(k, p)| [p.index(k + 1), k + 1]).collect(),
+                bones: parents
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| [p.index(k + 1), k + 1])
+                    .collect(),
             })
     })
 }

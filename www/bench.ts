@@ -1,7 +1,8 @@
-// The wasm timing page: times the template build at 512² and 1024² and prints the medians.
-import init, { time_model_build } from "../pkg/skelanim.js";
+// The wasm timing page: times the template build at 512² and 1024², and the two deformation
+// stages on the rigged sample at several mesh sizes, and prints the medians.
+import init, { time_deform, time_model_build } from "../pkg/skelanim.js";
 
-interface Timing {
+interface ModelTiming {
   size: number;
   density: number;
   times_ms: number[];
@@ -9,29 +10,43 @@ interface Timing {
   triangles: number;
 }
 
+interface DeformTiming {
+  vertices: number;
+  joint_vertices: number;
+  iterations: number;
+  precompute_ms: number;
+  stage1_ms: number[];
+  stage2_ms: number[];
+}
+
 function median(xs: number[]): number {
   const s = [...xs].sort((a, b) => a - b);
-  return s[Math.floor(s.length / 2)];
+  return Number(s[Math.floor(s.length / 2)].toFixed(3));
 }
 
 async function run(): Promise<void> {
   await init();
   const out = document.getElementById("result");
   if (!out) return;
-  const rows = [];
+  const model = [];
   for (const size of [512, 1024]) {
     time_model_build(size, 12, 2); // warm-up
-    const t = time_model_build(size, 12, 15) as Timing;
-    rows.push({
-      size: t.size,
-      density: t.density,
+    const t = time_model_build(size, 12, 15) as ModelTiming;
+    model.push({ size: t.size, density: t.density, vertices: t.vertices, triangles: t.triangles, median_ms: median(t.times_ms), min_ms: Math.min(...t.times_ms) });
+  }
+  const deform = [];
+  for (const [size, density] of [[256, 12], [512, 11], [512, 4.6], [1024, 4.6]]) {
+    const t = time_deform(size, density, 7) as DeformTiming;
+    deform.push({
       vertices: t.vertices,
-      triangles: t.triangles,
-      median_ms: Number(median(t.times_ms).toFixed(2)),
-      min_ms: Number(Math.min(...t.times_ms).toFixed(2)),
+      joint_vertices: t.joint_vertices,
+      iterations: t.iterations,
+      precompute_ms: Number(t.precompute_ms.toFixed(2)),
+      stage1_median_ms: median(t.stage1_ms),
+      stage2_median_ms: median(t.stage2_ms),
     });
   }
-  out.textContent = JSON.stringify(rows, null, 2);
+  out.textContent = JSON.stringify({ model, deform }, null, 2);
   document.body.dataset.done = "1";
 }
 

@@ -37,6 +37,8 @@ pub struct DeformParams {
     pub joint_area: f64,
     pub max_iterations: usize,
     pub tolerance: f64,
+    /// Relax folds that the iterations settle into and solve again.
+    pub untangle: bool,
 }
 
 impl Default for DeformParams {
@@ -49,6 +51,7 @@ impl Default for DeformParams {
             joint_area: 2.0,
             max_iterations: s.max_iterations,
             tolerance: s.tolerance,
+            untangle: s.untangle,
         }
     }
 }
@@ -70,6 +73,7 @@ impl DeformParams {
             w_edge: self.w_edge,
             max_iterations: self.max_iterations.min(10_000),
             tolerance: self.tolerance,
+            untangle: self.untangle,
         })
     }
 }

@@ -35,6 +35,8 @@ pub struct Stage2Params {
     pub max_iterations: usize,
     /// Stop when an iteration lowers the energy by less than this fraction.
     pub tolerance: f64,
+    /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
+    pub untangle: bool,
 }
 
 impl Default for Stage2Params {
@@ -44,6 +46,7 @@ impl Default for Stage2Params {
             w_edge: 0.5,
             max_iterations: 100,
             tolerance: 1e-4,
+            untangle: true,
         }
     }
 }
@@ -399,7 +402,7 @@ impl JointSolver {
             {
                 best = (inverted, energy, x.clone());
             }
-            if inverted == 0 || round == UNTANGLE_ROUNDS {
+            if inverted == 0 || round == UNTANGLE_ROUNDS || !self.params.untangle {
                 break;
             }
             // A fold that the iterations settled into: relax the interior vertices around the

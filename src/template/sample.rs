@@ -2,8 +2,36 @@
 //! a body, two two-segment arms and legs spread apart), antialiased, on a transparent background,
 //! so the page opens with something to rig at any resolution and the benchmarks can scale it.
 
+use crate::rig::{Pose, Rig};
 use glam::Vec2;
 use image::{Rgba, RgbaImage};
+
+/// The sample's rig (head, spine, two-bone arms and legs) for the 512 px picture.
+const RIG_JSON: &str = include_str!("../../assets/sample_rig.json");
+/// A pose of that rig: one elbow bent, the other raised, one shin stretched.
+const POSE_JSON: &str = include_str!("../../assets/sample_pose.json");
+
+fn scaled(joints: &mut [[f32; 2]], size: u32) {
+    let s = size.max(16) as f32 / 512.0;
+    for j in joints {
+        j[0] *= s;
+        j[1] *= s;
+    }
+}
+
+/// The rig of [`character`] drawn at `size` pixels.
+pub fn rig(size: u32) -> Result<Rig, serde_json::Error> {
+    let mut r: Rig = serde_json::from_str(RIG_JSON)?;
+    scaled(&mut r.joints, size);
+    Ok(r)
+}
+
+/// The demonstration pose of [`rig`] at `size` pixels.
+pub fn pose(size: u32) -> Result<Pose, serde_json::Error> {
+    let mut p: Pose = serde_json::from_str(POSE_JSON)?;
+    scaled(&mut p.joints, size);
+    Ok(p)
+}
 
 fn capsule(p: Vec2, a: Vec2, b: Vec2, r: f32) -> f32 {
     let ab = b - a;
@@ -144,6 +172,15 @@ pub fn character(size: u32) -> RgbaImage {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn sample_rig_and_pose_fit_together() {
+        let r = super::rig(1024).unwrap();
+        r.validate().unwrap();
+        let p = super::pose(1024).unwrap();
+        r.check_pose(&p.joints).unwrap();
+        assert_eq!(r.joints[0], [512.0, 140.0]);
+    }
+
     #[test]
     fn sample_has_transparent_border_and_a_body() {
         let img = super::character(256);

@@ -270,3 +270,56 @@ pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, J
     };
     serde_wasm_bindgen::to_value(&t).map_err(js_err)
 }
+
+/// The wasm timing page's deformation measurement on the sample character at `size`² pixels:
+/// Stage 1 per pose, Stage 2 precompute and solve to convergence, in milliseconds.
+#[wasm_bindgen]
+pub fn time_deform(size: u32, density: f32, runs: u32) -> Result<JsValue, JsError> {
+    use crate::deform::{DeformParams, Deformer};
+    use crate::template::sample;
+    #[derive(serde::Serialize)]
+    struct Timing {
+        vertices: usize,
+        joint_vertices: usize,
+        iterations: usize,
+        precompute_ms: f64,
+        stage1_ms: Vec<f64>,
+        stage2_ms: Vec<f64>,
+    }
+    let size = size.clamp(64, 4096);
+    let model = crate::template::build_model(
+        &sample::character(size),
+        &ModelParams {
+            density,
+            ..ModelParams::default()
+        },
+    )
+    .map_err(js_err)?;
+    let (rig, pose) = (
+        sample::rig(size).map_err(js_err)?,
+        sample::pose(size).map_err(js_err)?,
+    );
+    let t0 = now_ms();
+    let d = Deformer::new(&model, &rig, DeformParams::default()).map_err(js_err)?;
+    let precompute_ms = now_ms() - t0;
+    let frames = d.pose_frames(&pose).map_err(js_err)?;
+    let (mut stage1_ms, mut stage2_ms, mut iterations) = (Vec::new(), Vec::new(), 0);
+    for _ in 0..runs.clamp(1, 100) {
+        let t0 = now_ms();
+        let s1 = d.stage1(&frames);
+        let t1 = now_ms();
+        let r = d.stage2(&frames, &s1, None);
+        stage1_ms.push(t1 - t0);
+        stage2_ms.push(now_ms() - t1);
+        iterations = r.iterations;
+    }
+    let t = Timing {
+        vertices: model.vertices.len(),
+        joint_vertices: d.joint_vertex_count(),
+        iterations,
+        precompute_ms,
+        stage1_ms,
+        stage2_ms,
+    };
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}
