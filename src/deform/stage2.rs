@@ -10,6 +10,9 @@
 //! shape to their target shape (as in as-rigid-as-possible solvers) rather than from the edge
 //! alone: Stage 1 leaves crossed triangles on the inside of a bent joint, and an edge's own
 //! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
+//! If the iterations still settle into a fold, the vertices around the flipped triangles are
+//! relaxed towards their neighbours and the solve continues; the best of Stage 1 and every settled
+//! state (fewest flipped triangles, then lowest energy) is returned.
 
 use super::DeformError;
 use faer::linalg::solvers::Solve;
