@@ -589,3 +589,39 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
         "key 0",
     );
 }
+
+#[test]
+fn the_readme_example_animates_the_sample_with_its_rig() {
+    use image::AnimationDecoder;
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let o = skelanim(&["sample", &p("sample.png")]);
+    assert!(o.status.success());
+    let png = image::open(p("sample.png")).unwrap().to_rgba8();
+    assert_eq!(png.dimensions(), (512, 512));
+    assert_eq!(png.get_pixel(0, 0)[3], 0);
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/");
+    let (rig, keys) = (
+        format!("{assets}sample_rig.json"),
+        format!("{assets}sample_keys.json"),
+    );
+    let o = skelanim(&[
+        "animate",
+        &p("sample.png"),
+        "--rig",
+        &rig,
+        "--keys",
+        &keys,
+        "--gif",
+        &p("wave.gif"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let f = std::fs::File::open(p("wave.gif")).unwrap();
+    let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(f))
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len(), 17);
+    assert_bad_input(&["sample", &p("x.png"), "--size", "5"], "--size");
+}

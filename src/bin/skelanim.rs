@@ -64,6 +64,12 @@ enum Command {
         #[arg(long)]
         png: Option<PathBuf>,
     },
+    /// Write the built-in sample character (the rig in assets/ fits it at 512 px).
+    Sample {
+        out: PathBuf,
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+    },
     /// Animate through key poses (with in-betweens) into a looping GIF.
     Animate {
         image: PathBuf,
@@ -367,6 +373,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 write_output(path, &text)?;
             }
             Ok(())
+        }
+        Command::Sample { out, size } => {
+            if !(16..=4096).contains(&size) {
+                return Err(CliError::Input(format!(
+                    "--size must be between 16 and 4096, got {size}"
+                )));
+            }
+            skelanim::template::sample::character(size)
+                .save(&out)
+                .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
         }
         Command::Animate {
             image,
