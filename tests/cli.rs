@@ -318,6 +318,9 @@ fn bad_input_exits_2_with_one_line() {
     assert_bad_input(&["model", g, "--density", "1e9"], "density");
 }
 
+/// Shoulder, elbow and wrist along the bar below.
+const ARM_RIG: &str = r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#;
+
 /// A horizontal bar 50 px thick on white, for `deform`.
 fn bar() -> RgbaImage {
     RgbaImage::from_fn(420, 160, |x, y| {
@@ -340,11 +343,7 @@ fn deform_bends_an_arm_and_writes_the_documented_json() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(
-        p("rig.json"),
-        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
-    )
-    .unwrap();
+    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
     // The forearm turned 90° about the elbow.
     std::fs::write(
         p("pose.json"),
@@ -458,7 +457,7 @@ fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
 fn deform_bad_input_exits_2_with_one_line() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
-    let rig3 = r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#;
+    let rig3 = ARM_RIG;
     let pose2 = r#"{"joints": [[50,80],[210,80]]}"#;
     // Writes the rig and pose as given and expects a refusal naming `needle`.
     let refused = |rig: &str, pose: &str, needle: &str| {
@@ -505,11 +504,7 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(
-        p("rig.json"),
-        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
-    )
-    .unwrap();
+    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
     std::fs::write(
         p("keys.json"),
         r#"{"keys": [{"frame": 0, "joints": [[50,80],[210,80],[370,80]]},
@@ -555,39 +550,29 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     assert!(changed > 1000);
     assert_eq!(run(&["--inbetweens", "3"]).len(), 9);
 
-    std::fs::write(p("keys.json"), r#"{"keys": [{"frame": 3, "joints": [[50,80],[210,80],[370,80]]}, {"frame": 1, "joints": [[50,80],[210,80],[370,80]]}]}"#).unwrap();
-    let (keys, gif) = (p("keys.json"), p("bad.gif"));
-    assert_bad_input(
-        &[
-            "animate",
-            img.to_str().unwrap(),
-            "--rig",
-            &p("rig.json"),
-            "--keys",
-            &keys,
-            "--gif",
-            &gif,
-        ],
-        "increasing frame order",
-    );
+    // Keys out of order, and a key with the wrong joint count.
+    let (rig, keys, gif) = (p("rig.json"), p("keys.json"), p("bad.gif"));
+    let args = [
+        "animate",
+        img.to_str().unwrap(),
+        "--rig",
+        &rig,
+        "--keys",
+        &keys,
+        "--gif",
+        &gif,
+    ];
+    let still = "[[50,80],[210,80],[370,80]]";
     std::fs::write(
-        p("keys.json"),
-        r#"{"keys": [{"frame": 0, "joints": [[50,80]]}]}"#,
+        &keys,
+        format!(
+            r#"{{"keys": [{{"frame": 3, "joints": {still}}}, {{"frame": 1, "joints": {still}}}]}}"#
+        ),
     )
     .unwrap();
-    assert_bad_input(
-        &[
-            "animate",
-            img.to_str().unwrap(),
-            "--rig",
-            &p("rig.json"),
-            "--keys",
-            &keys,
-            "--gif",
-            &gif,
-        ],
-        "key 0",
-    );
+    assert_bad_input(&args, "increasing frame order");
+    std::fs::write(&keys, r#"{"keys": [{"frame": 0, "joints": [[50,80]]}]}"#).unwrap();
+    assert_bad_input(&args, "key 0");
 }
 
 #[test]

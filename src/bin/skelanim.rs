@@ -6,7 +6,7 @@ use serde::Serialize;
 use skelanim::deform::{DeformError, DeformParams, Deformer};
 use skelanim::render::offscreen::{native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
-use skelanim::rig::{Keys, Pose, Rig};
+use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
 use skelanim::template::{build_model, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
@@ -137,6 +137,28 @@ const PNG_MAX_SIDE: u32 = 2048;
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError> {
     serde_json::from_slice(&read_input(path)?)
         .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
+}
+
+/// The picture, its rig (validated, then `check`ed against the pose or keys) and its model.
+fn load_rigged(
+    image: &Path,
+    rig: &Path,
+    density: f32,
+    check: impl FnOnce(&Rig) -> Result<(), RigError>,
+) -> Result<(image::RgbaImage, Rig, Model), CliError> {
+    let picture = decode_image(&read_input(image)?)?;
+    let rig: Rig = read_json(rig)?;
+    rig.validate()
+        .and_then(|()| check(&rig))
+        .map_err(DeformError::from)?;
+    let model = build_model(
+        &picture,
+        &ModelParams {
+            density,
+            ..ModelParams::default()
+        },
+    )?;
+    Ok((picture, rig, model))
 }
 
 fn png_size(model: &Model) -> [u32; 2] {
@@ -286,18 +308,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             json,
             png,
         } => {
-            let picture = decode_image(&read_input(&image)?)?;
-            let rig: Rig = read_json(&rig)?;
             let pose: Pose = read_json(&pose)?;
-            rig.validate().map_err(DeformError::from)?;
-            rig.check_pose(&pose.joints).map_err(DeformError::from)?;
-            let model = build_model(
-                &picture,
-                &ModelParams {
-                    density,
-                    ..ModelParams::default()
-                },
-            )?;
+            let (picture, rig, model) =
+                load_rigged(&image, &rig, density, |r| r.check_pose(&pose.joints))?;
             let t = Instant::now();
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let precompute_ms = ms(t);
@@ -398,18 +411,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     "--fps must be a positive number, got {fps}"
                 )));
             }
-            let picture = decode_image(&read_input(&image)?)?;
-            let rig: Rig = read_json(&rig)?;
             let keys: Keys = read_json(&keys)?;
-            rig.validate().map_err(DeformError::from)?;
-            keys.validate(&rig).map_err(DeformError::from)?;
-            let model = build_model(
-                &picture,
-                &ModelParams {
-                    density,
-                    ..ModelParams::default()
-                },
-            )?;
+            let (picture, rig, model) = load_rigged(&image, &rig, density, |r| keys.validate(r))?;
             let t = Instant::now();
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let frames = deformer.animate(&keys, inbetweens)?;
