@@ -101,7 +101,6 @@ pub struct Deformer {
     solver: JointSolver,
     /// For each Stage 2 edge: its rest vector and the bones of its two ends (for the targets).
     edge_rest: Vec<(DVec2, u32, u32)>,
-    joint_area: Vec<bool>,
     params: DeformParams,
 }
 
@@ -187,7 +186,6 @@ impl Deformer {
             needles,
             solver,
             edge_rest,
-            joint_area,
             params,
         })
     }
@@ -202,11 +200,6 @@ impl Deformer {
 
     pub fn rig(&self) -> &Rig {
         &self.rig
-    }
-
-    /// Vertices that Stage 2 solves for.
-    pub fn joint_area(&self) -> &[bool] {
-        &self.joint_area
     }
 
     pub fn joint_vertex_count(&self) -> usize {

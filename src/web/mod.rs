@@ -159,11 +159,6 @@ impl App {
         serde_wasm_bindgen::to_value(&self.doc.model().stats).map_err(js_err)
     }
 
-    /// The whole model, as `skelanim model --json` writes it.
-    pub fn model_json(&self) -> Result<String, JsError> {
-        serde_json::to_string(self.doc.model()).map_err(js_err)
-    }
-
     /// The canvas was resized to `width`×`height` device pixels at `dpr` device pixels per CSS pixel.
     pub fn resize(&mut self, width: u32, height: u32, dpr: f32) {
         let max = self.renderer.device().limits().max_texture_dimension_2d;
