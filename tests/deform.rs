@@ -42,6 +42,11 @@ fn bottle() -> Model {
 
 /// A straight arm, 56 px thick, lying along y = 100.
 fn arm() -> (Model, Rig) {
+    arm_of(28.0, 8.0)
+}
+
+/// A straight arm of half-width `half` lying along y = 100, meshed at `density`.
+fn arm_of(half: f32, density: f32) -> (Model, Rig) {
     let m = model_of(
         480,
         200,
@@ -53,9 +58,9 @@ fn arm() -> (Model, Rig) {
             } else {
                 (y - 100.0).abs()
             };
-            d < 28.0
+            d < half
         },
-        8.0,
+        density,
     );
     let rig = Rig {
         joints: vec![[60.0, 100.0], [240.0, 100.0], [420.0, 100.0]],
@@ -116,27 +121,31 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
 
 #[test]
 fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
-    let (m, rig) = arm();
-    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
-    assert!(d.joint_vertex_count() > 10);
-    for degrees in [90.0, -90.0, 135.0, -135.0] {
-        let pose = bend(&rig, degrees);
-        let out = d.deform(&pose).unwrap();
-        let s2 = &out.stage2;
-        assert!(out.vertices().iter().all(|p| p.is_finite()));
-        assert_eq!(
-            d.inverted_triangles(out.vertices()),
-            0,
-            "{degrees}°: inverted after Stage 2 ({} in Stage 1)",
-            d.inverted_triangles(&out.stage1)
-        );
-        assert!(
-            s2.energy < s2.energy_stage1,
-            "{degrees}°: {} !< {}",
-            s2.energy,
-            s2.energy_stage1
-        );
-        assert!(s2.iterations >= 1);
+    // Thin, medium and thick arms at three mesh densities, bent both ways.
+    for (half, density) in [(28.0, 8.0), (16.0, 5.0), (44.0, 6.0)] {
+        let (m, rig) = arm_of(half, density);
+        let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+        assert!(d.joint_vertex_count() > 10);
+        for degrees in [45.0, 90.0, -90.0, 120.0, -120.0, 135.0, -135.0] {
+            let pose = bend(&rig, degrees);
+            let out = d.deform(&pose).unwrap();
+            let s2 = &out.stage2;
+            let case = format!("half-width {half}, density {density}, {degrees}°");
+            assert!(out.vertices().iter().all(|p| p.is_finite()), "{case}");
+            assert_eq!(
+                d.inverted_triangles(out.vertices()),
+                0,
+                "{case}: inverted after Stage 2 ({} in Stage 1)",
+                d.inverted_triangles(&out.stage1)
+            );
+            assert!(
+                s2.energy < s2.energy_stage1,
+                "{case}: {} !< {}",
+                s2.energy,
+                s2.energy_stage1
+            );
+            assert!(s2.iterations >= 1, "{case}");
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 //! model), Stage 2 re-solves only the joint areas. `Deformer` holds what depends on the rig and the
 //! mesh (decomposition, needles, the factorised Stage 2 system); each pose is then cheap.
 
+pub mod blend;
 pub mod inbetween;
 pub mod stage1;
 pub mod stage2;
@@ -9,6 +10,7 @@ pub mod stage2;
 use crate::rig::decompose::{decompose, Adjacency};
 use crate::rig::{BoneFrame, Decomposition, Pose, Rig, RigError, TriangleClass};
 use crate::template::Model;
+use blend::JointBlend;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use stage1::{stretch, Needles};
@@ -48,7 +50,7 @@ impl Default for DeformParams {
             preserve_area: true,
             w_laplacian: s.w_laplacian,
             w_edge: s.w_edge,
-            joint_area: 2.0,
+            joint_area: 1.5,
             max_iterations: s.max_iterations,
             tolerance: s.tolerance,
             untangle: s.untangle,
@@ -98,6 +100,7 @@ pub struct Deformer {
     rest_frames: Vec<BoneFrame>,
     decomposition: Decomposition,
     needles: Needles,
+    blend: JointBlend,
     solver: JointSolver,
     /// For each Stage 2 edge: its rest vector and the bones of its two ends (for the targets).
     edge_rest: Vec<(DVec2, u32, u32)>,
@@ -145,18 +148,29 @@ impl Deformer {
             &rest_frames,
         );
         let needles = Needles::new(&rest, &decomposition.region, &rest_frames);
-        let joint_area = if whole {
-            vec![true; rest.len()]
-        } else {
-            joint_area(
-                &rest,
-                &model.triangles,
-                &silhouette,
-                rig,
-                &decomposition,
-                params.joint_area,
-            )
-        };
+        // The vertices Stage 2 solves for: every vertex of a joint triangle (§3.2) and the bands
+        // around the joints that bones share.
+        let mut joint_area = vec![whole; rest.len()];
+        for (t, c) in model.triangles.iter().zip(&decomposition.triangle_class) {
+            if *c == TriangleClass::Joint {
+                for &v in t {
+                    joint_area[v as usize] = true;
+                }
+            }
+        }
+        let mut band = vec![false; rest.len()];
+        let blend = JointBlend::new(
+            &rest,
+            &decomposition.region,
+            &silhouette,
+            rig,
+            &rest_frames,
+            params.joint_area,
+            &mut band,
+        );
+        for (a, b) in joint_area.iter_mut().zip(band) {
+            *a |= b;
+        }
         let solver = JointSolver::new(
             &rest,
             adjacency.edges(),
@@ -184,6 +198,7 @@ impl Deformer {
             rest_frames,
             decomposition,
             needles,
+            blend,
             solver,
             edge_rest,
             params,
@@ -238,8 +253,8 @@ impl Deformer {
             .collect()
     }
 
-    /// Stage 2 from Stage 1's result; `warm` (a previous solution, all vertices) is where the
-    /// iterations start if it fits this pose's targets better than Stage 1 does.
+    /// Stage 2 from Stage 1's result. The iterations start from the joint blend, or from `warm` (a
+    /// previous solution, all vertices) if that fits this pose's targets better.
     pub fn stage2(
         &self,
         frames: &[BoneFrame],
@@ -247,11 +262,29 @@ impl Deformer {
         warm: Option<&[DVec2]>,
     ) -> Stage2Result {
         let targets = self.edge_targets(frames);
-        let warm = warm.filter(|w| {
-            w.len() == stage1.len()
-                && self.solver.energy(w, &targets) < self.solver.energy(stage1, &targets)
-        });
-        self.solver.solve(stage1, &targets, warm)
+        let mut joints = vec![DVec2::ZERO; self.rig.joints.len()];
+        for (f, &[i, j]) in frames.iter().zip(&self.rig.bones) {
+            joints[i] = f.origin;
+            joints[j] = f.origin + f.dir * f.length;
+        }
+        let blended = self.blend.start(
+            &self.rest,
+            stage1,
+            &self.rest_frames,
+            frames,
+            &joints,
+            self.params.preserve_area,
+        );
+        let start = match warm {
+            Some(w)
+                if w.len() == stage1.len()
+                    && self.solver.energy(w, &targets) < self.solver.energy(&blended, &targets) =>
+            {
+                w
+            }
+            _ => &blended,
+        };
+        self.solver.solve(stage1, &targets, Some(start))
     }
 
     /// Both stages for one pose.
@@ -286,51 +319,4 @@ impl Deformer {
             .sum::<f64>()
             .abs()
     }
-}
-
-/// The vertices Stage 2 solves for: every vertex of a joint triangle (§3.2), plus, around every
-/// joint that two or more bones share, the vertices of those bones within `radius` half-widths.
-fn joint_area(
-    rest: &[DVec2],
-    triangles: &[[u32; 3]],
-    silhouette: &[bool],
-    rig: &Rig,
-    d: &Decomposition,
-    radius: f64,
-) -> Vec<bool> {
-    let mut area = vec![false; rest.len()];
-    for (t, c) in triangles.iter().zip(&d.triangle_class) {
-        if *c == TriangleClass::Joint {
-            for &v in t {
-                area[v as usize] = true;
-            }
-        }
-    }
-    let contour: Vec<DVec2> = rest
-        .iter()
-        .zip(silhouette)
-        .filter(|(_, &s)| s)
-        .map(|(p, _)| *p)
-        .collect();
-    for j in rig.shared_joints() {
-        let centre = rig.joint(j);
-        let half_width = contour
-            .iter()
-            .map(|p| p.distance(centre))
-            .fold(f64::INFINITY, f64::min);
-        if !half_width.is_finite() {
-            continue;
-        }
-        let reach = radius * half_width;
-        let bones: Vec<u32> = (0..rig.bones.len())
-            .filter(|&b| rig.bones[b].contains(&j))
-            .map(|b| b as u32)
-            .collect();
-        for (v, p) in rest.iter().enumerate() {
-            if p.distance(centre) <= reach && bones.contains(&d.region[v]) {
-                area[v] = true;
-            }
-        }
-    }
-    area
 }

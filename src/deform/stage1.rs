@@ -46,23 +46,32 @@ impl Needles {
         let scale: Vec<(f64, f64)> = rest
             .iter()
             .zip(posed)
-            .map(|(r, p)| {
-                let s = stretch(r, p);
-                (s, if preserve_area { 1.0 / s } else { 1.0 })
-            })
+            .map(|(r, p)| scales(r, p, preserve_area))
             .collect();
         self.bone
             .iter()
             .zip(&self.local)
             .map(|(&b, &(along, across))| {
                 let (sa, sc) = scale[b as usize];
-                let f = &posed[b as usize];
                 // Measure along the posed bone from its origin; the rest length times the
                 // stretch is the posed length (unless clamped), which keeps regions continuous.
-                f.point(along * sa, across * sc)
+                posed[b as usize].point(along * sa, across * sc)
             })
             .collect()
     }
+}
+
+/// How a bone scales its needles' (along, across) coordinates.
+fn scales(rest: &BoneFrame, posed: &BoneFrame, preserve_area: bool) -> (f64, f64) {
+    let s = stretch(rest, posed);
+    (s, if preserve_area { 1.0 / s } else { 1.0 })
+}
+
+/// Where the bone from `rest` to `posed` carries the rest point `p`, as if `p` hung on its needle.
+pub fn carry(rest: &BoneFrame, posed: &BoneFrame, p: DVec2, preserve_area: bool) -> DVec2 {
+    let (along, across) = rest.local(p);
+    let (sa, sc) = scales(rest, posed, preserve_area);
+    posed.point(along * sa, across * sc)
 }
 
 #[cfg(test)]

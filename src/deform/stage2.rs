@@ -54,15 +54,6 @@ impl Default for Stage2Params {
     }
 }
 
-/// One linear residual row: Σ coeff·x[vertex][coord] − target.
-#[derive(Clone, Debug)]
-struct Row {
-    entries: Vec<(u32, u8, f64)>,
-    weight: f64,
-    /// `None` for RSI Laplacian rows (target 0); `Some((edge, coord))` for edge rows.
-    edge: Option<(u32, u8)>,
-}
-
 #[derive(Clone, Debug)]
 pub struct Stage2Result {
     /// Positions of all vertices.
@@ -92,8 +83,14 @@ pub struct JointSolver {
     nbr_list: Vec<u32>,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
-    rows: Vec<Row>,
+    /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
+    /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
+    lap_start: Vec<u32>,
+    lap_entries: Vec<(u32, u8, f64, u32)>,
+    /// The unknown number of each edge's ends (`u32::MAX` where fixed).
+    edge_unknowns: Vec<(u32, u32)>,
     llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
+    w_lap: f64,
     w_edge: f64,
     params: Stage2Params,
 }
@@ -168,16 +165,12 @@ impl JointSolver {
                 Some([side(t[0], t[1])?, side(t[1], t[2])?, side(t[2], t[0])?])
             })
             .collect();
-        let mut rows = Vec::with_capacity(edges.len() * 2);
-        for (k, &(i, j)) in edges.iter().enumerate() {
-            for c in 0..2u8 {
-                rows.push(Row {
-                    entries: vec![(i, c, 1.0), (j, c, -1.0)],
-                    weight: w_edge,
-                    edge: Some((k as u32, c)),
-                });
-            }
-        }
+        let var = |v: u32, c: u8| match unknown_of[v as usize] {
+            u32::MAX => u32::MAX,
+            u => 2 * u + u32::from(c),
+        };
+        let mut lap_start = vec![0u32];
+        let mut lap_entries = Vec::new();
         if w_lap > 0.0 {
             for l in loops {
                 let n = l.len();
@@ -190,31 +183,25 @@ impl JointSolver {
                         rsi_coefficients(rest[p as usize], rest[v as usize], rest[q as usize]);
                     // x: x_v − ½x_p − ½x_q − a(x_q − x_p) + b(y_q − y_p)
                     // y: y_v − ½y_p − ½y_q − a(y_q − y_p) − b(x_q − x_p)
-                    rows.push(Row {
-                        entries: vec![
-                            (v, 0, 1.0),
-                            (p, 0, a - 0.5),
-                            (q, 0, -0.5 - a),
-                            (q, 1, b),
-                            (p, 1, -b),
-                        ],
-                        weight: w_lap,
-                        edge: None,
-                    });
-                    rows.push(Row {
-                        entries: vec![
-                            (v, 1, 1.0),
-                            (p, 1, a - 0.5),
-                            (q, 1, -0.5 - a),
-                            (q, 0, -b),
-                            (p, 0, b),
-                        ],
-                        weight: w_lap,
-                        edge: None,
-                    });
+                    for (c, o, sign) in [(0u8, 1u8, 1.0), (1, 0, -1.0)] {
+                        for (vertex, coord, coeff) in [
+                            (v, c, 1.0),
+                            (p, c, a - 0.5),
+                            (q, c, -0.5 - a),
+                            (q, o, sign * b),
+                            (p, o, -sign * b),
+                        ] {
+                            lap_entries.push((vertex, coord, coeff, var(vertex, coord)));
+                        }
+                        lap_start.push(lap_entries.len() as u32);
+                    }
                 }
             }
         }
+        let edge_unknowns = edges
+            .iter()
+            .map(|&(i, j)| (unknown_of[i as usize], unknown_of[j as usize]))
+            .collect();
         let mut nbr: Vec<Vec<u32>> = vec![Vec::new(); unknowns.len()];
         for &(i, j) in &edges {
             for (a, b) in [(i, j), (j, i)] {
@@ -248,8 +235,11 @@ impl JointSolver {
             nbr_start,
             nbr_list,
             contour_nbrs,
-            rows,
+            lap_start,
+            lap_entries,
+            edge_unknowns,
             llt: None,
+            w_lap,
             w_edge,
             params,
         };
@@ -257,9 +247,10 @@ impl JointSolver {
         Ok(solver)
     }
 
-    fn var(&self, v: u32, c: u8) -> Option<usize> {
-        let u = self.unknown_of[v as usize];
-        (u != u32::MAX).then(|| 2 * u as usize + c as usize)
+    fn lap_rows(&self) -> impl Iterator<Item = &[(u32, u8, f64, u32)]> {
+        self.lap_start
+            .windows(2)
+            .map(|w| &self.lap_entries[w[0] as usize..w[1] as usize])
     }
 
     fn factorise(&mut self) -> Result<(), DeformError> {
@@ -271,17 +262,29 @@ impl JointSolver {
         for i in 0..n {
             triplets.push(Triplet::new(i, i, ANCHOR));
         }
-        for r in &self.rows {
-            for &(v1, c1, a1) in &r.entries {
-                let Some(i) = self.var(v1, c1) else { continue };
-                for &(v2, c2, a2) in &r.entries {
-                    // Lower triangle only: the factorisation reads that side.
-                    if let Some(j) = self.var(v2, c2) {
-                        if i >= j {
-                            triplets.push(Triplet::new(i, j, r.weight * a1 * a2));
-                        }
-                    }
+        // Lower triangle only: the factorisation reads that side.
+        let mut add = |i: u32, j: u32, value: f64| {
+            if i != u32::MAX && j != u32::MAX && i >= j {
+                triplets.push(Triplet::new(i as usize, j as usize, value));
+            }
+        };
+        for row in self.lap_rows() {
+            for &(_, _, a1, i) in row {
+                for &(_, _, a2, j) in row {
+                    add(i, j, self.w_lap * a1 * a2);
                 }
+            }
+        }
+        let w = self.w_edge;
+        for &(ui, uj) in &self.edge_unknowns {
+            for c in 0..2 {
+                let (i, j) = (
+                    ui.saturating_mul(2).saturating_add(c),
+                    uj.saturating_mul(2).saturating_add(c),
+                );
+                add(i, i, w);
+                add(j, j, w);
+                add(i.max(j), i.min(j), -w);
             }
         }
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
@@ -304,13 +307,12 @@ impl JointSolver {
     /// The energy of `x` (all vertices) for the given edge targets (their lengths count).
     pub fn energy(&self, x: &[DVec2], targets: &[DVec2]) -> f64 {
         let mut e = 0.0;
-        for r in self.rows.iter().filter(|r| r.edge.is_none()) {
-            let s: f64 = r
-                .entries
+        for row in self.lap_rows() {
+            let s: f64 = row
                 .iter()
-                .map(|&(v, c, a)| a * x[v as usize][c as usize])
+                .map(|&(v, c, a, _)| a * x[v as usize][c as usize])
                 .sum();
-            e += r.weight * s * s;
+            e += self.w_lap * s * s;
         }
         for (k, &(i, j)) in self.edges.iter().enumerate() {
             let d = x[i as usize].distance(x[j as usize]) - targets[k].length();
@@ -378,24 +380,40 @@ impl JointSolver {
                 }
             }
         }
-        // Fixed vertices' share of every row is constant during the iterations.
-        let fixed: Vec<f64> = self
-            .rows
-            .iter()
-            .map(|r| {
-                r.entries
-                    .iter()
-                    .filter(|&&(v, c, _)| self.var(v, c).is_none())
-                    .map(|&(v, c, a)| a * stage1[v as usize][c as usize])
-                    .sum()
-            })
-            .collect();
+        // What the fixed vertices and the anchor put into the right-hand side is the same in
+        // every iteration.
+        let mut base = vec![0.0; 2 * self.unknowns.len()];
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            base[2 * k] = ANCHOR * stage1[v as usize].x;
+            base[2 * k + 1] = ANCHOR * stage1[v as usize].y;
+        }
+        for row in self.lap_rows() {
+            let fixed: f64 = row
+                .iter()
+                .filter(|e| e.3 == u32::MAX)
+                .map(|&(v, c, a, _)| a * stage1[v as usize][c as usize])
+                .sum();
+            for &(_, _, a, i) in row.iter().filter(|e| e.3 != u32::MAX) {
+                base[i as usize] -= self.w_lap * a * fixed;
+            }
+        }
+        for (&(i, j), &(ui, uj)) in self.edges.iter().zip(&self.edge_unknowns) {
+            // Edge rows read x_i − x_j; a fixed end moves to the target side.
+            if ui != u32::MAX && uj == u32::MAX {
+                base[2 * ui as usize] += self.w_edge * stage1[j as usize].x;
+                base[2 * ui as usize + 1] += self.w_edge * stage1[j as usize].y;
+            }
+            if uj != u32::MAX && ui == u32::MAX {
+                base[2 * uj as usize] += self.w_edge * stage1[i as usize].x;
+                base[2 * uj as usize + 1] += self.w_edge * stage1[i as usize].y;
+            }
+        }
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
         let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
         for round in 0..=UNTANGLE_ROUNDS {
             let budget = self.params.max_iterations;
             let (iterations, converged, energy) =
-                self.iterate(llt, &mut x, stage1, targets, &fixed, budget);
+                self.iterate(llt, &mut x, stage1, targets, &base, budget);
             result.iterations += iterations;
             result.converged = converged;
             let inverted = self.inverted(&x);
@@ -424,40 +442,43 @@ impl JointSolver {
         x: &mut [DVec2],
         stage1: &[DVec2],
         targets: &[DVec2],
-        fixed: &[f64],
+        base: &[f64],
         max_iterations: usize,
     ) -> (usize, bool, f64) {
         let n = 2 * self.unknowns.len();
         let mut rhs = Mat::<f64>::zeros(n, 1);
+        let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
         let mut energy = self.energy(x, targets);
+        let mut step = vec![DVec2::ZERO; x.len()];
+        let mut share = vec![1.0; x.len()];
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
             let dirs = self.directions(x, targets, stage1);
-            for (k, &v) in self.unknowns.iter().enumerate() {
-                rhs[(2 * k, 0)] = ANCHOR * stage1[v as usize].x;
-                rhs[(2 * k + 1, 0)] = ANCHOR * stage1[v as usize].y;
-            }
-            for (r, f) in self.rows.iter().zip(fixed) {
-                let target = match r.edge {
-                    None => 0.0,
-                    // Rows read x_i − x_j, the reverse of the target's i → j direction.
-                    Some((k, c)) => -targets[k as usize].length() * dirs[k as usize][c as usize],
-                };
-                let t = target - f;
-                for &(v, c, a) in &r.entries {
-                    if let Some(i) = self.var(v, c) {
-                        rhs[(i, 0)] += r.weight * a * t;
-                    }
+            let col = rhs.col_mut(0).try_as_col_major_mut();
+            let Some(col) = col.map(|c| c.as_slice_mut()) else {
+                return (iterations, false, energy);
+            };
+            col.copy_from_slice(base);
+            for (k, &(ui, uj)) in self.edge_unknowns.iter().enumerate() {
+                // The row x_i − x_j wants −length·direction (the direction runs i → j).
+                let want = dirs[k] * (-lengths[k] * self.w_edge);
+                if ui != u32::MAX {
+                    col[2 * ui as usize] += want.x;
+                    col[2 * ui as usize + 1] += want.y;
+                }
+                if uj != u32::MAX {
+                    col[2 * uj as usize] -= want.x;
+                    col[2 * uj as usize + 1] -= want.y;
                 }
             }
             llt.solve_in_place(rhs.as_mut());
-            let mut moved = 0.0f64;
             for (k, &v) in self.unknowns.iter().enumerate() {
-                let p = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]);
-                moved = moved.max(p.distance(x[v as usize]));
-                x[v as usize] = p;
+                step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             }
+            // Go only as far as keeps every upright triangle upright: a start without folds
+            // then never gains one.
+            let moved = self.safe_move(x, &mut step, &mut share);
             let prev = energy;
             energy = self.energy(x, targets);
             if !energy.is_finite() {
@@ -468,6 +489,55 @@ impl JointSolver {
             }
         }
         (iterations, false, energy)
+    }
+
+    /// Moves the unknowns of `x` by `step`, each vertex as far as keeps every triangle that is
+    /// upright at `x` upright: the vertices of a triangle that would flip or nearly flip have
+    /// their share of the step halved until none does (all shares at 0 is the old, valid state).
+    /// Returns the longest move.
+    fn safe_move(&self, x: &mut [DVec2], step: &mut [DVec2], share: &mut [f64]) -> f64 {
+        for &v in &self.unknowns {
+            share[v as usize] = 1.0;
+        }
+        let area = |t: &[u32; 3], p: &dyn Fn(u32) -> DVec2| {
+            let [a, b, c] = t.map(p);
+            (b - a).perp_dot(c - a)
+        };
+        for pass in 0..12 {
+            let mut changed = false;
+            for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
+                let before = area(t, &|v| x[v as usize]) * sign;
+                if before <= 0.0 {
+                    continue;
+                }
+                let after =
+                    area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign;
+                // Shrinking to a fiftieth in one step is as far as a triangle may go.
+                if after < 0.02 * before {
+                    for &v in t {
+                        let s = &mut share[v as usize];
+                        if *s > 0.0 {
+                            *s = if pass < 11 && *s > 1e-3 {
+                                *s * 0.5
+                            } else {
+                                0.0
+                            };
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let mut moved = 0.0f64;
+        for &v in &self.unknowns {
+            let d = step[v as usize] * share[v as usize];
+            moved = moved.max(d.length());
+            x[v as usize] += d;
+        }
+        moved
     }
 
     /// Flipped triangles among those Stage 2 moves.
