@@ -496,6 +496,87 @@ fn deform_bad_input_exits_2_with_one_line() {
         pose2,
         "zero length",
     );
+    // Edits that do not fit: a depth per bone, curves of two points or more, known gestures.
+    let straight = r#""joints": [[50,80],[210,80],[370,80]]"#;
+    refused(
+        rig3,
+        &format!(r#"{{{straight}, "depth": [1]}}"#),
+        "\"depth\" has 1 values but the rig has 2 bones",
+    );
+    refused(
+        rig3,
+        &format!(r#"{{{straight}, "tune": [{{"curve": [[1,2]]}}]}}"#),
+        "sketch curve 0 needs between 2",
+    );
+    refused(
+        rig3,
+        &format!(r#"{{{straight}, "tune": [{{"pinch": [1,2]}}]}}"#),
+        "pose.json",
+    );
+}
+
+#[test]
+fn deform_applies_depth_sketch_curves_and_drags() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
+    // The rest pose, the upper arm's top edge (y = 55) pushed up to a bump peaking at y = 35 over
+    // x = 130, and the vertex nearest the wrist's tip (395, 80) pulled to (415, 80); the upper arm
+    // in front.
+    let bump: Vec<String> = (0..=20)
+        .map(|i| {
+            let x = 90.0 + 4.0 * i as f64;
+            let y = 55.0 - 20.0 * (std::f64::consts::PI * i as f64 / 20.0).sin();
+            format!("[{x},{y}]")
+        })
+        .collect();
+    std::fs::write(
+        p("pose.json"),
+        format!(
+            r#"{{"joints": [[50,80],[210,80],[370,80]], "depth": [3, 1],
+                "tune": [{{"curve": [{}]}}, {{"drag": {{"from": [395, 80], "to": [415, 80]}}}}]}}"#,
+            bump.join(",")
+        ),
+    )
+    .unwrap();
+    let o = skelanim(&[
+        "deform",
+        img.to_str().unwrap(),
+        "--rig",
+        &p("rig.json"),
+        "--pose",
+        &p("pose.json"),
+        "--json",
+        &p("out.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: Value = serde_json::from_slice(&std::fs::read(p("out.json")).unwrap()).unwrap();
+    assert_eq!(m["depth"], serde_json::json!([3.0, 1.0]));
+    let (rest, now) = (pts(&m["rest_vertices"]), pts(&m["vertices"]));
+    let curve_y = |x: f64| 55.0 - 20.0 * (std::f64::consts::PI * (x - 90.0) / 80.0).sin();
+    let mut on_curve = 0;
+    for (r, v) in rest.iter().zip(&now) {
+        // Top-edge vertices under the bump's middle moved straight up onto it.
+        if (r[1] - 55.0).abs() < 1.0 && (110.0..150.0).contains(&r[0]) {
+            assert!((v[0] - r[0]).abs() < 1e-3, "{r:?} -> {v:?}");
+            assert!((v[1] - curve_y(v[0])).abs() < 1.0, "{r:?} -> {v:?}");
+            on_curve += 1;
+        }
+        // The bar's middle line and the forearm stay where they were.
+        let middle_line = (r[1] - 80.0).abs() < 1.0;
+        let forearm = r[0] > 220.0;
+        if (middle_line || forearm) && r[0] < 380.0 {
+            assert!((v[0] - r[0]).hypot(v[1] - r[1]) < 1e-3, "{r:?} -> {v:?}");
+        }
+    }
+    assert!(on_curve >= 3, "{on_curve} vertices on the bump");
+    let from_tip = |r: &[f64; 2]| (r[0] - 395.0).hypot(r[1] - 80.0);
+    let tip = (0..rest.len())
+        .min_by(|&a, &b| from_tip(&rest[a]).total_cmp(&from_tip(&rest[b])))
+        .unwrap();
+    assert!((now[tip][0] - 415.0).abs() < 1e-3 && (now[tip][1] - 80.0).abs() < 1e-3);
+    assert_eq!(m["stats"]["overlapping_regions"], serde_json::json!([]));
 }
 
 #[test]

@@ -76,7 +76,7 @@ fn bend(rig: &Rig, degrees: f64) -> Pose {
     let r = DVec2::new(d.x * a.cos() - d.y * a.sin(), d.x * a.sin() + d.y * a.cos());
     let mut joints = rig.joints.clone();
     joints[2] = [(c.x + r.x) as f32, (c.y + r.y) as f32];
-    Pose { joints }
+    Pose::new(joints)
 }
 
 #[test]
@@ -90,9 +90,7 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
     let rest_area = d.area(d.rest());
     for s in [0.5, 0.75, 1.25, 1.5, 2.0] {
         let top = 375.0 - 340.0 * s;
-        let pose = Pose {
-            joints: vec![[100.0, 375.0], [100.0, top as f32]],
-        };
+        let pose = Pose::new(vec![[100.0, 375.0], [100.0, top as f32]]);
         let out = d.deform(&pose).unwrap();
         let area = d.area(out.vertices());
         assert!(
@@ -112,9 +110,7 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
     )
     .unwrap();
     let out = grow
-        .deform(&Pose {
-            joints: vec![[100.0, 375.0], [100.0, -305.0]],
-        })
+        .deform(&Pose::new(vec![[100.0, 375.0], [100.0, -305.0]]))
         .unwrap();
     assert!(grow.area(out.vertices()) > 1.9 * rest_area);
 }
@@ -184,26 +180,89 @@ fn inbetweens_equal_the_keys_at_the_ends_and_move_between() {
             skelanim::rig::Key {
                 frame: 0,
                 joints: pa.joints.clone(),
+                ..Default::default()
             },
             skelanim::rig::Key {
                 frame: 6,
                 joints: pb.joints.clone(),
+                ..Default::default()
             },
         ],
     };
     let frames = d.animate(&keys, None).unwrap();
     assert_eq!(frames.len(), 7);
-    assert!(gap(&frames[0], &a.positions) < 1e-9);
+    assert!(gap(&frames[0].positions, &a.positions) < 1e-9);
     // The last key was warm-started from the first, so it may settle slightly differently
     // from a cold solve, but it is that pose.
     let cold = d.deform(&pb).unwrap().stage2.positions;
     let mean = frames[6]
+        .positions
         .iter()
         .zip(&cold)
         .map(|(p, q)| p.distance(*q))
         .sum::<f64>()
         / cold.len() as f64;
     assert!(mean < 2.0, "mean distance {mean}");
-    assert_eq!(d.inverted_triangles(&frames[6]), 0);
+    assert_eq!(d.inverted_triangles(&frames[6].positions), 0);
     assert_eq!(d.animate(&keys, Some(2)).unwrap().len(), 4);
+}
+
+#[test]
+fn inbetweens_carry_fine_tuning_and_folded_limbs_overlap() {
+    use skelanim::deform::depth;
+    use skelanim::rig::{Edits, Key, Keys, Tune};
+    let (m, rig) = arm();
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    // Both keys straight; the second drags the vertex nearest the wrist's tip 20 px to the right.
+    let tip = DVec2::new(448.0, 100.0);
+    let v = (0..d.rest().len())
+        .min_by(|&a, &b| {
+            d.rest()[a]
+                .distance(tip)
+                .total_cmp(&d.rest()[b].distance(tip))
+        })
+        .unwrap();
+    let at = d.rest()[v];
+    let keys = Keys {
+        keys: vec![
+            Key {
+                frame: 0,
+                joints: rig.joints.clone(),
+                ..Default::default()
+            },
+            Key {
+                frame: 4,
+                joints: rig.joints.clone(),
+                edits: Edits {
+                    depth: Some(vec![5.0, 2.0]),
+                    tune: vec![Tune::Drag {
+                        from: [at.x as f32, at.y as f32],
+                        to: [at.x as f32 + 20.0, at.y as f32],
+                    }],
+                },
+            },
+        ],
+    };
+    let frames = d.animate(&keys, None).unwrap();
+    assert_eq!(frames.len(), 5);
+    for (k, f) in frames.iter().enumerate() {
+        let moved = f.positions[v] - at;
+        assert!(
+            (moved.x - 5.0 * k as f64).abs() < 1e-6 && moved.y.abs() < 1e-6,
+            "frame {k}: {moved:?}"
+        );
+    }
+    assert_eq!(frames[0].depth, depth::automatic(&rig));
+    assert_eq!(frames[4].depth, vec![5.0, 2.0]);
+
+    // Straight, nothing overlaps; folded almost flat, the forearm lies over the upper arm.
+    let region = &d.decomposition().region;
+    let straight = d.deform(&Pose::new(rig.joints.clone())).unwrap();
+    assert!(depth::overlaps(straight.vertices(), d.triangles(), region).is_empty());
+    let folded = d.deform(&bend(&rig, 170.0)).unwrap();
+    let o = depth::overlaps(folded.vertices(), d.triangles(), region);
+    assert!(
+        o.iter().any(|(pair, n)| *pair == (0, 1) && *n > 10),
+        "{o:?}"
+    );
 }

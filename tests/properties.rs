@@ -67,7 +67,7 @@ proptest! {
             let [a, b] = rig.bones[0];
             joints[b] = joints[a];
         }
-        let out = d.deform(&Pose { joints }).unwrap();
+        let out = d.deform(&Pose::new(joints)).unwrap();
         prop_assert!(out.stage1.iter().all(|p| p.is_finite()));
         prop_assert!(out.vertices().iter().all(|p| p.is_finite()));
         let s = &out.stage2;
@@ -80,7 +80,7 @@ proptest! {
     fn wrong_poses_are_errors_not_panics(n in 0usize..9, x in prop::num::f32::ANY) {
         let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]] };
         let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
-        let pose = Pose { joints: vec![[x, 50.0]; n] };
+        let pose = Pose::new(vec![[x, 50.0]; n]);
         let r = d.deform(&pose);
         if n != 3 || !x.is_finite() {
             prop_assert!(r.is_err());

@@ -3,7 +3,8 @@
 
 use clap::{Parser, Subcommand};
 use serde::Serialize;
-use skelanim::deform::{DeformError, DeformParams, Deformer};
+use skelanim::deform::inbetween::Frame;
+use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
 use skelanim::render::offscreen::{native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
@@ -194,7 +195,8 @@ fn write_gif(
     path: &Path,
     model: &Model,
     picture: &image::RgbaImage,
-    frames: &[Vec<glam::DVec2>],
+    region: &[u32],
+    frames: &[Frame],
     fps: f32,
 ) -> Result<(), CliError> {
     use image::codecs::gif::{GifEncoder, Repeat};
@@ -215,11 +217,15 @@ fn write_gif(
     encoder.set_repeat(Repeat::Infinite).map_err(gif_err)?;
     let delay = image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).clamp(1, 100));
     let image_size = [model.width, model.height];
-    for positions in frames {
-        let v: Vec<[f32; 2]> = positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+    for frame in frames {
+        let v: Vec<[f32; 2]> = frame
+            .positions
+            .iter()
+            .map(|p| [p.x as f32, p.y as f32])
+            .collect();
         renderer.set_mesh(
             &skelanim::render::scene::textured(&v, &model.vertices, image_size),
-            &model.triangles,
+            &depth::draw_order(&model.triangles, region, &frame.depth),
             image_size,
         );
         let pixels = skelanim::render::offscreen::render_to_image(&renderer, &fit, true, false)?;
@@ -245,9 +251,12 @@ struct DeformStats {
     joint_vertices: usize,
     energy_stage1: f64,
     energy: f64,
+    /// Pairs of bones whose regions overlap after the deformation (§3.4).
+    overlapping_regions: Vec<[u32; 2]>,
     precompute_ms: f64,
     stage1_ms: f64,
     stage2_ms: f64,
+    tune_ms: f64,
 }
 
 #[derive(Serialize)]
@@ -259,6 +268,8 @@ struct DeformOutput<'a> {
     triangles: &'a [[u32; 3]],
     region: &'a [u32],
     class: &'a [skelanim::rig::VertexClass],
+    /// Depth of every bone's region, larger in front.
+    depth: &'a [f32],
     stats: DeformStats,
 }
 
@@ -309,8 +320,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             png,
         } => {
             let pose: Pose = read_json(&pose)?;
-            let (picture, rig, model) =
-                load_rigged(&image, &rig, density, |r| r.check_pose(&pose.joints))?;
+            let (picture, rig, model) = load_rigged(&image, &rig, density, |r| {
+                r.check_pose(&pose.joints)
+                    .and_then(|()| pose.edits.validate(r))
+            })?;
             let t = Instant::now();
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let precompute_ms = ms(t);
@@ -321,10 +334,17 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let t = Instant::now();
             let result = (!stage1_only).then(|| deformer.stage2(&frames, &stage1, None));
             let stage2_ms = if stage1_only { 0.0 } else { ms(t) };
-            let positions = result
+            let mut positions = result
                 .as_ref()
-                .map(|r| r.positions.as_slice())
-                .unwrap_or(&stage1);
+                .map(|r| r.positions.clone())
+                .unwrap_or_else(|| stage1.clone());
+            let t = Instant::now();
+            deformer.tune(&frames, &mut positions, &pose.edits.tune);
+            let tune_ms = ms(t);
+            let depth = deformer.depth_for(&pose.edits);
+            let region = &deformer.decomposition().region;
+            let overlaps = depth::overlaps(&positions, deformer.triangles(), region);
+            let positions = positions.as_slice();
             let energy_stage1 = result.as_ref().map(|r| r.energy_stage1).unwrap_or(f64::NAN);
             let stats = DeformStats {
                 rest_area: deformer.area(deformer.rest()),
@@ -336,9 +356,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 joint_vertices: deformer.joint_vertex_count(),
                 energy_stage1,
                 energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
+                overlapping_regions: overlaps.iter().map(|(pair, _)| [pair.0, pair.1]).collect(),
                 precompute_ms,
                 stage1_ms,
                 stage2_ms,
+                tune_ms,
             };
             let vertices: Vec<[f32; 2]> =
                 positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
@@ -364,6 +386,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     .collect();
                 posed.skeleton.endpoints.clone_from(&pose.joints);
                 posed.skeleton.branches.clear();
+                posed.triangles = depth::draw_order(&model.triangles, region, &depth);
                 let view = ViewOptions {
                     wireframe: false,
                     ..ViewOptions::default()
@@ -380,6 +403,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     triangles: &model.triangles,
                     region: &d.region,
                     class: &d.vertex_class,
+                    depth: &depth,
                     stats,
                 };
                 let text = serde_json::to_vec(&out).map_err(|e| CliError::Other(e.to_string()))?;
@@ -419,10 +443,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let solve_ms = ms(t);
             let inverted = frames
                 .iter()
-                .map(|f| deformer.inverted_triangles(f))
+                .map(|f| deformer.inverted_triangles(&f.positions))
                 .max()
                 .unwrap_or(0);
-            write_gif(&gif, &model, &picture, &frames, fps)?;
+            let region = &deformer.decomposition().region;
+            write_gif(&gif, &model, &picture, region, &frames, fps)?;
             println!(
                 "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
                 frames.len(),

@@ -11,6 +11,13 @@ use glam::DVec2;
 /// Most frames one animation may have.
 pub const MAX_FRAMES: usize = 10_000;
 
+/// One frame of an animation: every vertex's position and every region's depth.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub positions: Vec<DVec2>,
+    pub depth: Vec<f32>,
+}
+
 /// A key ready for in-betweening.
 #[derive(Clone, Debug)]
 pub struct KeyShape {
@@ -82,23 +89,15 @@ impl Deformer {
 
     /// Every frame of an animation: one per frame number from the first key to the last, or,
     /// with `inbetweens`, that many frames between each pair of keys. Each key is solved once,
-    /// warm-started from the key before it (its joint-area displacements carried onto this pose).
+    /// warm-started from the key before it (its joint-area displacements carried onto this pose),
+    /// then fine-tuned; in-betweens carry the tuning with the rest of the keys' displacements.
+    /// A frame takes the depth order of the key it starts from.
     pub fn animate(
         &self,
         keys: &Keys,
         inbetweens: Option<usize>,
-    ) -> Result<Vec<Vec<DVec2>>, DeformError> {
+    ) -> Result<Vec<Frame>, DeformError> {
         keys.validate(self.rig())?;
-        let mut shapes: Vec<KeyShape> = Vec::with_capacity(keys.keys.len());
-        for key in &keys.keys {
-            let frames = self.rig().pose_frames(&key.joints);
-            let stage1 = self.stage1(&frames);
-            let warm = shapes
-                .last()
-                .map(|s| self.with_offsets(&frames, &s.offsets));
-            let solved = self.stage2(&frames, &stage1, warm.as_deref());
-            shapes.push(self.key_shape(&key.joints, solved.positions)?);
-        }
         let steps: Vec<usize> = keys
             .keys
             .windows(2)
@@ -111,14 +110,34 @@ impl Deformer {
         if total > MAX_FRAMES {
             return Err(DeformError::Rig(RigError::TooManyFrames(total, MAX_FRAMES)));
         }
+        let mut shapes: Vec<KeyShape> = Vec::with_capacity(keys.keys.len());
+        let mut solved: Option<KeyShape> = None;
+        for key in &keys.keys {
+            let frames = self.rig().pose_frames(&key.joints);
+            let stage1 = self.stage1(&frames);
+            let warm = solved
+                .as_ref()
+                .map(|s| self.with_offsets(&frames, &s.offsets));
+            let mut positions = self.stage2(&frames, &stage1, warm.as_deref()).positions;
+            solved = Some(self.key_shape(&key.joints, positions.clone())?);
+            self.tune(&frames, &mut positions, &key.edits.tune);
+            shapes.push(self.key_shape(&key.joints, positions)?);
+        }
+        let depths: Vec<Vec<f32>> = keys.keys.iter().map(|k| self.depth_for(&k.edits)).collect();
         let mut out = Vec::with_capacity(total);
         for (k, &n) in steps.iter().enumerate() {
             for i in 0..n {
-                out.push(self.inbetween(&shapes[k], &shapes[k + 1], i as f64 / n as f64));
+                out.push(Frame {
+                    positions: self.inbetween(&shapes[k], &shapes[k + 1], i as f64 / n as f64),
+                    depth: depths[k].clone(),
+                });
             }
         }
-        if let Some(last) = shapes.last() {
-            out.push(last.positions.clone());
+        if let (Some(last), Some(depth)) = (shapes.last(), depths.last()) {
+            out.push(Frame {
+                positions: last.positions.clone(),
+                depth: depth.clone(),
+            });
         }
         Ok(out)
     }

@@ -3,12 +3,14 @@
 //! mesh (decomposition, needles, the factorised Stage 2 system); each pose is then cheap.
 
 pub mod blend;
+pub mod depth;
 pub mod inbetween;
 pub mod stage1;
 pub mod stage2;
+pub mod tune;
 
 use crate::rig::decompose::{decompose, Adjacency};
-use crate::rig::{BoneFrame, Decomposition, Pose, Rig, RigError, TriangleClass};
+use crate::rig::{BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass};
 use crate::template::Model;
 use blend::JointBlend;
 use glam::DVec2;
@@ -85,17 +87,22 @@ impl DeformParams {
 pub struct Deformation {
     pub stage1: Vec<DVec2>,
     pub stage2: Stage2Result,
+    /// Stage 2 with the pose's fine tuning applied: the final shape.
+    pub positions: Vec<DVec2>,
+    /// Depth of every bone's region (the pose's, or the automatic order).
+    pub depth: Vec<f32>,
 }
 
 impl Deformation {
     pub fn vertices(&self) -> &[DVec2] {
-        &self.stage2.positions
+        &self.positions
     }
 }
 
 pub struct Deformer {
     rest: Vec<DVec2>,
     triangles: Vec<[u32; 3]>,
+    loops: Vec<Vec<u32>>,
     rig: Rig,
     rest_frames: Vec<BoneFrame>,
     decomposition: Decomposition,
@@ -194,6 +201,7 @@ impl Deformer {
         Ok(Deformer {
             rest,
             triangles: model.triangles.clone(),
+            loops: model.boundary.clone(),
             rig: rig.clone(),
             rest_frames,
             decomposition,
@@ -217,13 +225,31 @@ impl Deformer {
         &self.rig
     }
 
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The silhouette loops (vertex indices).
+    pub fn loops(&self) -> &[Vec<u32>] {
+        &self.loops
+    }
+
+    /// The depth of every region for a pose's edits: the given one or the automatic order.
+    pub fn depth_for(&self, edits: &Edits) -> Vec<f32> {
+        edits
+            .depth
+            .clone()
+            .unwrap_or_else(|| depth::automatic(&self.rig))
+    }
+
     pub fn joint_vertex_count(&self) -> usize {
         self.solver.unknown_count()
     }
 
-    /// Checks the pose and returns its bone frames.
+    /// Checks the pose (joints and edits) and returns its bone frames.
     pub fn pose_frames(&self, pose: &Pose) -> Result<Vec<BoneFrame>, DeformError> {
         self.rig.check_pose(&pose.joints)?;
+        pose.edits.validate(&self.rig)?;
         Ok(self.rig.pose_frames(&pose.joints))
     }
 
@@ -287,12 +313,19 @@ impl Deformer {
         self.solver.solve(stage1, &targets, Some(start))
     }
 
-    /// Both stages for one pose.
+    /// Both stages for one pose, then its fine tuning.
     pub fn deform(&self, pose: &Pose) -> Result<Deformation, DeformError> {
         let frames = self.pose_frames(pose)?;
         let stage1 = self.stage1(&frames);
         let stage2 = self.stage2(&frames, &stage1, None);
-        Ok(Deformation { stage1, stage2 })
+        let mut positions = stage2.positions.clone();
+        self.tune(&frames, &mut positions, &pose.edits.tune);
+        Ok(Deformation {
+            stage1,
+            stage2,
+            positions,
+            depth: self.depth_for(&pose.edits),
+        })
     }
 
     /// Triangles whose orientation flipped relative to the rest mesh.

@@ -2,9 +2,11 @@
 //! decomposition that attaches every mesh vertex to a bone and classifies vertices and triangles.
 
 pub mod decompose;
+pub mod edits;
 pub mod skeleton;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};
+pub use edits::{Edits, Tune};
 pub use skeleton::{BoneFrame, Key, Keys, Pose, Rig};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -35,6 +37,8 @@ pub enum RigError {
     KeyOrder(i64, i64),
     #[error("there are no keys")]
     NoKeys,
+    #[error("{0}")]
+    BadEdit(String),
     #[error("the animation would have {0} frames; the limit is {1}")]
     TooManyFrames(usize, usize),
 }

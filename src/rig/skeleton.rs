@@ -1,7 +1,7 @@
 //! §3.2 The animation skeleton: joints and bones in the rig.json shape, checked once at the
 //! boundary, and the per-bone frames (origin, direction, length) that Stage 1 moves vertices by.
 
-use super::RigError;
+use super::{Edits, RigError};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -12,16 +12,29 @@ pub struct Rig {
     pub bones: Vec<[usize; 2]>,
 }
 
-/// New positions of the rig's joints, same order.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+/// New positions of the rig's joints, same order, and the edits made on top of them.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Pose {
     pub joints: Vec<[f32; 2]>,
+    #[serde(flatten)]
+    pub edits: Edits,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+impl Pose {
+    pub fn new(joints: Vec<[f32; 2]>) -> Self {
+        Pose {
+            joints,
+            edits: Edits::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Key {
     pub frame: i64,
     pub joints: Vec<[f32; 2]>,
+    #[serde(flatten)]
+    pub edits: Edits,
 }
 
 /// Key poses at frame numbers (keys.json).
@@ -180,6 +193,7 @@ impl Keys {
         }
         for (k, key) in self.keys.iter().enumerate() {
             rig.check_pose(&key.joints)
+                .and_then(|()| key.edits.validate(rig))
                 .map_err(|e| RigError::Key(k, Box::new(e)))?;
             if k > 0 && key.frame <= self.keys[k - 1].frame {
                 return Err(RigError::KeyOrder(key.frame, self.keys[k - 1].frame));
