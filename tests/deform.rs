@@ -266,3 +266,47 @@ fn inbetweens_carry_fine_tuning_and_folded_limbs_overlap() {
         "{o:?}"
     );
 }
+
+#[test]
+fn the_sample_bends_at_elbows_and_knees_without_inverted_triangles() {
+    use skelanim::template::sample::{character, rig};
+    let m = build_model(
+        &character(512),
+        &ModelParams {
+            density: 10.0,
+            ..ModelParams::default()
+        },
+    )
+    .unwrap();
+    let r = rig(512).unwrap();
+    let d = Deformer::new(&m, &r, DeformParams::default()).unwrap();
+    // A fixed stream of poses: each forearm and shin turned up to 135° either way about its
+    // elbow or knee and stretched 0.8–1.2×.
+    let mut seed = 7u64;
+    let mut random = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let limbs = [4usize, 7, 10, 13];
+    let at = |j: usize| DVec2::new(f64::from(r.joints[j][0]), f64::from(r.joints[j][1]));
+    for case in 0..60 {
+        let mut joints = r.joints.clone();
+        for &b in &limbs {
+            let [elbow, hand] = r.bones[b];
+            let turn = (random() * 2.0 - 1.0) * 135f64.to_radians();
+            let stretch = 0.8 + 0.4 * random();
+            let p = at(elbow) + DVec2::from_angle(turn).rotate(at(hand) - at(elbow)) * stretch;
+            joints[hand] = [p.x as f32, p.y as f32];
+        }
+        let out = d.deform(&Pose::new(joints)).unwrap();
+        assert_eq!(
+            d.inverted_triangles(out.vertices()),
+            0,
+            "pose {case}: Stage 1 had {}",
+            d.inverted_triangles(&out.stage1)
+        );
+        assert!(out.stage2.energy < out.stage2.energy_stage1, "pose {case}");
+    }
+}

@@ -1,10 +1,10 @@
-//! Property tests over random rigs and poses on the sample character: the deformer never panics,
-//! its output is always finite, and Stage 2 never ends worse than Stage 1 (in energy or in
-//! inverted triangles).
+//! Property tests over random rigs, poses and fine-tuning gestures on the sample character: the
+//! deformer never panics, its output is always finite, and Stage 2 never ends worse than Stage 1
+//! (in energy or in inverted triangles).
 
 use proptest::prelude::*;
 use skelanim::deform::{DeformParams, Deformer};
-use skelanim::rig::{Pose, Rig};
+use skelanim::rig::{Edits, Pose, Rig, Tune};
 use skelanim::template::sample::character;
 use skelanim::{build_model, Model, ModelParams};
 use std::sync::OnceLock;
@@ -87,5 +87,30 @@ proptest! {
         } else {
             prop_assert!(r.unwrap().vertices().iter().all(|p| p.is_finite()));
         }
+    }
+
+    #[test]
+    fn random_sketches_and_drags_stay_finite(
+        curves in prop::collection::vec(
+            prop::collection::vec((-300.0f32..500.0, -300.0f32..500.0), 2..12), 0..3),
+        drags in prop::collection::vec(((-50.0f32..250.0, -50.0f32..250.0), (-1e4f32..1e4, -1e4f32..1e4)), 0..4),
+        bend in -3.0f32..3.0,
+    ) {
+        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]] };
+        let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
+        let (c, s) = (bend.cos(), bend.sin());
+        let (dx, dy) = (54.0, 50.0);
+        let mut tune: Vec<Tune> = curves
+            .into_iter()
+            .map(|c| Tune::Curve(c.into_iter().map(|(x, y)| [x, y]).collect()))
+            .collect();
+        tune.extend(drags.into_iter().map(|(f, t)| Tune::Drag { from: [f.0, f.1], to: [t.0, t.1] }));
+        let pose = Pose {
+            joints: vec![[40.0, 40.0], [96.0, 100.0], [96.0 + dx * c - dy * s, 100.0 + dx * s + dy * c]],
+            edits: Edits { depth: None, tune },
+        };
+        let out = d.deform(&pose).unwrap();
+        prop_assert!(out.vertices().iter().all(|p| p.is_finite()));
+        prop_assert_eq!(out.depth.len(), 2);
     }
 }

@@ -15,6 +15,33 @@ use glam::DVec2;
 /// from the joint, so a shoulder does not take in the whole chest.
 const CAP: f64 = 2.0;
 
+/// How far the silhouette is from a joint: the nearest contour point, and the nearest one on the
+/// opposite side, whichever is further, so a joint drawn off the limb's middle still gets a band
+/// long enough for the wider side.
+fn half_width(contour: &[DVec2], centre: DVec2) -> f64 {
+    let nearest = |keep: &dyn Fn(DVec2) -> bool| {
+        contour
+            .iter()
+            .filter(|p| keep(**p - centre))
+            .map(|p| p.distance(centre))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let Some(first) = contour
+        .iter()
+        .min_by(|a, b| a.distance(centre).total_cmp(&b.distance(centre)))
+    else {
+        return f64::INFINITY;
+    };
+    let towards = *first - centre;
+    let near = towards.length();
+    let far = nearest(&|d| d.dot(towards) < 0.0);
+    if far.is_finite() {
+        near.max(far)
+    } else {
+        near
+    }
+}
+
 /// One joint-area vertex that turns with a neighbouring bone.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
@@ -22,7 +49,7 @@ struct Entry {
     own: u32,
     other: u32,
     joint: u32,
-    /// Share of the turn towards `other`: 0.5 at the joint, 0 at the band's edge.
+    /// Share of the turn towards `other`: ½ at the joint, 0 at the band's far edge.
     weight: f64,
 }
 
@@ -39,7 +66,6 @@ impl JointBlend {
         region: &[u32],
         silhouette: &[bool],
         rig: &Rig,
-        rest_frames: &[BoneFrame],
         radius: f64,
         area: &mut [bool],
     ) -> Self {
@@ -55,10 +81,7 @@ impl JointBlend {
             .into_iter()
             .filter_map(|j| {
                 let centre = rig.joint(j);
-                let half_width = contour
-                    .iter()
-                    .map(|p| p.distance(centre))
-                    .fold(f64::INFINITY, f64::min);
+                let half_width = half_width(&contour, centre);
                 let reach = radius * half_width;
                 let bones = (0..rig.bones.len())
                     .filter(|&b| rig.bones[b].contains(&j))
@@ -67,42 +90,50 @@ impl JointBlend {
                 (reach.is_finite() && reach > 0.0).then_some((j, centre, reach, bones))
             })
             .collect();
+        // How far `p` reaches into bone `b` from joint `j` (negative: past the joint).
+        let depth_into = |b: u32, j: usize, centre: DVec2, p: DVec2| {
+            let [a, c] = rig.bones[b as usize];
+            let far = rig.joint(if a == j { c } else { a });
+            (p - centre).dot((far - centre).normalize_or_zero())
+        };
         let mut entries = Vec::new();
         for (v, (&p, &own)) in rest.iter().zip(region).enumerate() {
-            // The joint of this vertex's bone whose band reaches it deepest.
-            let mut best: Option<(f64, usize)> = None;
-            for (k, (j, centre, reach, bones)) in joints.iter().enumerate() {
+            // Over every shared joint of this vertex's bone and every other bone there, the share
+            // of the turn towards that bone: ½ where the vertex is as deep into one bone as into
+            // the other, falling to 0 a band length into its own. It depends only on where the
+            // vertex is, not on which region it was given, so the two sides of a joint agree.
+            let mut best: Option<Entry> = None;
+            for (j, centre, reach, bones) in &joints {
                 if !bones.contains(&own) || p.distance(*centre) > CAP * reach {
                     continue;
                 }
-                let [a, b] = rig.bones[own as usize];
-                let far = rig.joint(if a == *j { b } else { a });
-                let into = (p - *centre).dot((far - *centre).normalize_or_zero());
-                let depth = into.max(0.0) / reach;
-                if depth < 1.0 && best.is_none_or(|(d, _)| depth < d) {
-                    best = Some((depth, k));
+                let mine = depth_into(own, *j, *centre, p);
+                for &other in bones.iter().filter(|&&b| b != own) {
+                    let theirs = depth_into(other, *j, *centre, p);
+                    let t = ((mine - theirs) / (2.0 * reach)).clamp(-1.0, 1.0);
+                    let weight = 0.5 * (1.0 - t);
+                    if weight > 0.0 && best.is_none_or(|e| weight > e.weight) {
+                        best = Some(Entry {
+                            vertex: v as u32,
+                            own,
+                            other,
+                            joint: *j as u32,
+                            weight,
+                        });
+                    }
                 }
             }
-            let Some((depth, k)) = best else { continue };
-            area[v] = true;
-            let (j, _, _, bones) = &joints[k];
-            // It turns with the other bone at the joint whose rest segment is nearest.
-            let other = bones
+            if let Some(e) = best {
+                area[v] = true;
+                entries.push(e);
+            }
+            // Whatever lies within a band length of a joint is part of its joint area, whichever
+            // bone it belongs to: a shoulder also bends the side of the chest below it.
+            if joints
                 .iter()
-                .filter(|&&b| b != own)
-                .min_by(|&&a, &&b| {
-                    let d = |b: u32| rest_frames[b as usize].distance(p);
-                    d(a).total_cmp(&d(b))
-                })
-                .copied();
-            if let Some(other) = other {
-                entries.push(Entry {
-                    vertex: v as u32,
-                    own,
-                    other,
-                    joint: *j as u32,
-                    weight: 0.5 * (1.0 - depth),
-                });
+                .any(|(_, c, reach, _)| p.distance(*c) < *reach)
+            {
+                area[v] = true;
             }
         }
         JointBlend { entries }

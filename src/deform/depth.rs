@@ -14,28 +14,9 @@ const TOUCH: f64 = 1e-6;
 /// so a hand is in front of the forearm, the forearm in front of the upper arm, and limbs in front
 /// of the body they hang from.
 pub fn automatic(rig: &Rig) -> Vec<f32> {
-    let n = rig.joints.len();
-    let mut joint_bones: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for (b, &[i, j]) in rig.bones.iter().enumerate() {
-        joint_bones[i].push(b);
-        joint_bones[j].push(b);
-    }
-    let mut depth = vec![f32::NAN; rig.bones.len()];
-    // Each tree's root is its lowest-numbered joint (as in skeleton interpolation).
-    for root in 0..n {
-        if joint_bones[root].is_empty() || joint_bones[root].iter().any(|&b| !depth[b].is_nan()) {
-            continue;
-        }
-        let mut stack = vec![(root, 0.0f32)];
-        while let Some((j, d)) = stack.pop() {
-            for &b in &joint_bones[j] {
-                if depth[b].is_nan() {
-                    depth[b] = d;
-                    let [p, q] = rig.bones[b];
-                    stack.push((if p == j { q } else { p }, d + 1.0));
-                }
-            }
-        }
+    let mut depth = vec![0.0f32; rig.bones.len()];
+    for (b, parent) in rig.bone_tree() {
+        depth[b] = parent.map_or(0.0, |p| depth[p] + 1.0);
     }
     depth
 }

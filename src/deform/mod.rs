@@ -52,7 +52,7 @@ impl Default for DeformParams {
             preserve_area: true,
             w_laplacian: s.w_laplacian,
             w_edge: s.w_edge,
-            joint_area: 1.5,
+            joint_area: 1.75,
             max_iterations: s.max_iterations,
             tolerance: s.tolerance,
             untangle: s.untangle,
@@ -171,7 +171,6 @@ impl Deformer {
             &decomposition.region,
             &silhouette,
             rig,
-            &rest_frames,
             params.joint_area,
             &mut band,
         );
@@ -301,16 +300,41 @@ impl Deformer {
             &joints,
             self.params.preserve_area,
         );
-        let start = match warm {
-            Some(w)
-                if w.len() == stage1.len()
-                    && self.solver.energy(w, &targets) < self.solver.energy(&blended, &targets) =>
-            {
-                w
+        let region = &self.decomposition.region;
+        let turns = self.bone_turns(frames);
+        let turn: Vec<f64> = region.iter().map(|&b| turns[b as usize]).collect();
+        let field = self.solver.field_start(stage1, &targets, &turn);
+        // The start with the fewest crossed triangles, then the lowest energy.
+        let rank = |x: &[DVec2]| (self.solver.inverted(x), self.solver.energy(x, &targets));
+        let mut start = (rank(&blended), blended.as_slice());
+        for candidate in [
+            Some(field.as_slice()),
+            warm.filter(|w| w.len() == stage1.len()),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let r = rank(candidate);
+            if r < start.0 {
+                start = (r, candidate);
             }
-            _ => &blended,
-        };
-        self.solver.solve(stage1, &targets, Some(start))
+        }
+        self.solver.solve(stage1, &targets, Some(start.1))
+    }
+
+    /// Every bone's rotation from rest (radians), unwrapped along the bone tree so bones that meet
+    /// differ by at most half a turn.
+    fn bone_turns(&self, frames: &[BoneFrame]) -> Vec<f64> {
+        let wrap = |a: f64| DVec2::from_angle(a).to_angle();
+        let mut turn = vec![0.0; frames.len()];
+        for (b, parent) in self.rig.bone_tree() {
+            let raw = frames[b].angle() - self.rest_frames[b].angle();
+            turn[b] = match parent {
+                Some(p) => turn[p] + wrap(raw - turn[p]),
+                None => wrap(raw),
+            };
+        }
+        turn
     }
 
     /// Both stages for one pose, then its fine tuning.

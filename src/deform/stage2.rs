@@ -90,6 +90,8 @@ pub struct JointSolver {
     /// The unknown number of each edge's ends (`u32::MAX` where fixed).
     edge_unknowns: Vec<(u32, u32)>,
     llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
+    /// The graph Laplacian over the unknowns (one scalar per vertex), for smooth rotation fields.
+    field_llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
     w_lap: f64,
     w_edge: f64,
     params: Stage2Params,
@@ -101,6 +103,17 @@ fn rsi_coefficients(prev: DVec2, v: DVec2, next: DVec2) -> (f64, f64) {
     let len2 = t.length_squared().max(1e-12);
     let d = v - (prev + next) * 0.5;
     (d.dot(t) / len2, d.dot(t.perp()) / len2)
+}
+
+/// The sparse Cholesky factor of the symmetric matrix whose lower triangle is `triplets`.
+fn cholesky(
+    n: usize,
+    triplets: &[Triplet<usize, usize, f64>],
+) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>, DeformError> {
+    SparseColMat::<usize, f64>::try_new_from_triplets(n, n, triplets)
+        .map_err(|e| DeformError::Solver(format!("{e:?}")))?
+        .sp_cholesky(Side::Lower)
+        .map_err(|e| DeformError::Solver(format!("{e:?}")))
 }
 
 impl JointSolver {
@@ -239,6 +252,7 @@ impl JointSolver {
             lap_entries,
             edge_unknowns,
             llt: None,
+            field_llt: None,
             w_lap,
             w_edge,
             params,
@@ -287,12 +301,19 @@ impl JointSolver {
                 add(i.max(j), i.min(j), -w);
             }
         }
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| DeformError::Solver(format!("{e:?}")))?;
-        let llt = mat
-            .sp_cholesky(Side::Lower)
-            .map_err(|e| DeformError::Solver(format!("{e:?}")))?;
-        self.llt = Some(llt);
+        self.llt = Some(cholesky(n, &triplets)?);
+        let mut field = Vec::new();
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            let nb = self.neighbours(v);
+            field.push(Triplet::new(k, k, nb.len() as f64 + ANCHOR));
+            for &u in nb {
+                let j = self.unknown_of[u as usize];
+                if j != u32::MAX && (j as usize) < k {
+                    field.push(Triplet::new(k, j as usize, -1.0));
+                }
+            }
+        }
+        self.field_llt = Some(cholesky(self.unknowns.len(), &field)?);
         Ok(())
     }
 
@@ -380,34 +401,7 @@ impl JointSolver {
                 }
             }
         }
-        // What the fixed vertices and the anchor put into the right-hand side is the same in
-        // every iteration.
-        let mut base = vec![0.0; 2 * self.unknowns.len()];
-        for (k, &v) in self.unknowns.iter().enumerate() {
-            base[2 * k] = ANCHOR * stage1[v as usize].x;
-            base[2 * k + 1] = ANCHOR * stage1[v as usize].y;
-        }
-        for row in self.lap_rows() {
-            let fixed: f64 = row
-                .iter()
-                .filter(|e| e.3 == u32::MAX)
-                .map(|&(v, c, a, _)| a * stage1[v as usize][c as usize])
-                .sum();
-            for &(_, _, a, i) in row.iter().filter(|e| e.3 != u32::MAX) {
-                base[i as usize] -= self.w_lap * a * fixed;
-            }
-        }
-        for (&(i, j), &(ui, uj)) in self.edges.iter().zip(&self.edge_unknowns) {
-            // Edge rows read x_i − x_j; a fixed end moves to the target side.
-            if ui != u32::MAX && uj == u32::MAX {
-                base[2 * ui as usize] += self.w_edge * stage1[j as usize].x;
-                base[2 * ui as usize + 1] += self.w_edge * stage1[j as usize].y;
-            }
-            if uj != u32::MAX && ui == u32::MAX {
-                base[2 * uj as usize] += self.w_edge * stage1[i as usize].x;
-                base[2 * uj as usize + 1] += self.w_edge * stage1[i as usize].y;
-            }
-        }
+        let base = self.base(stage1);
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
         let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
         for round in 0..=UNTANGLE_ROUNDS {
@@ -435,6 +429,120 @@ impl JointSolver {
         result
     }
 
+    /// What the fixed vertices and the anchor put into the right-hand side: the same in every
+    /// iteration.
+    fn base(&self, stage1: &[DVec2]) -> Vec<f64> {
+        let mut base = vec![0.0; 2 * self.unknowns.len()];
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            base[2 * k] = ANCHOR * stage1[v as usize].x;
+            base[2 * k + 1] = ANCHOR * stage1[v as usize].y;
+        }
+        for row in self.lap_rows() {
+            let fixed: f64 = row
+                .iter()
+                .filter(|e| e.3 == u32::MAX)
+                .map(|&(v, c, a, _)| a * stage1[v as usize][c as usize])
+                .sum();
+            for &(_, _, a, i) in row.iter().filter(|e| e.3 != u32::MAX) {
+                base[i as usize] -= self.w_lap * a * fixed;
+            }
+        }
+        for (&(i, j), &(ui, uj)) in self.edges.iter().zip(&self.edge_unknowns) {
+            // Edge rows read x_i − x_j; a fixed end moves to the target side.
+            if ui != u32::MAX && uj == u32::MAX {
+                base[2 * ui as usize] += self.w_edge * stage1[j as usize].x;
+                base[2 * ui as usize + 1] += self.w_edge * stage1[j as usize].y;
+            }
+            if uj != u32::MAX && ui == u32::MAX {
+                base[2 * uj as usize] += self.w_edge * stage1[i as usize].x;
+                base[2 * uj as usize + 1] += self.w_edge * stage1[i as usize].y;
+            }
+        }
+        base
+    }
+
+    /// One global step: the unknowns that best fit edges of the target lengths along `dirs`,
+    /// solved into `rhs` (interleaved x, y per unknown). False if the buffer is unusable.
+    fn global_step(
+        &self,
+        llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+        base: &[f64],
+        dirs: &[DVec2],
+        lengths: &[f64],
+        rhs: &mut Mat<f64>,
+    ) -> bool {
+        let Some(col) = rhs
+            .col_mut(0)
+            .try_as_col_major_mut()
+            .map(|c| c.as_slice_mut())
+        else {
+            return false;
+        };
+        col.copy_from_slice(base);
+        for (k, &(ui, uj)) in self.edge_unknowns.iter().enumerate() {
+            // The row x_i − x_j wants −length·direction (the direction runs i → j).
+            let want = dirs[k] * (-lengths[k] * self.w_edge);
+            if ui != u32::MAX {
+                col[2 * ui as usize] += want.x;
+                col[2 * ui as usize + 1] += want.y;
+            }
+            if uj != u32::MAX {
+                col[2 * uj as usize] -= want.x;
+                col[2 * uj as usize + 1] -= want.y;
+            }
+        }
+        llt.solve_in_place(rhs.as_mut());
+        true
+    }
+
+    /// A starting shape from a smooth field of rotations: `turn` gives every vertex its bone's
+    /// rotation (radians, unwrapped along the bone tree); the unknowns take the harmonic
+    /// interpolation of their fixed neighbours' turns, each target edge is rotated by the mean turn
+    /// of its ends, and one global step places the unknowns. Rotations that change gradually
+    /// across a joint describe a bend without the crossed triangles of Stage 1.
+    pub fn field_start(&self, stage1: &[DVec2], targets: &[DVec2], turn: &[f64]) -> Vec<DVec2> {
+        let mut x = stage1.to_vec();
+        let (Some(llt), Some(field)) = (&self.llt, &self.field_llt) else {
+            return x;
+        };
+        let n = self.unknowns.len();
+        let mut theta = turn.to_vec();
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            rhs[(k, 0)] = ANCHOR * turn[v as usize]
+                + self
+                    .neighbours(v)
+                    .iter()
+                    .filter(|&&u| self.unknown_of[u as usize] == u32::MAX)
+                    .map(|&u| turn[u as usize])
+                    .sum::<f64>();
+        }
+        field.solve_in_place(rhs.as_mut());
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            theta[v as usize] = rhs[(k, 0)];
+        }
+        let dirs: Vec<DVec2> = self
+            .edges
+            .iter()
+            .zip(targets)
+            .map(|(&(i, j), t)| {
+                let a = 0.5 * (theta[i as usize] + theta[j as usize]);
+                DVec2::from_angle(a).rotate(t.normalize_or_zero())
+            })
+            .collect();
+        let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
+        let mut out = Mat::<f64>::zeros(2 * n, 1);
+        if self.global_step(llt, &self.base(stage1), &dirs, &lengths, &mut out) {
+            for (k, &v) in self.unknowns.iter().enumerate() {
+                let p = DVec2::new(out[(2 * k, 0)], out[(2 * k + 1, 0)]);
+                if p.is_finite() {
+                    x[v as usize] = p;
+                }
+            }
+        }
+        x
+    }
+
     /// Local–global iterations from `x` (updated in place); returns (iterations, converged, energy).
     fn iterate(
         &self,
@@ -455,24 +563,9 @@ impl JointSolver {
         while iterations < max_iterations {
             iterations += 1;
             let dirs = self.directions(x, targets, stage1);
-            let col = rhs.col_mut(0).try_as_col_major_mut();
-            let Some(col) = col.map(|c| c.as_slice_mut()) else {
+            if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
                 return (iterations, false, energy);
-            };
-            col.copy_from_slice(base);
-            for (k, &(ui, uj)) in self.edge_unknowns.iter().enumerate() {
-                // The row x_i − x_j wants −length·direction (the direction runs i → j).
-                let want = dirs[k] * (-lengths[k] * self.w_edge);
-                if ui != u32::MAX {
-                    col[2 * ui as usize] += want.x;
-                    col[2 * ui as usize + 1] += want.y;
-                }
-                if uj != u32::MAX {
-                    col[2 * uj as usize] -= want.x;
-                    col[2 * uj as usize + 1] -= want.y;
-                }
             }
-            llt.solve_in_place(rhs.as_mut());
             for (k, &v) in self.unknowns.iter().enumerate() {
                 step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             }
@@ -541,7 +634,7 @@ impl JointSolver {
     }
 
     /// Flipped triangles among those Stage 2 moves.
-    fn inverted(&self, x: &[DVec2]) -> usize {
+    pub fn inverted(&self, x: &[DVec2]) -> usize {
         self.tri_vertices
             .iter()
             .zip(&self.tri_sign)

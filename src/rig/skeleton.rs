@@ -175,6 +175,36 @@ impl Rig {
             .collect()
     }
 
+    /// Every bone once, each after the bone it hangs from: (bone, parent bone), walking each
+    /// tree from its lowest-numbered joint. A tree's first bones have no parent.
+    pub fn bone_tree(&self) -> Vec<(usize, Option<usize>)> {
+        let n = self.joints.len();
+        let mut joint_bones: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (b, &[i, j]) in self.bones.iter().enumerate() {
+            joint_bones[i].push(b);
+            joint_bones[j].push(b);
+        }
+        let mut seen = vec![false; self.bones.len()];
+        let mut order = Vec::with_capacity(self.bones.len());
+        for root in 0..n {
+            if joint_bones[root].iter().any(|&b| seen[b]) {
+                continue;
+            }
+            let mut stack: Vec<(usize, Option<usize>)> = vec![(root, None)];
+            while let Some((j, parent)) = stack.pop() {
+                for &b in &joint_bones[j] {
+                    if !seen[b] {
+                        seen[b] = true;
+                        order.push((b, parent));
+                        let [p, q] = self.bones[b];
+                        stack.push((if p == j { q } else { p }, Some(b)));
+                    }
+                }
+            }
+        }
+        order
+    }
+
     /// Joints shared by two or more bones: where joint areas form.
     pub fn shared_joints(&self) -> Vec<usize> {
         let mut count = vec![0usize; self.joints.len()];
