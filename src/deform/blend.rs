@@ -15,30 +15,40 @@ use glam::DVec2;
 /// from the joint, so a shoulder does not take in the whole chest.
 const CAP: f64 = 2.0;
 
-/// How far the silhouette is from a joint: the nearest contour point, and the nearest one on the
-/// opposite side, whichever is further, so a joint drawn off the limb's middle still gets a band
-/// long enough for the wider side.
-fn half_width(contour: &[DVec2], centre: DVec2) -> f64 {
-    let nearest = |keep: &dyn Fn(DVec2) -> bool| {
-        contour
+/// How wide a limb is at a joint, across bone `dir`: the distance from the joint to the silhouette
+/// along both perpendiculars, whichever is further (so a joint drawn off the limb's middle still
+/// gets a band long enough for the wider side); the nearest silhouette point if neither ray meets
+/// it (a joint outside the shape).
+fn half_width(rest: &[DVec2], loops: &[Vec<u32>], centre: DVec2, dir: DVec2) -> f64 {
+    let hit = |ray: DVec2| {
+        let mut best = f64::INFINITY;
+        for l in loops {
+            for k in 0..l.len() {
+                let (a, b) = (rest[l[k] as usize], rest[l[(k + 1) % l.len()] as usize]);
+                let e = b - a;
+                let denom = ray.perp_dot(e);
+                if denom.abs() < 1e-12 {
+                    continue;
+                }
+                let s = (a - centre).perp_dot(e) / denom;
+                let u = (a - centre).perp_dot(ray) / denom;
+                if s > 0.0 && (0.0..=1.0).contains(&u) {
+                    best = best.min(s);
+                }
+            }
+        }
+        best
+    };
+    let (left, right) = (hit(dir.perp()), hit(-dir.perp()));
+    match (left.is_finite(), right.is_finite()) {
+        (true, true) => left.max(right),
+        (true, false) => left,
+        (false, true) => right,
+        (false, false) => loops
             .iter()
-            .filter(|p| keep(**p - centre))
-            .map(|p| p.distance(centre))
-            .fold(f64::INFINITY, f64::min)
-    };
-    let Some(first) = contour
-        .iter()
-        .min_by(|a, b| a.distance(centre).total_cmp(&b.distance(centre)))
-    else {
-        return f64::INFINITY;
-    };
-    let towards = *first - centre;
-    let near = towards.length();
-    let far = nearest(&|d| d.dot(towards) < 0.0);
-    if far.is_finite() {
-        near.max(far)
-    } else {
-        near
+            .flatten()
+            .map(|&v| rest[v as usize].distance(centre))
+            .fold(f64::INFINITY, f64::min),
     }
 }
 
@@ -64,30 +74,29 @@ impl JointBlend {
     pub fn new(
         rest: &[DVec2],
         region: &[u32],
-        silhouette: &[bool],
+        loops: &[Vec<u32>],
         rig: &Rig,
+        rest_frames: &[BoneFrame],
         radius: f64,
         area: &mut [bool],
     ) -> Self {
-        let contour: Vec<DVec2> = rest
-            .iter()
-            .zip(silhouette)
-            .filter(|(_, &s)| s)
-            .map(|(p, _)| *p)
-            .collect();
-        // For every shared joint: its position, band length, and bones.
-        let joints: Vec<(usize, DVec2, f64, Vec<u32>)> = rig
+        // For every shared joint: its position and, for each of its bones, the band length: the
+        // given number of half-widths across that bone, but at most half the bone.
+        let joints: Vec<(usize, DVec2, Vec<(u32, f64)>)> = rig
             .shared_joints()
             .into_iter()
-            .filter_map(|j| {
+            .map(|j| {
                 let centre = rig.joint(j);
-                let half_width = half_width(&contour, centre);
-                let reach = radius * half_width;
                 let bones = (0..rig.bones.len())
                     .filter(|&b| rig.bones[b].contains(&j))
-                    .map(|b| b as u32)
+                    .filter_map(|b| {
+                        let f = &rest_frames[b];
+                        let reach =
+                            (radius * half_width(rest, loops, centre, f.dir)).min(0.5 * f.length);
+                        (reach.is_finite() && reach > 0.0).then_some((b as u32, reach))
+                    })
                     .collect();
-                (reach.is_finite() && reach > 0.0).then_some((j, centre, reach, bones))
+                (j, centre, bones)
             })
             .collect();
         // How far `p` reaches into bone `b` from joint `j` (negative: past the joint).
@@ -103,14 +112,17 @@ impl JointBlend {
             // the other, falling to 0 a band length into its own. It depends only on where the
             // vertex is, not on which region it was given, so the two sides of a joint agree.
             let mut best: Option<Entry> = None;
-            for (j, centre, reach, bones) in &joints {
-                if !bones.contains(&own) || p.distance(*centre) > CAP * reach {
+            for (j, centre, bones) in &joints {
+                let Some(&(_, mine_reach)) = bones.iter().find(|(b, _)| *b == own) else {
+                    continue;
+                };
+                if p.distance(*centre) > CAP * mine_reach {
                     continue;
                 }
-                let mine = depth_into(own, *j, *centre, p);
-                for &other in bones.iter().filter(|&&b| b != own) {
-                    let theirs = depth_into(other, *j, *centre, p);
-                    let t = ((mine - theirs) / (2.0 * reach)).clamp(-1.0, 1.0);
+                let mine = depth_into(own, *j, *centre, p) / mine_reach;
+                for &(other, reach) in bones.iter().filter(|(b, _)| *b != own) {
+                    let theirs = depth_into(other, *j, *centre, p) / reach;
+                    let t = (0.5 * (mine - theirs)).clamp(-1.0, 1.0);
                     let weight = 0.5 * (1.0 - t);
                     if weight > 0.0 && best.is_none_or(|e| weight > e.weight) {
                         best = Some(Entry {
@@ -129,10 +141,11 @@ impl JointBlend {
             }
             // Whatever lies within a band length of a joint is part of its joint area, whichever
             // bone it belongs to: a shoulder also bends the side of the chest below it.
-            if joints
-                .iter()
-                .any(|(_, c, reach, _)| p.distance(*c) < *reach)
-            {
+            let near = |(_, c, bones): &(usize, DVec2, Vec<(u32, f64)>)| {
+                let reach = bones.iter().map(|b| b.1).fold(f64::INFINITY, f64::min);
+                p.distance(*c) < reach
+            };
+            if joints.iter().any(near) {
                 area[v] = true;
             }
         }

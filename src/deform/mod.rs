@@ -52,7 +52,7 @@ impl Default for DeformParams {
             preserve_area: true,
             w_laplacian: s.w_laplacian,
             w_edge: s.w_edge,
-            joint_area: 1.75,
+            joint_area: 2.0,
             max_iterations: s.max_iterations,
             tolerance: s.tolerance,
             untangle: s.untangle,
@@ -169,8 +169,9 @@ impl Deformer {
         let blend = JointBlend::new(
             &rest,
             &decomposition.region,
-            &silhouette,
+            &model.boundary,
             rig,
+            &rest_frames,
             params.joint_area,
             &mut band,
         );
