@@ -1,11 +1,12 @@
 //! §3.3.3 Stage 2's joint areas and where their iterations start. A joint area is the band of
-//! each bone within a few half-widths of a joint it shares with another bone (plus, as §3.2 has
-//! it, every vertex of a joint triangle). Stage 1 moves each side of a joint rigidly with its own
-//! bone, which leaves crossed triangles on the inside of a bend; the iterations instead start from
-//! a fold-free guess in which every joint-area vertex turns about the joint by a share of the
-//! angle between the two bones, growing linearly from its own bone's angle at the band's far edge
-//! to half the bend at the joint. With the band at least `bend · half-width / 2` long on each side
-//! that guess never folds, and the local–global iterations only have to refine it.
+//! each bone within a few half-widths (at most half the bone) of a joint it shares with another
+//! bone, plus, as §3.2 has it, every vertex of a joint triangle. Stage 1 moves each side of a
+//! joint rigidly with its own bone, which leaves crossed triangles on the inside of a bend; the
+//! iterations instead start from a guess in which every band vertex turns about the joint by a
+//! share of the angle between the two bones: none at the band's far edge, half the bend where the
+//! vertex is as deep into one bone as into the other. A point at distance `c` from the bone line
+//! then has a Jacobian of about `1 − c·bend / (2·band)`, so a band longer than `bend · c / 2`
+//! (1.2 half-widths for 135°) gives a guess without folds, which the iterations only refine.
 
 use super::stage1::carry;
 use crate::rig::{BoneFrame, Rig};
@@ -52,6 +53,13 @@ fn half_width(rest: &[DVec2], loops: &[Vec<u32>], centre: DVec2, dir: DVec2) -> 
     }
 }
 
+/// A shared joint and, for each of its bones, how far the band reaches into that bone.
+struct Band {
+    joint: usize,
+    centre: DVec2,
+    bones: Vec<(u32, f64)>,
+}
+
 /// One joint-area vertex that turns with a neighbouring bone.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
@@ -82,7 +90,7 @@ impl JointBlend {
     ) -> Self {
         // For every shared joint: its position and, for each of its bones, the band length: the
         // given number of half-widths across that bone, but at most half the bone.
-        let joints: Vec<(usize, DVec2, Vec<(u32, f64)>)> = rig
+        let joints: Vec<Band> = rig
             .shared_joints()
             .into_iter()
             .map(|j| {
@@ -96,7 +104,11 @@ impl JointBlend {
                         (reach.is_finite() && reach > 0.0).then_some((b as u32, reach))
                     })
                     .collect();
-                (j, centre, bones)
+                Band {
+                    joint: j,
+                    centre,
+                    bones,
+                }
             })
             .collect();
         // How far `p` reaches into bone `b` from joint `j` (negative: past the joint).
@@ -112,7 +124,12 @@ impl JointBlend {
             // the other, falling to 0 a band length into its own. It depends only on where the
             // vertex is, not on which region it was given, so the two sides of a joint agree.
             let mut best: Option<Entry> = None;
-            for (j, centre, bones) in &joints {
+            for Band {
+                joint: j,
+                centre,
+                bones,
+            } in &joints
+            {
                 let Some(&(_, mine_reach)) = bones.iter().find(|(b, _)| *b == own) else {
                     continue;
                 };
@@ -141,9 +158,9 @@ impl JointBlend {
             }
             // Whatever lies within a band length of a joint is part of its joint area, whichever
             // bone it belongs to: a shoulder also bends the side of the chest below it.
-            let near = |(_, c, bones): &(usize, DVec2, Vec<(u32, f64)>)| {
-                let reach = bones.iter().map(|b| b.1).fold(f64::INFINITY, f64::min);
-                p.distance(*c) < reach
+            let near = |band: &Band| {
+                let reach = band.bones.iter().map(|b| b.1).fold(f64::INFINITY, f64::min);
+                p.distance(band.centre) < reach
             };
             if joints.iter().any(near) {
                 area[v] = true;
