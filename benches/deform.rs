@@ -1,13 +1,100 @@
-//! §3.3 / Table 1: Stage 1 per pose, Stage 2 precompute / one iteration / to convergence, on the
-//! sample character rigged with assets/sample_rig.json at several mesh sizes, beside the
-//! same energy solved over the whole mesh (the paper's comparison with [13]).
+//! §3.3 / Table 1: Stage 1 per pose, Stage 2 precompute / one iteration / to convergence, beside
+//! the same energy solved over the whole mesh (the paper's comparison with [13]), on two kinds of
+//! character at several mesh sizes: the chunky sample (assets/sample_rig.json and
+//! sample_pose.json), whose short, thick limbs make most of it joint area, and a slender
+//! four-bone limb bent at its three joints, where joint areas are a small part of the mesh.
 //! Run with `cargo bench --bench deform`.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
+use glam::DVec2;
+use image::{Rgba, RgbaImage};
 use skelanim::deform::{DeformParams, Deformer};
+use skelanim::rig::{Pose, Rig};
 use skelanim::template::sample::{character, pose, rig};
-use skelanim::{build_model, ModelParams};
+use skelanim::{build_model, Model, ModelParams};
 use std::hint::black_box;
+
+type Group<'a> = BenchmarkGroup<'a, criterion::measurement::WallTime>;
+
+/// A capsule 1000·s × 44·s along y = 60·s, its rig of five joints, and a pose bending the three
+/// inner joints by 90°, −60° and 120°.
+fn slender(s: f32) -> (RgbaImage, Rig, Pose) {
+    let img = RgbaImage::from_fn((1000.0 * s) as u32, (120.0 * s) as u32, |x, y| {
+        let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+        let cx = x.clamp(60.0 * s, 940.0 * s);
+        if (x - cx).hypot(y - 60.0 * s) < 22.0 * s {
+            Rgba([200, 60, 60, 255])
+        } else {
+            Rgba([255, 255, 255, 255])
+        }
+    });
+    let joints: Vec<[f32; 2]> = (0..5)
+        .map(|k| [(60.0 + 220.0 * k as f32) * s, 60.0 * s])
+        .collect();
+    let rig = Rig {
+        joints: joints.clone(),
+        bones: vec![[0, 1], [1, 2], [2, 3], [3, 4]],
+    };
+    let mut posed = vec![DVec2::new(f64::from(joints[0][0]), f64::from(joints[0][1]))];
+    let mut angle = 0.0f64;
+    for (k, turn) in [0.0f64, 90.0, -60.0, 120.0].into_iter().enumerate() {
+        angle += turn.to_radians();
+        let p = posed[k] + DVec2::from_angle(angle) * f64::from(220.0 * s);
+        posed.push(p);
+    }
+    let pose = Pose::new(posed.iter().map(|p| [p.x as f32, p.y as f32]).collect());
+    (img, rig, pose)
+}
+
+fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pose) {
+    let label = format!("{kind}/{}v", model.vertices.len());
+    // One bare local–global iteration: no fold relaxation rounds.
+    let one = DeformParams {
+        max_iterations: 1,
+        untangle: false,
+        ..Default::default()
+    };
+    for (name, whole) in [("joint", false), ("whole_mesh", true)] {
+        let make = |p: DeformParams| {
+            if whole {
+                Deformer::whole_mesh(model, rig, p)
+            } else {
+                Deformer::new(model, rig, p)
+            }
+        };
+        let (Ok(d), Ok(d1)) = (make(DeformParams::default()), make(one)) else {
+            continue;
+        };
+        let Ok(frames) = d.pose_frames(pose) else {
+            continue;
+        };
+        let stage1 = d.stage1(&frames);
+        let r = d.stage2(&frames, &stage1, None);
+        eprintln!(
+            "{name} {label}: {} unknowns, {} boundary vertices, {} iterations, {} inverted (Stage 1: {})",
+            d.joint_vertex_count(),
+            model.stats.boundary_vertices,
+            r.iterations,
+            d.inverted_triangles(&r.positions),
+            d.inverted_triangles(&stage1)
+        );
+        group.bench_function(
+            BenchmarkId::new(format!("{name}/precompute"), &label),
+            |b| b.iter(|| make(DeformParams::default()).map(|d| d.joint_vertex_count())),
+        );
+        group.bench_function(BenchmarkId::new(format!("{name}/iteration"), &label), |b| {
+            b.iter(|| d1.stage2(black_box(&frames), &stage1, None))
+        });
+        group.bench_function(BenchmarkId::new(format!("{name}/converged"), &label), |b| {
+            b.iter(|| d.stage2(black_box(&frames), &stage1, None))
+        });
+        if !whole {
+            group.bench_function(BenchmarkId::new("stage1", &label), |b| {
+                b.iter(|| d.stage1(black_box(&frames)))
+            });
+        }
+    }
+}
 
 fn deform(c: &mut Criterion) {
     let mut group = c.benchmark_group("deform");
@@ -18,59 +105,23 @@ fn deform(c: &mut Criterion) {
             density,
             ..Default::default()
         };
-        let (Ok(model), Ok(rig), Ok(pose)) = (
+        if let (Ok(model), Ok(rig), Ok(pose)) = (
             build_model(&character(size), &params),
             rig(size),
             pose(size),
-        ) else {
-            continue;
-        };
-        let label = format!("{}v", model.vertices.len());
-        // One bare local–global iteration: no fold relaxation rounds.
-        let one = DeformParams {
-            max_iterations: 1,
-            untangle: false,
+        ) {
+            bench_one(&mut group, "sample", &model, &rig, &pose);
+        }
+    }
+    // (scale, density): ~1k, ~5k and ~20k vertices.
+    for (scale, density) in [(1.0f32, 8.0f32), (1.0, 3.4), (2.0, 3.4)] {
+        let (img, rig, pose) = slender(scale);
+        let params = ModelParams {
+            density,
             ..Default::default()
         };
-        for (name, whole) in [("joint", false), ("whole_mesh", true)] {
-            let make = |p: DeformParams| {
-                if whole {
-                    Deformer::whole_mesh(&model, &rig, p)
-                } else {
-                    Deformer::new(&model, &rig, p)
-                }
-            };
-            let (Ok(d), Ok(d1)) = (make(DeformParams::default()), make(one)) else {
-                continue;
-            };
-            let Ok(frames) = d.pose_frames(&pose) else {
-                continue;
-            };
-            let stage1 = d.stage1(&frames);
-            let r = d.stage2(&frames, &stage1, None);
-            eprintln!(
-                "{name} {label}: {} unknowns, {} boundary vertices, {} iterations, {} inverted (Stage 1: {})",
-                d.joint_vertex_count(),
-                model.stats.boundary_vertices,
-                r.iterations,
-                d.inverted_triangles(&r.positions),
-                d.inverted_triangles(&stage1)
-            );
-            group.bench_function(
-                BenchmarkId::new(format!("{name}/precompute"), &label),
-                |b| b.iter(|| make(DeformParams::default()).map(|d| d.joint_vertex_count())),
-            );
-            group.bench_function(BenchmarkId::new(format!("{name}/iteration"), &label), |b| {
-                b.iter(|| d1.stage2(black_box(&frames), &stage1, None))
-            });
-            group.bench_function(BenchmarkId::new(format!("{name}/converged"), &label), |b| {
-                b.iter(|| d.stage2(black_box(&frames), &stage1, None))
-            });
-            if !whole {
-                group.bench_function(BenchmarkId::new("stage1", &label), |b| {
-                    b.iter(|| d.stage1(black_box(&frames)))
-                });
-            }
+        if let Ok(model) = build_model(&img, &params) {
+            bench_one(&mut group, "slender", &model, &rig, &pose);
         }
     }
     group.finish();

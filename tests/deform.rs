@@ -1,5 +1,6 @@
 //! Two-stage deformation on shapes made here: area under squash and stretch (Fig. 3), elbow bends
-//! without inverted triangles and with less joint distortion than Stage 1 (§3.3).
+//! without inverted triangles, with less joint distortion than Stage 1 and close to the rest area
+//! (§3.3), in-betweens, fine tuning and overlaps (§3.4–3.5).
 
 use glam::DVec2;
 use image::{Rgba, RgbaImage};
@@ -141,6 +142,13 @@ fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
                 s2.energy_stage1
             );
             assert!(s2.iterations >= 1, "{case}");
+            // Stage 2 holds the enclosed area (the squeezed inside of the bend bulges out) unless
+            // that run kept a fold and the free one was taken; either way little is lost.
+            let (area, rest) = (d.area(out.vertices()), d.area(d.rest()));
+            assert!(
+                (area - rest).abs() / rest < 0.1,
+                "{case}: area {area} vs {rest}"
+            );
         }
     }
 }

@@ -78,6 +78,7 @@ impl DeformParams {
             max_iterations: self.max_iterations.min(10_000),
             tolerance: self.tolerance,
             untangle: self.untangle,
+            keep_area: self.preserve_area,
         })
     }
 }

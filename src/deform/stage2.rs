@@ -28,6 +28,11 @@ const ANCHOR: f64 = 1e-6;
 /// sweeps each relaxation makes.
 const UNTANGLE_ROUNDS: usize = 8;
 const UNTANGLE_SWEEPS: usize = 8;
+/// The iterations have settled when no vertex moves more than this (pixels) in one: far below
+/// what can be seen.
+const MIN_MOVE: f64 = 0.02;
+/// Iterations in a row without a real improvement after which they stop.
+const STALL: usize = 3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stage2Params {
@@ -40,6 +45,9 @@ pub struct Stage2Params {
     pub tolerance: f64,
     /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
     pub untangle: bool,
+    /// Keep the area the silhouette encloses at Stage 1's (which the needles keep at the rest
+    /// area): squeezing the inside of a bend then bulges the joint instead of losing area.
+    pub keep_area: bool,
 }
 
 impl Default for Stage2Params {
@@ -48,8 +56,9 @@ impl Default for Stage2Params {
             w_laplacian: 0.5,
             w_edge: 0.5,
             max_iterations: 100,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             untangle: true,
+            keep_area: true,
         }
     }
 }
@@ -83,6 +92,9 @@ pub struct JointSolver {
     nbr_list: Vec<u32>,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
+    /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
+    loops: Vec<Vec<u32>>,
+    loop_sign: f64,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
     /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
     lap_start: Vec<u32>,
@@ -103,6 +115,28 @@ fn rsi_coefficients(prev: DVec2, v: DVec2, next: DVec2) -> (f64, f64) {
     let len2 = t.length_squared().max(1e-12);
     let d = v - (prev + next) * 0.5;
     (d.dot(t) / len2, d.dot(t.perp()) / len2)
+}
+
+/// What one solve aims at: the Stage 1 positions (where the fixed vertices stay), the target edge
+/// vectors, and the fixed vertices' share of the right-hand side.
+#[derive(Clone, Copy)]
+struct Goal<'a> {
+    stage1: &'a [DVec2],
+    targets: &'a [DVec2],
+    base: &'a [f64],
+}
+
+/// The signed area the closed loops enclose at `x` (shoelace formula).
+fn enclosed(loops: &[Vec<u32>], x: &[DVec2]) -> f64 {
+    loops
+        .iter()
+        .map(|l| {
+            (0..l.len())
+                .map(|k| x[l[k] as usize].perp_dot(x[l[(k + 1) % l.len()] as usize]))
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        * 0.5
 }
 
 /// The sparse Cholesky factor of the symmetric matrix whose lower triangle is `triplets`.
@@ -238,7 +272,14 @@ impl JointSolver {
                 }
             }
         }
+        let loop_sign = if enclosed(loops, rest) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let mut solver = JointSolver {
+            loops: loops.to_vec(),
+            loop_sign,
             unknown_of,
             unknowns,
             edges,
@@ -402,12 +443,19 @@ impl JointSolver {
             }
         }
         let base = self.base(stage1);
+        let goal = Goal {
+            stage1,
+            targets,
+            base: &base,
+        };
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
         let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
+        let start = x.clone();
+        let mut keep_area = self.params.keep_area;
         for round in 0..=UNTANGLE_ROUNDS {
             let budget = self.params.max_iterations;
             let (iterations, converged, energy) =
-                self.iterate(llt, &mut x, stage1, targets, &base, budget);
+                self.iterate(llt, &mut x, &goal, budget, keep_area);
             result.iterations += iterations;
             result.converged = converged;
             let inverted = self.inverted(&x);
@@ -420,9 +468,16 @@ impl JointSolver {
             if inverted == 0 || round == UNTANGLE_ROUNDS || !self.params.untangle {
                 break;
             }
-            // A fold that the iterations settled into: relax the interior vertices around the
-            // flipped triangles towards their neighbours' centroid, then iterate again.
-            self.untangle(&mut x);
+            if keep_area {
+                // Holding the area can hold a fold that the free iterations undo: try those
+                // from the same start first.
+                keep_area = false;
+                x.copy_from_slice(&start);
+            } else {
+                // A fold the iterations settled into: relax the vertices around the flipped
+                // triangles towards their neighbours, then iterate again.
+                self.untangle(&mut x);
+            }
         }
         result.energy = best.1;
         result.positions = best.2;
@@ -548,23 +603,36 @@ impl JointSolver {
         &self,
         llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
         x: &mut [DVec2],
-        stage1: &[DVec2],
-        targets: &[DVec2],
-        base: &[f64],
+        goal: &Goal,
         max_iterations: usize,
+        keep_area: bool,
     ) -> (usize, bool, f64) {
+        let Goal {
+            stage1,
+            targets,
+            base,
+        } = *goal;
         let n = 2 * self.unknowns.len();
         let mut rhs = Mat::<f64>::zeros(n, 1);
         let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
         let mut energy = self.energy(x, targets);
         let mut step = vec![DVec2::ZERO; x.len()];
         let mut share = vec![1.0; x.len()];
+        // The steps that keep triangles upright, and the area they keep, do not always lower the
+        // energy, so the iterations stop once it has changed by less than the tolerance a few
+        // times in a row (or nothing moves any more).
+        let mut stalled = 0;
+        let area_target = self.loop_sign * enclosed(&self.loops, stage1);
+        let mut grad = Mat::<f64>::zeros(n, 1);
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
             let dirs = self.directions(x, targets, stage1);
             if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
-                return (iterations, false, energy);
+                break;
+            }
+            if keep_area {
+                self.keep_area(llt, x, area_target, &mut rhs, &mut grad);
             }
             for (k, &v) in self.unknowns.iter().enumerate() {
                 step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
@@ -575,13 +643,58 @@ impl JointSolver {
             let prev = energy;
             energy = self.energy(x, targets);
             if !energy.is_finite() {
-                return (iterations, false, energy);
+                break;
             }
-            if (prev - energy).abs() <= self.params.tolerance * prev.max(1e-300) || moved < 1e-4 {
+            if (energy - prev).abs() <= self.params.tolerance * prev {
+                stalled += 1;
+            } else {
+                stalled = 0;
+            }
+            if stalled >= STALL || moved < MIN_MOVE {
                 return (iterations, true, energy);
             }
         }
         (iterations, false, energy)
+    }
+
+    /// Moves the global step's solution `y` (in `rhs`) to the nearest point, in the system's own
+    /// metric, where the enclosed area, linearised at `x`, is `target`: with g the area's
+    /// gradient, y + λ·M⁻¹g for the λ that meets it. The matrix stays the factorised one; the
+    /// price is one more pair of triangular solves.
+    fn keep_area(
+        &self,
+        llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+        x: &[DVec2],
+        target: f64,
+        rhs: &mut Mat<f64>,
+        grad: &mut Mat<f64>,
+    ) {
+        grad.fill(0.0);
+        let mut any = false;
+        for (&v, &(p, q)) in &self.contour_nbrs {
+            let u = self.unknown_of[v as usize] as usize;
+            let (p, q) = (x[p as usize], x[q as usize]);
+            grad[(2 * u, 0)] = 0.5 * self.loop_sign * (q.y - p.y);
+            grad[(2 * u + 1, 0)] = 0.5 * self.loop_sign * (p.x - q.x);
+            any = true;
+        }
+        if !any {
+            return;
+        }
+        let mut predicted = self.loop_sign * enclosed(&self.loops, x);
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            let d = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
+            predicted += grad[(2 * k, 0)] * d.x + grad[(2 * k + 1, 0)] * d.y;
+        }
+        let g = grad.clone();
+        llt.solve_in_place(grad.as_mut());
+        let curvature: f64 = (0..g.nrows()).map(|i| g[(i, 0)] * grad[(i, 0)]).sum();
+        if curvature > 1e-12 && (target - predicted).is_finite() {
+            let lambda = (target - predicted) / curvature;
+            for i in 0..g.nrows() {
+                rhs[(i, 0)] += lambda * grad[(i, 0)];
+            }
+        }
     }
 
     /// Moves the unknowns of `x` by `step`, each vertex as far as keeps every triangle that is
