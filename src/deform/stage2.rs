@@ -90,8 +90,13 @@ pub struct JointSolver {
     /// Neighbours of each unknown, in compressed rows indexed by unknown number.
     nbr_start: Vec<u32>,
     nbr_list: Vec<u32>,
+    /// The moving triangles around each unknown, the same way.
+    vtri_start: Vec<u32>,
+    vtri_list: Vec<u32>,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
+    /// The same as (unknown number, previous, next), in loop order.
+    contour: Vec<(u32, u32, u32)>,
     /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
     loops: Vec<Vec<u32>>,
     loop_sign: f64,
@@ -263,20 +268,39 @@ impl JointSolver {
             nbr_list.extend(l);
             nbr_start.push(nbr_list.len() as u32);
         }
-        let mut contour_nbrs = HashMap::new();
+        let mut contour = Vec::new();
         for l in loops {
             let n = l.len();
             for k in 0..n {
-                if unknown[l[k] as usize] {
-                    contour_nbrs.insert(l[k], (l[(k + n - 1) % n], l[(k + 1) % n]));
+                let u = unknown_of[l[k] as usize];
+                if u != u32::MAX {
+                    contour.push((u, l[(k + n - 1) % n], l[(k + 1) % n]));
                 }
             }
         }
+        let contour_nbrs = contour
+            .iter()
+            .map(|&(u, p, q)| (unknowns[u as usize], (p, q)))
+            .collect();
         let loop_sign = if enclosed(loops, rest) < 0.0 {
             -1.0
         } else {
             1.0
         };
+        let mut vtri: Vec<Vec<u32>> = vec![Vec::new(); unknowns.len()];
+        for (k, t) in moving.iter().enumerate() {
+            for &v in t {
+                if unknown_of[v as usize] != u32::MAX {
+                    vtri[unknown_of[v as usize] as usize].push(k as u32);
+                }
+            }
+        }
+        let mut vtri_start = vec![0u32];
+        let mut vtri_list = Vec::new();
+        for l in vtri {
+            vtri_list.extend(l);
+            vtri_start.push(vtri_list.len() as u32);
+        }
         let mut solver = JointSolver {
             loops: loops.to_vec(),
             loop_sign,
@@ -288,7 +312,10 @@ impl JointSolver {
             tri_sign,
             nbr_start,
             nbr_list,
+            vtri_start,
+            vtri_list,
             contour_nbrs,
+            contour,
             lap_start,
             lap_entries,
             edge_unknowns,
@@ -384,8 +411,15 @@ impl JointSolver {
     }
 
     /// The unit direction of every edge: its triangles' best-fit rotations applied to its target.
-    fn directions(&self, x: &[DVec2], targets: &[DVec2], stage1: &[DVec2]) -> Vec<DVec2> {
-        let mut sum = vec![DVec2::ZERO; self.edges.len()];
+    fn directions(
+        &self,
+        x: &[DVec2],
+        targets: &[DVec2],
+        units: &[DVec2],
+        stage1: &[DVec2],
+        out: &mut [DVec2],
+    ) {
+        out.fill(DVec2::ZERO);
         for tri in &self.triangles {
             let (mut dot, mut cross) = (0.0, 0.0);
             for &(k, sign) in tri {
@@ -397,20 +431,18 @@ impl JointSolver {
             }
             let rot = DVec2::new(dot, cross).try_normalize().unwrap_or(DVec2::X);
             for &(k, _) in tri {
-                sum[k as usize] += rot.rotate(targets[k as usize].normalize_or_zero());
+                out[k as usize] += rot.rotate(units[k as usize]);
             }
         }
-        sum.iter()
-            .enumerate()
-            .map(|(k, d)| {
-                let (i, j) = self.edges[k];
-                // An edge with no triangle here (or cancelling fits) keeps its own direction.
-                d.try_normalize()
-                    .or_else(|| (x[j as usize] - x[i as usize]).try_normalize())
-                    .or_else(|| (stage1[j as usize] - stage1[i as usize]).try_normalize())
-                    .unwrap_or(DVec2::X)
-            })
-            .collect()
+        for (k, d) in out.iter_mut().enumerate() {
+            let (i, j) = self.edges[k];
+            // An edge with no triangle here (or cancelling fits) keeps its own direction.
+            *d = d
+                .try_normalize()
+                .or_else(|| (x[j as usize] - x[i as usize]).try_normalize())
+                .or_else(|| (stage1[j as usize] - stage1[i as usize]).try_normalize())
+                .unwrap_or(DVec2::X);
+        }
     }
 
     /// Solves from the Stage 1 positions `stage1` (all vertices) with one target edge vector per
@@ -615,6 +647,8 @@ impl JointSolver {
         let n = 2 * self.unknowns.len();
         let mut rhs = Mat::<f64>::zeros(n, 1);
         let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
+        let units: Vec<DVec2> = targets.iter().map(|t| t.normalize_or_zero()).collect();
+        let mut dirs = vec![DVec2::ZERO; targets.len()];
         let mut energy = self.energy(x, targets);
         let mut step = vec![DVec2::ZERO; x.len()];
         let mut share = vec![1.0; x.len()];
@@ -627,7 +661,7 @@ impl JointSolver {
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
-            let dirs = self.directions(x, targets, stage1);
+            self.directions(x, targets, &units, stage1, &mut dirs);
             if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
                 break;
             }
@@ -670,13 +704,12 @@ impl JointSolver {
         grad: &mut Mat<f64>,
     ) {
         grad.fill(0.0);
-        let mut any = false;
-        for (&v, &(p, q)) in &self.contour_nbrs {
-            let u = self.unknown_of[v as usize] as usize;
+        let any = !self.contour.is_empty();
+        for &(u, p, q) in &self.contour {
+            let u = u as usize;
             let (p, q) = (x[p as usize], x[q as usize]);
             grad[(2 * u, 0)] = 0.5 * self.loop_sign * (q.y - p.y);
             grad[(2 * u + 1, 0)] = 0.5 * self.loop_sign * (p.x - q.x);
-            any = true;
         }
         if !any {
             return;
@@ -709,33 +742,47 @@ impl JointSolver {
             let [a, b, c] = t.map(p);
             (b - a).perp_dot(c - a)
         };
+        // Checks triangle `k`; true if it would flip or nearly flip (shrinking to a fiftieth in
+        // one step is as far as a triangle may go).
+        let too_far = |k: usize, share: &[f64]| {
+            let (t, sign) = (&self.tri_vertices[k], self.tri_sign[k]);
+            let before = area(t, &|v| x[v as usize]) * sign;
+            before > 0.0
+                && area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign
+                    < 0.02 * before
+        };
+        let mut bad: Vec<usize> = (0..self.tri_vertices.len())
+            .filter(|&k| too_far(k, share))
+            .collect();
         for pass in 0..12 {
-            let mut changed = false;
-            for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
-                let before = area(t, &|v| x[v as usize]) * sign;
-                if before <= 0.0 {
-                    continue;
-                }
-                let after =
-                    area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign;
-                // Shrinking to a fiftieth in one step is as far as a triangle may go.
-                if after < 0.02 * before {
-                    for &v in t {
-                        let s = &mut share[v as usize];
-                        if *s > 0.0 {
-                            *s = if pass < 11 && *s > 1e-3 {
-                                *s * 0.5
-                            } else {
-                                0.0
-                            };
-                            changed = true;
-                        }
+            if bad.is_empty() {
+                break;
+            }
+            // Cut the shares of the offending triangles' vertices, then check again only the
+            // triangles around the vertices that changed.
+            let mut changed: Vec<u32> = Vec::new();
+            for &k in &bad {
+                for &v in &self.tri_vertices[k] {
+                    let s = &mut share[v as usize];
+                    if *s > 0.0 && self.unknown_of[v as usize] != u32::MAX {
+                        *s = if pass < 11 && *s > 1e-3 {
+                            *s * 0.5
+                        } else {
+                            0.0
+                        };
+                        changed.push(v);
                     }
                 }
             }
-            if !changed {
-                break;
-            }
+            changed.sort_unstable();
+            changed.dedup();
+            let mut around: Vec<usize> = changed
+                .iter()
+                .flat_map(|&v| self.triangles_of(v).iter().map(|&k| k as usize))
+                .collect();
+            around.sort_unstable();
+            around.dedup();
+            bad = around.into_iter().filter(|&k| too_far(k, share)).collect();
         }
         let mut moved = 0.0f64;
         for &v in &self.unknowns {
@@ -792,6 +839,16 @@ impl JointSolver {
                 }
             }
         }
+    }
+
+    /// The moving triangles around unknown vertex `v` (indices into `tri_vertices`).
+    fn triangles_of(&self, v: u32) -> &[u32] {
+        let u = self.unknown_of[v as usize];
+        if u == u32::MAX {
+            return &[];
+        }
+        &self.vtri_list
+            [self.vtri_start[u as usize] as usize..self.vtri_start[u as usize + 1] as usize]
     }
 
     fn neighbours(&self, v: u32) -> &[u32] {
