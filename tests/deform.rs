@@ -142,11 +142,10 @@ fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
                 s2.energy_stage1
             );
             assert!(s2.iterations >= 1, "{case}");
-            // Stage 2 holds the enclosed area (the squeezed inside of the bend bulges out) unless
-            // that run kept a fold and the free one was taken; either way little is lost.
+            // Stage 2 holds the enclosed area: the squeezed inside of the bend bulges out.
             let (area, rest) = (d.area(out.vertices()), d.area(d.rest()));
             assert!(
-                (area - rest).abs() / rest < 0.1,
+                (area - rest).abs() / rest < 0.03,
                 "{case}: area {area} vs {rest}"
             );
         }

@@ -87,6 +87,8 @@ pub struct JointSolver {
     /// The same triangles by vertex, with the sign of their rest orientation.
     tri_vertices: Vec<[u32; 3]>,
     tri_sign: Vec<f64>,
+    /// The smallest (doubled) area a step may squeeze each of them to: 1% of its rest area.
+    tri_floor: Vec<f64>,
     /// Neighbours of each unknown, in compressed rows indexed by unknown number.
     nbr_start: Vec<u32>,
     nbr_list: Vec<u32>,
@@ -198,13 +200,15 @@ impl JointSolver {
             .filter(|t| t.iter().any(|&v| unknown[v as usize]))
             .copied()
             .collect();
-        let tri_sign = moving
+        let rest_area: Vec<f64> = moving
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|v| rest[v as usize]);
-                (b - a).perp_dot(c - a).signum()
+                (b - a).perp_dot(c - a)
             })
             .collect();
+        let tri_sign = rest_area.iter().map(|a| a.signum()).collect();
+        let tri_floor = rest_area.iter().map(|a| 0.01 * a.abs()).collect();
         let triangles = moving
             .iter()
             .filter_map(|t| {
@@ -310,6 +314,7 @@ impl JointSolver {
             triangles,
             tri_vertices: moving,
             tri_sign,
+            tri_floor,
             nbr_start,
             nbr_list,
             vtri_start,
@@ -747,17 +752,20 @@ impl JointSolver {
         let too_far = |k: usize, share: &[f64]| {
             let (t, sign) = (&self.tri_vertices[k], self.tri_sign[k]);
             let before = area(t, &|v| x[v as usize]) * sign;
+            // Below 1% of its rest area a triangle may not shrink further at all, so that
+            // repeated squeezes cannot wear it down to nothing.
+            let least = (0.02 * before).max(before.min(self.tri_floor[k]));
             before > 0.0
-                && area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign
-                    < 0.02 * before
+                && area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign < least
         };
         let mut bad: Vec<usize> = (0..self.tri_vertices.len())
             .filter(|&k| too_far(k, share))
             .collect();
-        for pass in 0..12 {
-            if bad.is_empty() {
-                break;
-            }
+        // Halving a dozen times, then zeroing: each round after that stops at least one more
+        // vertex, so the loop ends, at worst with every vertex back where it was.
+        let mut pass = 0;
+        while !bad.is_empty() {
+            pass += 1;
             // Cut the shares of the offending triangles' vertices, then check again only the
             // triangles around the vertices that changed.
             let mut changed: Vec<u32> = Vec::new();
@@ -765,7 +773,7 @@ impl JointSolver {
                 for &v in &self.tri_vertices[k] {
                     let s = &mut share[v as usize];
                     if *s > 0.0 && self.unknown_of[v as usize] != u32::MAX {
-                        *s = if pass < 11 && *s > 1e-3 {
+                        *s = if pass < 12 && *s > 1e-3 {
                             *s * 0.5
                         } else {
                             0.0
