@@ -338,32 +338,41 @@ fn bar() -> RgbaImage {
     })
 }
 
+/// Runs `deform` on `img` with the arm rig and `pose`, plus `extra` arguments, and returns the
+/// JSON it wrote.
+fn deform_bar(dir: &Path, img: &Path, pose: &str, extra: &[&str]) -> Value {
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
+    std::fs::write(p("pose.json"), pose).unwrap();
+    let (rig, pose, out) = (p("rig.json"), p("pose.json"), p("out.json"));
+    let mut args = vec![
+        "deform",
+        img.to_str().unwrap(),
+        "--rig",
+        &rig,
+        "--pose",
+        &pose,
+        "--json",
+        &out,
+    ];
+    args.extend_from_slice(extra);
+    let o = skelanim(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap()
+}
+
 #[test]
 fn deform_bends_an_arm_and_writes_the_documented_json() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
     // The forearm turned 90° about the elbow.
-    std::fs::write(
-        p("pose.json"),
+    let m = deform_bar(
+        d.path(),
+        &img,
         r#"{"joints": [[50,80],[210,80],[210,240]]}"#,
-    )
-    .unwrap();
-    let o = skelanim(&[
-        "deform",
-        img.to_str().unwrap(),
-        "--rig",
-        &p("rig.json"),
-        "--pose",
-        &p("pose.json"),
-        "--json",
-        &p("out.json"),
-        "--png",
-        &p("out.png"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m: Value = serde_json::from_slice(&std::fs::read(p("out.json")).unwrap()).unwrap();
+        &["--png", &p("out.png")],
+    );
     let n = m["vertices"].as_array().unwrap().len();
     assert_eq!(m["rest_vertices"].as_array().unwrap().len(), n);
     assert_eq!(m["region"].as_array().unwrap().len(), n);
@@ -519,8 +528,6 @@ fn deform_bad_input_exits_2_with_one_line() {
 fn deform_applies_depth_sketch_curves_and_drags() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
-    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
     // The rest pose, the upper arm's top edge (y = 55) pushed up to a bump peaking at y = 35 over
     // x = 130, and the vertex nearest the wrist's tip (395, 80) pulled to (415, 80); the upper arm
     // in front.
@@ -531,27 +538,12 @@ fn deform_applies_depth_sketch_curves_and_drags() {
             format!("[{x},{y}]")
         })
         .collect();
-    std::fs::write(
-        p("pose.json"),
-        format!(
-            r#"{{"joints": [[50,80],[210,80],[370,80]], "depth": [3, 1],
-                "tune": [{{"curve": [{}]}}, {{"drag": {{"from": [395, 80], "to": [415, 80]}}}}]}}"#,
-            bump.join(",")
-        ),
-    )
-    .unwrap();
-    let o = skelanim(&[
-        "deform",
-        img.to_str().unwrap(),
-        "--rig",
-        &p("rig.json"),
-        "--pose",
-        &p("pose.json"),
-        "--json",
-        &p("out.json"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m: Value = serde_json::from_slice(&std::fs::read(p("out.json")).unwrap()).unwrap();
+    let pose = format!(
+        r#"{{"joints": [[50,80],[210,80],[370,80]], "depth": [3, 1],
+            "tune": [{{"curve": [{}]}}, {{"drag": {{"from": [395, 80], "to": [415, 80]}}}}]}}"#,
+        bump.join(",")
+    );
+    let m = deform_bar(d.path(), &img, &pose, &[]);
     assert_eq!(m["depth"], serde_json::json!([3.0, 1.0]));
     let (rest, now) = (pts(&m["rest_vertices"]), pts(&m["vertices"]));
     let curve_y = |x: f64| 55.0 - 20.0 * (std::f64::consts::PI * (x - 90.0) / 80.0).sin();
