@@ -6,45 +6,13 @@
 //! Run with `cargo bench --bench deform`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
-use glam::DVec2;
-use image::{Rgba, RgbaImage};
 use skelanim::deform::{DeformParams, Deformer};
 use skelanim::rig::{Pose, Rig};
-use skelanim::template::sample::{character, pose, rig};
+use skelanim::template::sample::{character, pose, rig, slender};
 use skelanim::{build_model, Model, ModelParams};
 use std::hint::black_box;
 
 type Group<'a> = BenchmarkGroup<'a, criterion::measurement::WallTime>;
-
-/// A capsule 1000·s × 44·s along y = 60·s, its rig of five joints, and a pose bending the three
-/// inner joints by 90°, −60° and 120°.
-fn slender(s: f32) -> (RgbaImage, Rig, Pose) {
-    let img = RgbaImage::from_fn((1000.0 * s) as u32, (120.0 * s) as u32, |x, y| {
-        let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
-        let cx = x.clamp(60.0 * s, 940.0 * s);
-        if (x - cx).hypot(y - 60.0 * s) < 22.0 * s {
-            Rgba([200, 60, 60, 255])
-        } else {
-            Rgba([255, 255, 255, 255])
-        }
-    });
-    let joints: Vec<[f32; 2]> = (0..5)
-        .map(|k| [(60.0 + 220.0 * k as f32) * s, 60.0 * s])
-        .collect();
-    let rig = Rig {
-        joints: joints.clone(),
-        bones: vec![[0, 1], [1, 2], [2, 3], [3, 4]],
-    };
-    let mut posed = vec![DVec2::new(f64::from(joints[0][0]), f64::from(joints[0][1]))];
-    let mut angle = 0.0f64;
-    for (k, turn) in [0.0f64, 90.0, -60.0, 120.0].into_iter().enumerate() {
-        angle += turn.to_radians();
-        let p = posed[k] + DVec2::from_angle(angle) * f64::from(220.0 * s);
-        posed.push(p);
-    }
-    let pose = Pose::new(posed.iter().map(|p| [p.x as f32, p.y as f32]).collect());
-    (img, rig, pose)
-}
 
 fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pose) {
     let label = format!("{kind}/{}v", model.vertices.len());

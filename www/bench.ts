@@ -1,5 +1,5 @@
 // The wasm timing page: times the template build at 512² and 1024², and the two deformation
-// stages on the rigged sample at several mesh sizes, and prints the medians.
+// stages on the rigged sample and on a slender limb at several mesh sizes, and prints the medians.
 import init, { time_deform, time_model_build } from "../pkg/skelanim.js";
 
 interface ModelTiming {
@@ -35,9 +35,21 @@ async function run(): Promise<void> {
     model.push({ size: t.size, density: t.density, vertices: t.vertices, triangles: t.triangles, median_ms: median(t.times_ms), min_ms: Math.min(...t.times_ms) });
   }
   const deform = [];
-  for (const [size, density] of [[256, 12], [512, 11], [512, 4.6], [1024, 4.6]]) {
-    const t = time_deform(size, density, 7) as DeformTiming;
+  // The sample at about the paper's flower, ~1k, ~5k and ~20k vertices; then the slender limb
+  // at ~1k, ~5k and ~20k.
+  const cases: [number, number, boolean][] = [
+    [256, 12, false],
+    [512, 11, false],
+    [512, 4.6, false],
+    [1024, 4.6, false],
+    [1000, 8, true],
+    [1000, 3.4, true],
+    [2000, 3.4, true],
+  ];
+  for (const [size, density, slender] of cases) {
+    const t = time_deform(size, density, 7, slender) as DeformTiming;
     deform.push({
+      shape: slender ? "slender" : "sample",
       vertices: t.vertices,
       joint_vertices: t.joint_vertices,
       iterations: t.iterations,

@@ -1,6 +1,7 @@
 //! §3.1 The built-in template character: drawn in code from signed distance fields (a head,
 //! a body, two two-segment arms and legs spread apart), antialiased, on a transparent background,
 //! so the page opens with something to rig at any resolution and the benchmarks can scale it.
+//! Also a slender four-bone limb with a bent pose, the benchmarks' case of small joint areas.
 
 use crate::rig::{Pose, Rig};
 use glam::Vec2;
@@ -168,6 +169,35 @@ pub fn character(size: u32) -> RgbaImage {
             |c: usize| (f32::from(colour[c]) * (1.0 - ink) + f32::from(INK[c]) * ink).round() as u8;
         Rgba([mix(0), mix(1), mix(2), (alpha * 255.0).round() as u8])
     })
+}
+
+/// A slender limb, a capsule 1000·s × 44·s px lying along y = 60·s on white, its rig (five joints
+/// along the middle, four bones) and a pose bending the three inner joints by 90°, −60° and 120°.
+pub fn slender(s: f32) -> (RgbaImage, Rig, Pose) {
+    let s = s.clamp(0.1, 8.0);
+    let img = RgbaImage::from_fn((1000.0 * s) as u32, (120.0 * s) as u32, |x, y| {
+        let p = v(x as f32 + 0.5, y as f32 + 0.5);
+        if capsule(p, v(60.0, 60.0) * s, v(940.0, 60.0) * s, 22.0 * s) < 0.0 {
+            Rgba([200, 60, 60, 255])
+        } else {
+            Rgba([255, 255, 255, 255])
+        }
+    });
+    let joints: Vec<[f32; 2]> = (0..5)
+        .map(|k| [(60.0 + 220.0 * k as f32) * s, 60.0 * s])
+        .collect();
+    let rig = Rig {
+        joints: joints.clone(),
+        bones: vec![[0, 1], [1, 2], [2, 3], [3, 4]],
+    };
+    let mut posed = vec![v(joints[0][0], joints[0][1])];
+    let mut angle = 0.0f32;
+    for (k, turn) in [0.0f32, 90.0, -60.0, 120.0].into_iter().enumerate() {
+        angle += turn.to_radians();
+        posed.push(posed[k] + Vec2::from_angle(angle) * 220.0 * s);
+    }
+    let pose = Pose::new(posed.iter().map(|p| [p.x, p.y]).collect());
+    (img, rig, pose)
 }
 
 #[cfg(test)]

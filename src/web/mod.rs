@@ -266,10 +266,11 @@ pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, J
     serde_wasm_bindgen::to_value(&t).map_err(js_err)
 }
 
-/// The wasm timing page's deformation measurement on the sample character at `size`² pixels:
-/// Stage 1 per pose, Stage 2 precompute and solve to convergence, in milliseconds.
+/// The wasm timing page's deformation measurement: Stage 1 per pose, Stage 2 precompute and solve
+/// to convergence, in milliseconds, on the sample character at `size`² pixels, or, with
+/// `slender`, on the slender limb scaled by `size` / 1000.
 #[wasm_bindgen]
-pub fn time_deform(size: u32, density: f32, runs: u32) -> Result<JsValue, JsError> {
+pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<JsValue, JsError> {
     use crate::deform::{DeformParams, Deformer};
     use crate::template::sample;
     #[derive(serde::Serialize)]
@@ -282,18 +283,20 @@ pub fn time_deform(size: u32, density: f32, runs: u32) -> Result<JsValue, JsErro
         stage2_ms: Vec<f64>,
     }
     let size = size.clamp(64, 4096);
-    let model = crate::template::build_model(
-        &sample::character(size),
-        &ModelParams {
-            density,
-            ..ModelParams::default()
-        },
-    )
-    .map_err(js_err)?;
-    let (rig, pose) = (
-        sample::rig(size).map_err(js_err)?,
-        sample::pose(size).map_err(js_err)?,
-    );
+    let (picture, rig, pose) = if slender {
+        sample::slender(size as f32 / 1000.0)
+    } else {
+        (
+            sample::character(size),
+            sample::rig(size).map_err(js_err)?,
+            sample::pose(size).map_err(js_err)?,
+        )
+    };
+    let params = ModelParams {
+        density,
+        ..ModelParams::default()
+    };
+    let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
     let t0 = now_ms();
     let d = Deformer::new(&model, &rig, DeformParams::default()).map_err(js_err)?;
     let precompute_ms = now_ms() - t0;
