@@ -36,8 +36,8 @@ pub struct DeformParams {
     pub preserve_area: bool,
     pub w_laplacian: f64,
     pub w_edge: f64,
-    /// Radius of the joint area around each shared joint, in units of the limb's half-width
-    /// there (the distance from the joint to the silhouette). Joint triangles always belong to it.
+    /// Length of the band each bone gives the joint area at a joint it shares, in half-widths of
+    /// the limb across that bone (at most half the bone). Joint triangles always belong to it.
     pub joint_area: f64,
     pub max_iterations: usize,
     pub tolerance: f64,

@@ -10,9 +10,12 @@
 //! shape to their target shape (as in as-rigid-as-possible solvers) rather than from the edge
 //! alone: Stage 1 leaves crossed triangles on the inside of a bent joint, and an edge's own
 //! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
-//! If the iterations still settle into a fold, the vertices around the flipped triangles are
-//! relaxed towards their neighbours and the solve continues; the best of Stage 1 and every settled
-//! state (fewest flipped triangles, then lowest energy) is returned.
+//! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
+//! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
+//! also moved onto the linearised area constraint (one more pair of triangular solves with the
+//! same factor), which keeps the area Stage 1 kept. If a fold is left anyway, the iterations are
+//! re-run without the area constraint and then with the folded neighbourhood relaxed; the best of
+//! Stage 1 and every settled state (fewest flipped triangles, then lowest energy) is returned.
 
 use super::DeformError;
 use faer::linalg::solvers::Solve;
