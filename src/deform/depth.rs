@@ -85,7 +85,8 @@ pub fn overlaps(
         }
         let (a, b) = (key(*lo), key(*hi));
         // A triangle stretched over a huge number of cells is skipped rather than hang.
-        if (b.0 - a.0 + 1).saturating_mul(b.1 - a.1 + 1) > 4096 {
+        let span = |lo: i64, hi: i64| hi.saturating_sub(lo).saturating_add(1);
+        if span(a.0, b.0).saturating_mul(span(a.1, b.1)) > 4096 {
             continue;
         }
         for x in a.0..=b.0 {
