@@ -420,6 +420,33 @@ fn deform_bends_an_arm_and_writes_the_documented_json() {
 }
 
 #[test]
+fn deform_bends_the_elbow_to_135_degrees_both_ways_without_folds() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    for degrees in [135.0f64, -135.0] {
+        let a = degrees.to_radians();
+        let (x, y) = (210.0 + 160.0 * a.cos(), 80.0 + 160.0 * a.sin());
+        let pose = format!(r#"{{"joints": [[50,80],[210,80],[{x},{y}]]}}"#);
+        let m = deform_bar(d.path(), &img, &pose, &[]);
+        let s = &m["stats"];
+        assert_eq!(s["inverted_triangles"], 0, "{degrees}°");
+        assert!(
+            s["stage1_inverted_triangles"].as_u64().unwrap() > 0,
+            "{degrees}°"
+        );
+        assert!(s["energy"].as_f64().unwrap() < s["energy_stage1"].as_f64().unwrap());
+        let (area, rest) = (
+            s["area"].as_f64().unwrap(),
+            s["rest_area"].as_f64().unwrap(),
+        );
+        assert!(
+            (area - rest).abs() / rest < 0.03,
+            "{degrees}°: {area} vs {rest}"
+        );
+    }
+}
+
+#[test]
 fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
