@@ -127,6 +127,15 @@ fn rsi_coefficients(prev: DVec2, v: DVec2, next: DVec2) -> (f64, f64) {
     (d.dot(t) / len2, d.dot(t.perp()) / len2)
 }
 
+/// M⁻¹ times the area gradient of a recent iteration, and how many iterations ago it was solved.
+struct AreaSolve {
+    solved: Mat<f64>,
+    age: usize,
+}
+
+/// How many iterations one solved M⁻¹g serves the area constraint.
+const AREA_REUSE: usize = 4;
+
 /// What one solve aims at: the Stage 1 positions (where the fixed vertices stay), the target edge
 /// vectors, and the fixed vertices' share of the right-hand side.
 #[derive(Clone, Copy)]
@@ -666,6 +675,10 @@ impl JointSolver {
         let mut stalled = 0;
         let area_target = self.loop_sign * enclosed(&self.loops, stage1);
         let mut grad = Mat::<f64>::zeros(n, 1);
+        let mut cache = AreaSolve {
+            solved: Mat::<f64>::zeros(n, 1),
+            age: 0,
+        };
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
@@ -674,7 +687,7 @@ impl JointSolver {
                 break;
             }
             if keep_area {
-                self.keep_area(llt, x, area_target, &mut rhs, &mut grad);
+                self.keep_area(llt, x, area_target, &mut rhs, &mut grad, &mut cache);
             }
             for (k, &v) in self.unknowns.iter().enumerate() {
                 step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
@@ -710,6 +723,7 @@ impl JointSolver {
         target: f64,
         rhs: &mut Mat<f64>,
         grad: &mut Mat<f64>,
+        cache: &mut AreaSolve,
     ) {
         grad.fill(0.0);
         let any = !self.contour.is_empty();
@@ -727,13 +741,22 @@ impl JointSolver {
             let d = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             predicted += grad[(2 * k, 0)] * d.x + grad[(2 * k + 1, 0)] * d.y;
         }
-        let g = grad.clone();
-        llt.solve_in_place(grad.as_mut());
-        let curvature: f64 = (0..g.nrows()).map(|i| g[(i, 0)] * grad[(i, 0)]).sum();
+        // M⁻¹g changes little from one iteration to the next, so it is solved afresh only every
+        // few; λ always uses the current g, so the linearised area is met exactly either way.
+        let dot =
+            |a: &Mat<f64>, b: &Mat<f64>| (0..a.nrows()).map(|i| a[(i, 0)] * b[(i, 0)]).sum::<f64>();
+        let mut curvature = dot(grad, &cache.solved);
+        if cache.age == 0 || cache.age >= AREA_REUSE || curvature <= 1e-12 {
+            cache.solved.copy_from(&*grad);
+            llt.solve_in_place(cache.solved.as_mut());
+            cache.age = 0;
+            curvature = dot(grad, &cache.solved);
+        }
+        cache.age += 1;
         if curvature > 1e-12 && (target - predicted).is_finite() {
             let lambda = (target - predicted) / curvature;
-            for i in 0..g.nrows() {
-                rhs[(i, 0)] += lambda * grad[(i, 0)];
+            for i in 0..rhs.nrows() {
+                rhs[(i, 0)] += lambda * cache.solved[(i, 0)];
             }
         }
     }
