@@ -12,10 +12,11 @@
 //! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
 //! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
 //! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
-//! also moved onto the linearised area constraint (one more pair of triangular solves with the
-//! same factor), which keeps the area Stage 1 kept. If a fold is left anyway, the iterations are
-//! re-run without the area constraint and then with the folded neighbourhood relaxed; the best of
-//! Stage 1 and every settled state (fewest flipped triangles, then lowest energy) is returned.
+//! also moved onto the linearised area constraint (with the same factor; its extra solve is
+//! redone only every few iterations), which keeps the area Stage 1 kept. If a fold is left
+//! anyway, the iterations are re-run without the area constraint and then with the folded
+//! neighbourhood relaxed; the best of Stage 1 and every settled state (fewest flipped triangles,
+//! then lowest energy) is returned.
 
 use super::DeformError;
 use faer::linalg::solvers::Solve;
@@ -715,7 +716,7 @@ impl JointSolver {
     /// Moves the global step's solution `y` (in `rhs`) to the nearest point, in the system's own
     /// metric, where the enclosed area, linearised at `x`, is `target`: with g the area's
     /// gradient, y + λ·M⁻¹g for the λ that meets it. The matrix stays the factorised one; the
-    /// price is one more pair of triangular solves.
+    /// price is one more pair of triangular solves every `AREA_REUSE` iterations.
     fn keep_area(
         &self,
         llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
