@@ -345,20 +345,16 @@ fn deform_bar(dir: &Path, img: &Path, pose: &str, extra: &[&str]) -> Value {
     std::fs::write(p("rig.json"), ARM_RIG).unwrap();
     std::fs::write(p("pose.json"), pose).unwrap();
     let (rig, pose, out) = (p("rig.json"), p("pose.json"), p("out.json"));
-    let mut args = vec![
-        "deform",
-        img.to_str().unwrap(),
-        "--rig",
-        &rig,
-        "--pose",
-        &pose,
-        "--json",
-        &out,
-    ];
-    args.extend_from_slice(extra);
+    let rest = [&["--pose", pose.as_str(), "--json", out.as_str()], extra].concat();
+    run_rigged("deform", img, &rig, &rest);
+    serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap()
+}
+
+/// Runs `command IMAGE --rig RIG` with `rest` after it and expects success.
+fn run_rigged(command: &str, img: &Path, rig: &str, rest: &[&str]) {
+    let args = [&[command, img.to_str().unwrap(), "--rig", rig], rest].concat();
     let o = skelanim(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap()
 }
 
 #[test]
@@ -614,19 +610,8 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     .unwrap();
     let run = |extra: &[&str]| {
         let (rig, keys, gif) = (p("rig.json"), p("keys.json"), p("out.gif"));
-        let mut args = vec![
-            "animate",
-            img.to_str().unwrap(),
-            "--rig",
-            &rig,
-            "--keys",
-            &keys,
-            "--gif",
-            &gif,
-        ];
-        args.extend_from_slice(extra);
-        let o = skelanim(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let rest = [&["--keys", keys.as_str(), "--gif", gif.as_str()], extra].concat();
+        run_rigged("animate", &img, &rig, &rest);
         let f = std::fs::File::open(&gif).unwrap();
         let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(f)).unwrap();
         decoder.into_frames().collect_frames().unwrap()

@@ -78,7 +78,7 @@ pub struct JointBlend {
 
 impl JointBlend {
     /// Marks the band vertices in `area` and records how each of them turns. `radius` is the band
-    /// length in half-widths (the distance from the joint to the silhouette).
+    /// length in half-widths of the limb across each bone (see [`half_width`]).
     pub fn new(
         rest: &[DVec2],
         region: &[u32],

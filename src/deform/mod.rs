@@ -83,6 +83,12 @@ impl DeformParams {
     }
 }
 
+/// Twice the signed area of triangle `t` at `positions`; its sign is the triangle's orientation.
+pub(crate) fn doubled_area(t: &[u32; 3], positions: &[DVec2]) -> f64 {
+    let [a, b, c] = t.map(|v| positions[v as usize]);
+    (b - a).perp_dot(c - a)
+}
+
 /// The result of deforming to one pose.
 #[derive(Clone, Debug)]
 pub struct Deformation {
@@ -105,6 +111,8 @@ pub struct Deformer {
     triangles: Vec<[u32; 3]>,
     loops: Vec<Vec<u32>>,
     rig: Rig,
+    /// The rig's bones, each after the one it hangs from (for unwrapping angles per pose).
+    bone_tree: Vec<(usize, Option<usize>)>,
     rest_frames: Vec<BoneFrame>,
     decomposition: Decomposition,
     needles: Needles,
@@ -204,6 +212,7 @@ impl Deformer {
             triangles: model.triangles.clone(),
             loops: model.boundary.clone(),
             rig: rig.clone(),
+            bone_tree: rig.bone_tree(),
             rest_frames,
             decomposition,
             needles,
@@ -280,8 +289,9 @@ impl Deformer {
             .collect()
     }
 
-    /// Stage 2 from Stage 1's result. The iterations start from the joint blend, or from `warm` (a
-    /// previous solution, all vertices) if that fits this pose's targets better.
+    /// Stage 2 from Stage 1's result. The iterations start from whichever of the joint blend, the
+    /// rotation-field start and `warm` (a previous solution, all vertices) has the fewest crossed
+    /// triangles, then the lowest energy for this pose's targets.
     pub fn stage2(
         &self,
         frames: &[BoneFrame],
@@ -329,7 +339,7 @@ impl Deformer {
     fn bone_turns(&self, frames: &[BoneFrame]) -> Vec<f64> {
         let wrap = |a: f64| DVec2::from_angle(a).to_angle();
         let mut turn = vec![0.0; frames.len()];
-        for (b, parent) in self.rig.bone_tree() {
+        for &(b, parent) in &self.bone_tree {
             let raw = frames[b].angle() - self.rest_frames[b].angle();
             turn[b] = match parent {
                 Some(p) => turn[p] + wrap(raw - turn[p]),
@@ -358,23 +368,14 @@ impl Deformer {
     pub fn inverted_triangles(&self, positions: &[DVec2]) -> usize {
         self.triangles
             .iter()
-            .filter(|t| {
-                let area = |p: &[DVec2]| {
-                    let [a, b, c] = t.map(|i| p[i as usize]);
-                    (b - a).perp_dot(c - a)
-                };
-                area(&self.rest).signum() != area(positions).signum()
-            })
+            .filter(|t| doubled_area(t, &self.rest).signum() != doubled_area(t, positions).signum())
             .count()
     }
 
     pub fn area(&self, positions: &[DVec2]) -> f64 {
         self.triangles
             .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| positions[i as usize]);
-                0.5 * (b - a).perp_dot(c - a)
-            })
+            .map(|t| 0.5 * doubled_area(t, positions))
             .sum::<f64>()
             .abs()
     }

@@ -18,7 +18,7 @@
 //! neighbourhood relaxed; the best of Stage 1 and every settled state (fewest flipped triangles,
 //! then lowest energy) is returned.
 
-use super::DeformError;
+use super::{doubled_area, DeformError};
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
@@ -213,13 +213,7 @@ impl JointSolver {
             .filter(|t| t.iter().any(|&v| unknown[v as usize]))
             .copied()
             .collect();
-        let rest_area: Vec<f64> = moving
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| rest[v as usize]);
-                (b - a).perp_dot(c - a)
-            })
-            .collect();
+        let rest_area: Vec<f64> = moving.iter().map(|t| doubled_area(t, rest)).collect();
         let tri_sign = rest_area.iter().map(|a| a.signum()).collect();
         let tri_floor = rest_area.iter().map(|a| 0.01 * a.abs()).collect();
         let triangles = moving
@@ -778,7 +772,7 @@ impl JointSolver {
         // one step is as far as a triangle may go).
         let too_far = |k: usize, share: &[f64]| {
             let (t, sign) = (&self.tri_vertices[k], self.tri_sign[k]);
-            let before = area(t, &|v| x[v as usize]) * sign;
+            let before = self.upright(k, x);
             // Below 1% of its rest area a triangle may not shrink further at all, so that
             // repeated squeezes cannot wear it down to nothing.
             let least = (0.02 * before).max(before.min(self.tri_floor[k]));
@@ -828,23 +822,22 @@ impl JointSolver {
         moved
     }
 
+    /// Twice the area of moving triangle `k` at `x`, positive while it keeps its rest orientation.
+    fn upright(&self, k: usize, x: &[DVec2]) -> f64 {
+        doubled_area(&self.tri_vertices[k], x) * self.tri_sign[k]
+    }
+
     /// Flipped triangles among those Stage 2 moves.
     pub fn inverted(&self, x: &[DVec2]) -> usize {
-        self.tri_vertices
-            .iter()
-            .zip(&self.tri_sign)
-            .filter(|(t, &sign)| {
-                let [a, b, c] = t.map(|v| x[v as usize]);
-                (b - a).perp_dot(c - a) * sign <= 0.0
-            })
+        (0..self.tri_vertices.len())
+            .filter(|&k| self.upright(k, x) <= 0.0)
             .count()
     }
 
     fn untangle(&self, x: &mut [DVec2]) {
         let mut free: Vec<u32> = Vec::new();
-        for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
-            let [a, b, c] = t.map(|v| x[v as usize]);
-            if (b - a).perp_dot(c - a) * sign <= 0.0 {
+        for (k, t) in self.tri_vertices.iter().enumerate() {
+            if self.upright(k, x) <= 0.0 {
                 for &v in t {
                     free.push(v);
                     free.extend(self.neighbours(v));
