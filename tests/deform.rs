@@ -245,6 +245,7 @@ fn inbetweens_carry_fine_tuning_and_folded_limbs_overlap() {
                     tune: vec![Tune::Drag {
                         from: [at.x as f32, at.y as f32],
                         to: [at.x as f32 + 20.0, at.y as f32],
+                        radius: 0.0,
                     }],
                 },
             },

@@ -104,7 +104,7 @@ proptest! {
             .into_iter()
             .map(|c| Tune::Curve(c.into_iter().map(|(x, y)| [x, y]).collect()))
             .collect();
-        tune.extend(drags.into_iter().map(|(f, t)| Tune::Drag { from: [f.0, f.1], to: [t.0, t.1] }));
+        tune.extend(drags.into_iter().map(|(f, t)| Tune::Drag { from: [f.0, f.1], to: [t.0, t.1], radius: 0.0 }));
         let pose = Pose {
             joints: vec![[40.0, 40.0], [96.0, 100.0], [96.0 + dx * c - dy * s, 100.0 + dx * s + dy * c]],
             edits: Edits { depth: None, tune },

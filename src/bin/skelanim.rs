@@ -56,6 +56,12 @@ enum Command {
         /// Skip Stage 2 (the joint-area solve).
         #[arg(long)]
         stage1_only: bool,
+        /// Needles keep their length when a bone stretches, so the area changes (paper Fig. 3, right).
+        #[arg(long)]
+        no_area_preservation: bool,
+        /// Weights of the silhouette-shape and edge-length terms of Stage 2 (normalised to sum to 1).
+        #[arg(long, value_parser = parse_weights)]
+        weights: Option<(f64, f64)>,
         #[arg(long, default_value_t = ModelParams::default().density)]
         density: f32,
         /// Write the deformed mesh as JSON here.
@@ -123,6 +129,19 @@ impl From<RenderError> for CliError {
     }
 }
 
+fn parse_weights(s: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [a, b] = parts.as_slice() else {
+        return Err(format!("expected two numbers W1,W2, got {s:?}"));
+    };
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{t:?} is not a number"))
+    };
+    Ok((num(a)?, num(b)?))
+}
+
 fn read_input(path: &Path) -> Result<Vec<u8>, CliError> {
     std::fs::read(path).map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))
 }
@@ -145,12 +164,13 @@ fn load_rigged(
     image: &Path,
     rig: &Path,
     density: f32,
-    check: impl FnOnce(&Rig) -> Result<(), RigError>,
+    check: impl FnOnce(&Rig, [u32; 2]) -> Result<(), RigError>,
 ) -> Result<(image::RgbaImage, Rig, Model), CliError> {
     let picture = decode_image(&read_input(image)?)?;
     let rig: Rig = read_json(rig)?;
     rig.validate()
-        .and_then(|()| check(&rig))
+        .and_then(|()| rig.check_fits(picture.width(), picture.height()))
+        .and_then(|()| check(&rig, [picture.width(), picture.height()]))
         .map_err(DeformError::from)?;
     let model = build_model(
         &picture,
@@ -284,7 +304,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let picture = decode_image(&read_input(&image)?)?;
             let start = Instant::now();
-            let mut model = build_model(&picture, &ModelParams { density, tolerance })?;
+            let mut model = build_model(
+                &picture,
+                &ModelParams {
+                    density,
+                    tolerance,
+                    ..ModelParams::default()
+                },
+            )?;
             model.stats.build_ms = start.elapsed().as_secs_f64() * 1e3;
             if let Some(path) = &json {
                 let text =
@@ -315,17 +342,27 @@ fn run(cli: Cli) -> Result<(), CliError> {
             rig,
             pose,
             stage1_only,
+            no_area_preservation,
+            weights,
             density,
             json,
             png,
         } => {
             let pose: Pose = read_json(&pose)?;
-            let (picture, rig, model) = load_rigged(&image, &rig, density, |r| {
-                r.check_pose(&pose.joints)
+            let (picture, rig, model) = load_rigged(&image, &rig, density, |r, [w, h]| {
+                r.check_pose_within(&pose.joints, w, h)
                     .and_then(|()| pose.edits.validate(r))
             })?;
+            let defaults = DeformParams::default();
+            let (w_laplacian, w_edge) = weights.unwrap_or((defaults.w_laplacian, defaults.w_edge));
+            let params = DeformParams {
+                preserve_area: !no_area_preservation,
+                w_laplacian,
+                w_edge,
+                ..defaults
+            };
             let t = Instant::now();
-            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+            let deformer = Deformer::new(&model, &rig, params)?;
             let precompute_ms = ms(t);
             let t = Instant::now();
             let frames = deformer.pose_frames(&pose)?;
@@ -436,7 +473,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 )));
             }
             let keys: Keys = read_json(&keys)?;
-            let (picture, rig, model) = load_rigged(&image, &rig, density, |r| keys.validate(r))?;
+            let (picture, rig, model) =
+                load_rigged(&image, &rig, density, |r, _| keys.validate(r))?;
             let t = Instant::now();
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let frames = deformer.animate(&keys, inbetweens)?;

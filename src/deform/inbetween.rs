@@ -34,7 +34,7 @@ impl Deformer {
         joints: &[[f32; 2]],
         positions: Vec<DVec2>,
     ) -> Result<KeyShape, DeformError> {
-        self.rig().check_pose(joints)?;
+        self.check_joints(joints)?;
         let frames = self.rig().pose_frames(joints);
         let stage1 = self.stage1(&frames);
         let region = &self.decomposition().region;
@@ -98,6 +98,10 @@ impl Deformer {
         inbetweens: Option<usize>,
     ) -> Result<Vec<Frame>, DeformError> {
         keys.validate(self.rig())?;
+        for (k, key) in keys.keys.iter().enumerate() {
+            self.check_joints(&key.joints)
+                .map_err(|e| RigError::Key(k, Box::new(e)))?;
+        }
         let steps: Vec<usize> = keys
             .keys
             .windows(2)

@@ -121,6 +121,8 @@ pub struct Deformer {
     /// For each Stage 2 edge: its rest vector and the bones of its two ends (for the targets).
     edge_rest: Vec<(DVec2, u32, u32)>,
     params: DeformParams,
+    /// The picture's size, which poses must stay within reach of.
+    size: [u32; 2],
 }
 
 impl Deformer {
@@ -142,6 +144,7 @@ impl Deformer {
         whole: bool,
     ) -> Result<Self, DeformError> {
         rig.validate()?;
+        rig.check_fits(model.width, model.height)?;
         let stage2 = params.stage2()?;
         let rest: Vec<DVec2> = model
             .vertices
@@ -220,6 +223,7 @@ impl Deformer {
             solver,
             edge_rest,
             params,
+            size: [model.width, model.height],
         })
     }
 
@@ -256,9 +260,19 @@ impl Deformer {
         self.solver.unknown_count()
     }
 
+    pub fn params(&self) -> &DeformParams {
+        &self.params
+    }
+
+    /// Checks that posed joints fit the rig and stay within reach of the picture.
+    pub fn check_joints(&self, joints: &[[f32; 2]]) -> Result<(), RigError> {
+        self.rig
+            .check_pose_within(joints, self.size[0], self.size[1])
+    }
+
     /// Checks the pose (joints and edits) and returns its bone frames.
     pub fn pose_frames(&self, pose: &Pose) -> Result<Vec<BoneFrame>, DeformError> {
-        self.rig.check_pose(&pose.joints)?;
+        self.check_joints(&pose.joints)?;
         pose.edits.validate(&self.rig)?;
         Ok(self.rig.pose_frames(&pose.joints))
     }

@@ -23,11 +23,8 @@ impl Deformer {
                     let curve: Vec<DVec2> = points.iter().map(|&p| to_dvec(p)).collect();
                     self.sketch(frames, positions, &curve);
                 }
-                Tune::Drag { from, to } => {
-                    let from = to_dvec(*from);
-                    if let Some(v) = nearest(positions, 0..positions.len(), from) {
-                        positions[v] = to_dvec(*to);
-                    }
+                Tune::Drag { from, to, radius } => {
+                    drag(positions, to_dvec(*from), to_dvec(*to), f64::from(*radius));
                 }
             }
         }
@@ -104,6 +101,26 @@ impl Deformer {
             }
         }
     }
+}
+
+/// The vertex nearest `from` moves to `to`; vertices within `radius` of it move by the same offset
+/// scaled by (1 − (d/r)²)², which is 1 at the grabbed vertex and flat at the rim.
+fn drag(positions: &mut [DVec2], from: DVec2, to: DVec2, radius: f64) {
+    let Some(v) = nearest(positions, 0..positions.len(), from) else {
+        return;
+    };
+    let centre = positions[v];
+    let offset = to - centre;
+    if radius > 0.0 {
+        for p in positions.iter_mut() {
+            let q = p.distance(centre) / radius;
+            if q < 1.0 {
+                let w = (1.0 - q * q).powi(2);
+                *p += offset * w;
+            }
+        }
+    }
+    positions[v] = to;
 }
 
 /// The vertex among `candidates` nearest `p`.
@@ -197,6 +214,21 @@ fn interpolate(s: &[(f64, f64)], x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_drag_with_a_radius_moves_the_neighbourhood_smoothly() {
+        let mut p: Vec<DVec2> = (0..11).map(|k| DVec2::new(k as f64, 0.0)).collect();
+        drag(&mut p, DVec2::new(5.1, 0.0), DVec2::new(5.0, 4.0), 4.0);
+        assert_eq!(p[5], DVec2::new(5.0, 4.0));
+        // Symmetric, decreasing away from the grab, untouched at and past the radius.
+        assert!((p[4].y - p[6].y).abs() < 1e-12);
+        assert!(p[4].y < 4.0 && p[3].y < p[4].y && p[3].y > 0.0);
+        assert_eq!(p[1].y, 0.0);
+        assert_eq!(p[9].y, 0.0);
+        let mut q: Vec<DVec2> = (0..11).map(|k| DVec2::new(k as f64, 0.0)).collect();
+        drag(&mut q, DVec2::new(5.0, 0.0), DVec2::new(5.0, 4.0), 0.0);
+        assert_eq!(q.iter().filter(|v| v.y != 0.0).count(), 1);
+    }
 
     #[test]
     fn runs_go_the_shorter_way_round() {

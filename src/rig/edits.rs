@@ -28,8 +28,18 @@ pub enum Tune {
     /// A sketched curve: the silhouette between the contour points nearest its two ends moves
     /// onto it, each vertex along its needle.
     Curve(Vec<[f32; 2]>),
-    /// The vertex nearest `from` (in the deformed shape) moves to `to`.
-    Drag { from: [f32; 2], to: [f32; 2] },
+    /// The vertex nearest `from` (in the deformed shape) moves to `to`; with a `radius`, the
+    /// vertices within it follow with a smooth falloff, so a long drag is no spike.
+    Drag {
+        from: [f32; 2],
+        to: [f32; 2],
+        #[serde(default, skip_serializing_if = "is_zero")]
+        radius: f32,
+    },
+}
+
+fn is_zero(r: &f32) -> bool {
+    *r == 0.0
 }
 
 impl Edits {
@@ -71,7 +81,9 @@ impl Edits {
                     }
                     points.iter().all(finite)
                 }
-                Tune::Drag { from, to } => finite(from) && finite(to),
+                Tune::Drag { from, to, radius } => {
+                    finite(from) && finite(to) && radius.is_finite() && *radius >= 0.0
+                }
             };
             if !ok {
                 return Err(RigError::BadEdit(format!(

@@ -1,8 +1,10 @@
 //! §3.2 The animation skeleton the user places on the template (joints and bones), and the
 //! decomposition that attaches every mesh vertex to a bone and classifies vertices and triangles.
 
+pub mod autorig;
 pub mod decompose;
 pub mod edits;
+pub mod posing;
 pub mod skeleton;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};
@@ -39,6 +41,14 @@ pub enum RigError {
     NoKeys,
     #[error("{0}")]
     BadEdit(String),
+    #[error("joint {joint} at ({x}, {y}) is far outside the {width}×{height} picture")]
+    OutsidePicture {
+        joint: usize,
+        x: f32,
+        y: f32,
+        width: u32,
+        height: u32,
+    },
     #[error("the animation would have {0} frames; the limit is {1}")]
     TooManyFrames(usize, usize),
 }

@@ -43,6 +43,12 @@ pub struct Keys {
     pub keys: Vec<Key>,
 }
 
+/// How far outside the picture a rest joint may be, as a share of the picture's larger side.
+const REST_MARGIN: f32 = 0.25;
+/// How far outside the picture a posed joint may go, in picture sides (a leap off the edge is
+/// fine; a coordinate of 1e30 is a broken file).
+const POSE_MARGIN: f32 = 2.0;
+
 /// Shortest rest bone accepted, in pixels.
 const MIN_BONE_LENGTH: f64 = 0.5;
 
@@ -52,6 +58,25 @@ fn check_finite(joints: &[[f32; 2]]) -> Result<(), RigError> {
         .position(|j| !j[0].is_finite() || !j[1].is_finite())
     {
         Some(i) => Err(RigError::NonFiniteJoint(i)),
+        None => Ok(()),
+    }
+}
+
+fn check_within(joints: &[[f32; 2]], width: u32, height: u32, margin: f32) -> Result<(), RigError> {
+    check_finite(joints)?;
+    let m = margin * width.max(height) as f32;
+    let (w, h) = (width as f32, height as f32);
+    match joints
+        .iter()
+        .position(|p| !(-m..=w + m).contains(&p[0]) || !(-m..=h + m).contains(&p[1]))
+    {
+        Some(i) => Err(RigError::OutsidePicture {
+            joint: i,
+            x: joints[i][0],
+            y: joints[i][1],
+            width,
+            height,
+        }),
         None => Ok(()),
     }
 }
@@ -100,6 +125,22 @@ impl Rig {
             }
         }
         Ok(())
+    }
+
+    /// Checks that the rest joints lie on a `width`×`height` picture (or just off its edge).
+    pub fn check_fits(&self, width: u32, height: u32) -> Result<(), RigError> {
+        check_within(&self.joints, width, height, REST_MARGIN)
+    }
+
+    /// Checks that a pose fits this rig and stays within reach of a `width`×`height` picture.
+    pub fn check_pose_within(
+        &self,
+        joints: &[[f32; 2]],
+        width: u32,
+        height: u32,
+    ) -> Result<(), RigError> {
+        self.check_pose(joints)?;
+        check_within(joints, width, height, POSE_MARGIN)
     }
 
     pub fn joint(&self, i: usize) -> DVec2 {
@@ -339,6 +380,21 @@ mod tests {
             Err(RigError::JointCount { got: 1, want: 3 })
         );
         assert_eq!(arm().shared_joints(), vec![1]);
+        assert_eq!(arm().check_fits(20, 20), Ok(()));
+        let mut r = arm();
+        r.joints[1] = [1e30, 0.0];
+        assert!(matches!(
+            r.check_fits(20, 20),
+            Err(RigError::OutsidePicture { joint: 1, .. })
+        ));
+        assert!(matches!(
+            arm().check_pose_within(&[[0.0, 0.0], [1e30, -1e30], [1.0, 1.0]], 20, 20),
+            Err(RigError::OutsidePicture { joint: 1, .. })
+        ));
+        assert_eq!(
+            arm().check_pose_within(&[[-30.0, 0.0], [50.0, 0.0], [1.0, 1.0]], 20, 20),
+            Ok(())
+        );
     }
 
     #[test]

@@ -116,15 +116,62 @@ pub fn check_size(w: u32, h: u32) -> Result<(), TemplateError> {
     Ok(())
 }
 
-/// Finds the character: alpha if the picture has transparency, else background keying.
+/// How the character is told from its background.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "mode")]
+pub enum MaskMode {
+    /// Alpha where it really separates the character, otherwise the border colour keyed out.
+    #[default]
+    Auto,
+    /// The alpha channel, whatever it holds.
+    Alpha,
+    /// A background colour keyed out from the border: the given one, or the border's own.
+    Key { colour: Option<[u8; 3]> },
+}
+
+/// Alpha separates the character when at least this share of the border is transparent…
+const ALPHA_BORDER_SHARE: f64 = 0.5;
+/// …or at least this share of the whole picture is (a character touching every edge).
+const ALPHA_PICTURE_SHARE: f64 = 0.05;
+
+/// Whether the alpha channel really separates a character from its background: a few stray
+/// translucent pixels in an opaque picture do not.
+pub fn alpha_separates(img: &RgbaImage) -> bool {
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 {
+        return false;
+    }
+    let clear = |x: u32, y: u32| u32::from(img.get_pixel(x, y)[3] < 128);
+    let border: u32 = (0..w).map(|x| clear(x, 0) + clear(x, h - 1)).sum::<u32>()
+        + (0..h).map(|y| clear(0, y) + clear(w - 1, y)).sum::<u32>();
+    let border_share = f64::from(border) / f64::from(2 * (w + h));
+    let all = img.pixels().filter(|p| p[3] < 128).count();
+    border_share >= ALPHA_BORDER_SHARE
+        || all as f64 >= ALPHA_PICTURE_SHARE * f64::from(w) * f64::from(h)
+}
+
+/// Finds the character in the automatic way (see [`MaskMode::Auto`]).
 /// `tolerance` is the RGB distance (0–441) within which a colour counts as the background.
 pub fn foreground(img: &RgbaImage, tolerance: f32) -> Result<MaskReport, TemplateError> {
+    foreground_with(img, MaskMode::Auto, tolerance)
+}
+
+/// Finds the character the way `mode` says, keeping the largest piece.
+pub fn foreground_with(
+    img: &RgbaImage,
+    mode: MaskMode,
+    tolerance: f32,
+) -> Result<MaskReport, TemplateError> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     if w == 0 || h == 0 {
         return Err(TemplateError::NoForeground);
     }
-    let has_alpha = img.pixels().any(|p| p[3] < 128);
-    let (raw, source) = if has_alpha {
+    let use_alpha = match mode {
+        MaskMode::Auto => alpha_separates(img),
+        MaskMode::Alpha => true,
+        MaskMode::Key { .. } => false,
+    };
+    let (raw, source) = if use_alpha {
         let m = Mask {
             width: w,
             height: h,
@@ -132,7 +179,12 @@ pub fn foreground(img: &RgbaImage, tolerance: f32) -> Result<MaskReport, Templat
         };
         (m, MaskSource::Alpha)
     } else {
-        let colour = border_colour(img);
+        let colour = match mode {
+            MaskMode::Key {
+                colour: Some(colour),
+            } => colour,
+            _ => border_colour(img),
+        };
         (
             key_out(img, colour, tolerance),
             MaskSource::Keyed { colour },
@@ -326,6 +378,38 @@ mod tests {
         assert_eq!(r.source, MaskSource::Alpha);
         assert!(!r.mask.at(20, 20));
         assert_eq!(r.mask.count(), 30 * 30 - 100);
+    }
+
+    #[test]
+    fn stray_translucent_pixels_do_not_make_an_alpha_picture() {
+        // Black shape on white, opaque but for a few half-transparent corner pixels (as some
+        // editors save them): the shape must be keyed out, not the whole rectangle kept.
+        let mut img = RgbaImage::from_pixel(80, 60, Rgba([255, 255, 255, 255]));
+        for y in 20..40 {
+            for x in 10..70 {
+                img.put_pixel(x, y, Rgba([0, 0, 0, 255]));
+            }
+        }
+        for (x, y) in [(0, 0), (1, 0), (0, 1), (79, 59), (78, 59)] {
+            img.put_pixel(x, y, Rgba([255, 255, 255, 100]));
+        }
+        assert!(!alpha_separates(&img));
+        let r = foreground(&img, 40.0).unwrap();
+        assert!(matches!(r.source, MaskSource::Keyed { .. }));
+        assert_eq!(r.mask.count(), 60 * 20);
+        // The user can still insist on alpha, or key another colour.
+        let r = foreground_with(&img, MaskMode::Alpha, 40.0).unwrap();
+        assert_eq!(r.source, MaskSource::Alpha);
+        assert!(r.mask.count() > 60 * 20);
+        let r = foreground_with(
+            &img,
+            MaskMode::Key {
+                colour: Some([0, 0, 0]),
+            },
+            40.0,
+        );
+        // Keying black from a white border reaches nothing: everything is foreground.
+        assert_eq!(r.unwrap().mask.count(), 80 * 60);
     }
 
     #[test]

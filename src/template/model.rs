@@ -1,7 +1,7 @@
 //! §3.1–3.2 The template-model pipeline: picture → mask → silhouette → CDT mesh → curve skeleton.
 
 use super::contour::{signed_area, silhouette};
-use super::mask::{foreground, MaskSource};
+use super::mask::{foreground_with, MaskMode, MaskSource};
 use super::mesh::{min_angle_deg, triangle_area, triangulate};
 use super::skeleton::{curve_skeleton, CurveSkeleton};
 use super::TemplateError;
@@ -20,6 +20,8 @@ pub struct ModelParams {
     pub density: f32,
     /// RGB distance within which a pixel counts as background (pictures without alpha).
     pub tolerance: f32,
+    /// Alpha, a keyed colour, or the automatic choice between them.
+    pub mask: MaskMode,
 }
 
 impl Default for ModelParams {
@@ -27,6 +29,7 @@ impl Default for ModelParams {
         ModelParams {
             density: 12.0,
             tolerance: 48.0,
+            mask: MaskMode::Auto,
         }
     }
 }
@@ -58,6 +61,9 @@ pub struct ModelStats {
     pub dropped_pixels: usize,
     /// "alpha" or "keyed".
     pub mask_source: String,
+    /// The colour keyed out, when the background was keyed.
+    #[serde(default)]
+    pub key_colour: Option<[u8; 3]>,
     pub min_angle_deg: f64,
     /// Share of triangles whose every angle is at least 20°.
     pub angle_ok_fraction: f64,
@@ -82,7 +88,7 @@ pub struct Model {
 
 pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, TemplateError> {
     params.validate()?;
-    let report = foreground(img, params.tolerance)?;
+    let report = foreground_with(img, params.mask, params.tolerance)?;
     let density = f64::from(params.density);
     let loops = silhouette(&report.mask, density);
     if loops.is_empty() || signed_area(&loops[0]) < density * density * 0.25 {
@@ -116,6 +122,10 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
         mask_source: match report.source {
             MaskSource::Alpha => "alpha".into(),
             MaskSource::Keyed { .. } => "keyed".into(),
+        },
+        key_colour: match report.source {
+            MaskSource::Alpha => None,
+            MaskSource::Keyed { colour } => Some(colour),
         },
         min_angle_deg: min_angle,
         angle_ok_fraction: ok as f64 / mesh.triangles.len().max(1) as f64,
