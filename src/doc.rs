@@ -50,8 +50,8 @@ pub struct Shape {
     pub positions: Vec<DVec2>,
     pub refined: bool,
     pub stage2_iterations: usize,
-    /// Pairs of regions whose parts overlap (after refinement only; §3.4).
-    pub overlaps: Vec<(u32, u32)>,
+    /// Triangles of different regions that overlap (after refinement only; §3.4).
+    pub overlapping: Vec<u32>,
 }
 
 pub struct Document {
@@ -60,6 +60,9 @@ pub struct Document {
     deformer: Option<Deformer>,
     /// Why there is no deformer although there is a rig (no bones yet, …).
     rig_problem: Option<String>,
+    /// The shape of the committed state, kept so previews and cancels need no solve.
+    committed: Shape,
+    /// The shape on screen: the committed one, or a preview while a gesture goes on.
     shape: Shape,
     undo: Vec<(&'static str, State)>,
     redo: Vec<(&'static str, State)>,
@@ -70,11 +73,12 @@ pub struct Document {
 pub const SAMPLE_SIZE: u32 = 512;
 
 /// A summary of the document for the page: what can be undone, what the rig and shape are like.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Summary {
-    pub revision: u64,
-    pub undo: Option<&'static str>,
-    pub redo: Option<&'static str>,
+    pub revision: u32,
+    pub undo: Option<String>,
+    pub redo: Option<String>,
     pub joints: usize,
     pub bones: usize,
     /// The rig can deform the character.
@@ -85,6 +89,7 @@ pub struct Summary {
     /// Area of the shape over the rest area (1 is kept).
     pub area_ratio: f64,
     pub inverted_triangles: usize,
+    /// Triangles that overlap another part.
     pub overlaps: usize,
     pub stage2_iterations: usize,
     pub preserve_area: bool,
@@ -106,6 +111,7 @@ impl Document {
             model,
             deformer: None,
             rig_problem: None,
+            committed: shape.clone(),
             shape,
             undo: Vec::new(),
             redo: Vec::new(),
@@ -277,14 +283,26 @@ impl Document {
             positions,
             refined: stage2,
             stage2_iterations: iterations,
-            overlaps: Vec::new(),
+            overlapping: Vec::new(),
         };
+        Ok(())
+    }
+
+    /// Shows a fine-tuning gesture on the committed shape without committing it.
+    pub fn preview_tune(&mut self, tune: &Tune) -> Result<(), DocError> {
+        let d = self.deformer()?;
+        let pose = self.pose_or_rest()?;
+        let frames = d.pose_frames(&pose)?;
+        let mut shape = self.committed.clone();
+        d.tune(&frames, &mut shape.positions, std::slice::from_ref(tune));
+        shape.overlapping.clear();
+        self.shape = shape;
         Ok(())
     }
 
     /// Puts the committed shape back on screen (a gesture was abandoned).
     pub fn cancel_preview(&mut self) {
-        self.shape = self.committed_shape();
+        self.shape = self.committed.clone();
     }
 
     // ---- reading ----
@@ -369,9 +387,9 @@ impl Document {
             _ => (1.0, 0, 0),
         };
         Summary {
-            revision: self.revision,
-            undo: self.undo.last().map(|u| u.0),
-            redo: self.redo.last().map(|r| r.0),
+            revision: self.revision as u32,
+            undo: self.undo.last().map(|u| u.0.to_string()),
+            redo: self.redo.last().map(|r| r.0.to_string()),
             joints: rig.map_or(0, |r| r.joints.len()),
             bones: rig.map_or(0, |r| r.bones.len()),
             rigged: self.deformer.is_some(),
@@ -380,7 +398,7 @@ impl Document {
             refined: self.shape.refined,
             area_ratio,
             inverted_triangles: inverted,
-            overlaps: self.shape.overlaps.len(),
+            overlaps: self.shape.overlapping.len(),
             stage2_iterations: self.shape.stage2_iterations,
             preserve_area: self.state.deform.preserve_area,
             unknowns,
@@ -446,7 +464,8 @@ impl Document {
         self.deformer = deformer;
         self.rig_problem = problem;
         self.state = next;
-        self.shape = self.committed_shape();
+        self.committed = self.committed_shape();
+        self.shape = self.committed.clone();
         Ok(())
     }
 
@@ -457,16 +476,19 @@ impl Document {
         };
         match d.deform(pose) {
             Ok(out) => {
-                let overlaps =
-                    depth::overlaps(&out.positions, d.triangles(), &d.decomposition().region)
-                        .into_iter()
-                        .map(|(pair, _)| pair)
-                        .collect();
+                let pairs = depth::overlapping_triangles(
+                    &out.positions,
+                    d.triangles(),
+                    &d.decomposition().region,
+                );
+                let mut overlapping: Vec<u32> = pairs.iter().flat_map(|&(s, t)| [s, t]).collect();
+                overlapping.sort_unstable();
+                overlapping.dedup();
                 Shape {
                     positions: out.positions,
                     refined: true,
                     stage2_iterations: out.stage2.iterations,
-                    overlaps,
+                    overlapping,
                 }
             }
             // The pose was checked on the way in; a failure here leaves the rest shape.
@@ -565,7 +587,7 @@ mod tests {
         let posed = d.shape().positions.clone();
         assert!(d.summary().refined);
         assert_ne!(posed, rest);
-        assert_eq!(d.summary().undo, Some("Move a joint"));
+        assert_eq!(d.summary().undo.as_deref(), Some("Move a joint"));
         assert!(d.undo().unwrap());
         assert_eq!(d.shape().positions, rest);
         assert!(d.redo().unwrap());

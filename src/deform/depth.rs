@@ -59,6 +59,26 @@ pub fn overlaps(
     triangles: &[[u32; 3]],
     region: &[u32],
 ) -> Vec<((u32, u32), usize)> {
+    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
+    for (s, t) in overlapping_triangles(positions, triangles, region) {
+        let (rs, rt) = (
+            triangle_region(&triangles[s as usize], region),
+            triangle_region(&triangles[t as usize], region),
+        );
+        *count.entry((rs.min(rt), rs.max(rt))).or_default() += 1;
+    }
+    let mut out: Vec<((u32, u32), usize)> = count.into_iter().collect();
+    out.sort_unstable();
+    out
+}
+
+/// The pairs of triangles of different regions that overlap in `positions` (indices into
+/// `triangles`), each pair once: what the page highlights after a pose.
+pub fn overlapping_triangles(
+    positions: &[DVec2],
+    triangles: &[[u32; 3]],
+    region: &[u32],
+) -> Vec<(u32, u32)> {
     if triangles.is_empty() {
         return Vec::new();
     }
@@ -95,7 +115,7 @@ pub fn overlaps(
             }
         }
     }
-    let mut count: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
     for (&cell_key, list) in &grid {
         for (n, &s) in list.iter().enumerate() {
             for &t in &list[n + 1..] {
@@ -112,14 +132,13 @@ pub fn overlaps(
                 let p = ts.map(|v| positions[v as usize]);
                 let q = tt.map(|v| positions[v as usize]);
                 if triangles_overlap(&p, &q) {
-                    *count.entry((rs.min(rt), rs.max(rt))).or_default() += 1;
+                    pairs.push((s.min(t), s.max(t)));
                 }
             }
         }
     }
-    let mut out: Vec<((u32, u32), usize)> = count.into_iter().collect();
-    out.sort_unstable();
-    out
+    pairs.sort_unstable();
+    pairs
 }
 
 /// Whether two triangles' interiors overlap (separating axes: the six edge normals).

@@ -29,6 +29,7 @@ pub enum DeformError {
 }
 
 /// What the user can adjust about the deformation.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct DeformParams {

@@ -7,6 +7,41 @@ use bytemuck::{Pod, Zeroable};
 use image::RgbaImage;
 use wgpu::util::DeviceExt;
 
+/// A GPU buffer that is written in place and only replaced when the data outgrows it, so a frame
+/// of posing uploads positions without creating anything. Buffers are never created mapped: a
+/// mapped creation throws on a lost WebGPU device, and wgpu would turn that into a panic.
+struct GrowBuffer {
+    buffer: Option<wgpu::Buffer>,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl GrowBuffer {
+    fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        GrowBuffer {
+            buffer: None,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            label,
+        }
+    }
+
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
+        let need = (bytes.len() as u64).max(16).next_multiple_of(4);
+        if self.buffer.as_ref().is_none_or(|b| b.size() < need) {
+            self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: need.next_power_of_two(),
+                usage: self.usage,
+                mapped_at_creation: false,
+            }));
+        }
+        if let Some(b) = &self.buffer {
+            // Writes must be a multiple of 4 bytes; every vertex and index type here is.
+            queue.write_buffer(b, 0, bytes);
+        }
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     #[error("no graphics adapter is available: {0}")]
@@ -48,9 +83,14 @@ pub struct Renderer {
     mesh_group: wgpu::BindGroup,
     backdrop_group: wgpu::BindGroup,
     texture_group: Option<wgpu::BindGroup>,
-    mesh: Option<(wgpu::Buffer, wgpu::Buffer, u32)>,
+    vertices: GrowBuffer,
+    indices: GrowBuffer,
+    index_count: u32,
     backdrop: wgpu::Buffer,
-    overlay: Option<(wgpu::Buffer, u32)>,
+    overlay: GrowBuffer,
+    overlay_count: u32,
+    /// Overlay colours converted for an sRGB target, reused between frames.
+    converted: Vec<ColorVertex>,
 }
 
 const BACKDROP_OPACITY: f32 = 0.3;
@@ -205,9 +245,13 @@ impl Renderer {
             mesh_group,
             backdrop_group,
             texture_group: None,
-            mesh: None,
+            vertices: GrowBuffer::new("mesh vertices", wgpu::BufferUsages::VERTEX),
+            indices: GrowBuffer::new("mesh indices", wgpu::BufferUsages::INDEX),
+            index_count: 0,
             backdrop,
-            overlay: None,
+            overlay: GrowBuffer::new("overlay", wgpu::BufferUsages::VERTEX),
+            overlay_count: 0,
+            converted: Vec::new(),
         }
     }
 
@@ -316,54 +360,49 @@ impl Renderer {
         ];
         self.queue
             .write_buffer(&self.backdrop, 0, bytemuck::cast_slice(&quad));
-        if vertices.is_empty() || triangles.is_empty() {
-            self.mesh = None;
-            return;
+        self.set_triangles(triangles);
+        self.set_vertices(vertices);
+    }
+
+    /// The mesh's vertices (positions and texture coordinates), written in place: while posing
+    /// only this changes.
+    pub fn set_vertices(&mut self, vertices: &[TexVertex]) {
+        if !vertices.is_empty() {
+            self.vertices
+                .write(&self.device, &self.queue, bytemuck::cast_slice(vertices));
         }
-        let vb = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh vertices"),
-                contents: bytemuck::cast_slice(vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        let ib = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh indices"),
-                contents: bytemuck::cast_slice(triangles),
-                usage: wgpu::BufferUsages::INDEX,
-            });
-        self.mesh = Some((vb, ib, (triangles.len() * 3) as u32));
+    }
+
+    /// The mesh's triangles in drawing order (back to front).
+    pub fn set_triangles(&mut self, triangles: &[[u32; 3]]) {
+        self.index_count = (triangles.len() * 3) as u32;
+        if !triangles.is_empty() {
+            self.indices
+                .write(&self.device, &self.queue, bytemuck::cast_slice(triangles));
+        }
     }
 
     /// Overlay triangles; colours are premultiplied sRGB and converted here if the target is linear.
     pub fn set_overlay(&mut self, vertices: &[ColorVertex]) {
+        self.overlay_count = vertices.len() as u32;
         if vertices.is_empty() {
-            self.overlay = None;
             return;
         }
-        let converted: Vec<ColorVertex>;
-        let data = if self.format.is_srgb() {
-            converted = vertices
-                .iter()
-                .map(|v| ColorVertex {
-                    pos: v.pos,
-                    colour: to_linear(v.colour),
-                })
-                .collect();
-            &converted
+        if self.format.is_srgb() {
+            self.converted.clear();
+            self.converted.extend(vertices.iter().map(|v| ColorVertex {
+                pos: v.pos,
+                colour: to_linear(v.colour),
+            }));
+            self.overlay.write(
+                &self.device,
+                &self.queue,
+                bytemuck::cast_slice(&self.converted),
+            );
         } else {
-            vertices
-        };
-        let vb = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("overlay"),
-                contents: bytemuck::cast_slice(data),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        self.overlay = Some((vb, vertices.len() as u32));
+            self.overlay
+                .write(&self.device, &self.queue, bytemuck::cast_slice(vertices));
+        }
     }
 
     /// Draws backdrop (optional), textured mesh (optional) and overlay into `view`.
@@ -410,18 +449,22 @@ impl Renderer {
                     pass.set_vertex_buffer(0, self.backdrop.slice(..));
                     pass.draw(0..6, 0..1);
                 }
-                if let (true, Some((vb, ib, n))) = (textured, &self.mesh) {
-                    pass.set_bind_group(0, &self.mesh_group, &[]);
-                    pass.set_vertex_buffer(0, vb.slice(..));
-                    pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..*n, 0, 0..1);
+                if let (true, Some(vb), Some(ib)) =
+                    (textured, &self.vertices.buffer, &self.indices.buffer)
+                {
+                    if self.index_count > 0 {
+                        pass.set_bind_group(0, &self.mesh_group, &[]);
+                        pass.set_vertex_buffer(0, vb.slice(..));
+                        pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..self.index_count, 0, 0..1);
+                    }
                 }
             }
-            if let Some((vb, n)) = &self.overlay {
+            if let (Some(vb), n @ 1..) = (&self.overlay.buffer, self.overlay_count) {
                 pass.set_pipeline(&self.flat_pipeline);
                 pass.set_bind_group(0, &self.mesh_group, &[]);
                 pass.set_vertex_buffer(0, vb.slice(..));
-                pass.draw(0..*n, 0..1);
+                pass.draw(0..n, 0..1);
             }
         }
         self.queue.submit(Some(encoder.finish()));

@@ -1,11 +1,13 @@
 //! CPU side of drawing: fitting the image into the view, and the overlay geometry (lines as quads,
 //! points as small discs) built in image pixels so the GPU only applies one transform.
 
+use crate::rig::Rig;
 use crate::template::Model;
 use bytemuck::{Pod, Zeroable};
 use serde::{Deserialize, Serialize};
 
 /// What the user chose to see.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct ViewOptions {
@@ -15,6 +17,12 @@ pub struct ViewOptions {
     pub skeleton: bool,
     /// The whole picture, faded, behind the mesh.
     pub backdrop: bool,
+    /// The decomposition: every bone's region in its own colour (paper Fig. 1d).
+    pub regions: bool,
+    /// The variable-length needles from each vertex to its bone (paper Fig. 1e).
+    pub needles: bool,
+    /// The rig's bones and joints.
+    pub rig: bool,
 }
 
 impl Default for ViewOptions {
@@ -25,6 +33,9 @@ impl Default for ViewOptions {
             silhouette: true,
             skeleton: true,
             backdrop: false,
+            regions: false,
+            needles: false,
+            rig: true,
         }
     }
 }
@@ -100,6 +111,30 @@ pub const SKELETON: ([u8; 3], f32) = ([20, 170, 90], 1.0);
 pub const ENDPOINT: ([u8; 3], f32) = ([220, 30, 30], 1.0);
 pub const BRANCH: ([u8; 3], f32) = ([30, 90, 230], 1.0);
 pub const FILL: ([u8; 3], f32) = ([205, 210, 220], 1.0);
+pub const BONE: ([u8; 3], f32) = ([250, 200, 40], 1.0);
+pub const BONE_EDGE: ([u8; 3], f32) = ([40, 30, 10], 0.9);
+pub const JOINT: ([u8; 3], f32) = ([255, 255, 255], 1.0);
+pub const SELECTED: ([u8; 3], f32) = ([255, 80, 200], 1.0);
+/// The rest skeleton under a pose, faint (paper Fig. 4b).
+pub const REST: ([u8; 3], f32) = ([60, 90, 200], 0.45);
+pub const NEEDLE: ([u8; 3], f32) = ([120, 40, 160], 0.55);
+pub const OVERLAP: ([u8; 3], f32) = ([240, 30, 30], 0.45);
+
+/// A colour per bone region: hues spread by the golden angle, so neighbours differ.
+pub fn region_colour(bone: u32, alpha: f32) -> [f32; 4] {
+    let h = (bone as f32 * 0.618_034).fract() * 6.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    let (r, g, b) = match h as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    let mix = |c: f32| (0.25 + 0.7 * c) * alpha;
+    [mix(r), mix(g), mix(b), alpha]
+}
 
 /// Accumulates overlay triangles; widths and radii are in target pixels.
 pub struct Overlay {
@@ -184,12 +219,55 @@ pub fn textured(positions: &[[f32; 2]], rest: &[[f32; 2]], size: [u32; 2]) -> Ve
 
 /// The overlay for a model under the given view. `dpr` scales line widths for hi-DPI screens.
 pub fn model_overlay(model: &Model, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<ColorVertex> {
+    let scene = Scene {
+        model,
+        positions: &model.vertices,
+        rig: None,
+        joints: None,
+        region: None,
+        overlapping: &[],
+        selected: None,
+        posed: false,
+    };
+    overlay(&scene, view, fit, dpr)
+}
+
+/// What the editor shows over the textured mesh, in image pixels.
+pub struct Scene<'a> {
+    pub model: &'a Model,
+    /// The mesh as it is now (posed or at rest), in the model's vertex order.
+    pub positions: &'a [[f32; 2]],
+    /// The rig at rest.
+    pub rig: Option<&'a Rig>,
+    /// The joints as posed (the preview while a gesture goes on).
+    pub joints: Option<&'a [[f32; 2]]>,
+    /// The bone each vertex belongs to.
+    pub region: Option<&'a [u32]>,
+    /// Triangles that overlap another part.
+    pub overlapping: &'a [u32],
+    pub selected: Option<usize>,
+    /// The figure is posed: the rest skeleton is drawn faint under it.
+    pub posed: bool,
+}
+
+/// The overlay for the editor: regions, wireframe, overlaps, silhouette, curve skeleton and
+/// suggested joints, needles, the rest skeleton under a pose, and the rig's bones and joints.
+pub fn overlay(scene: &Scene, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<ColorVertex> {
+    let model = scene.model;
     let mut o = Overlay::new(fit);
     let col = |c: ([u8; 3], f32)| premultiplied(c.0, c.1);
-    let v = |i: u32| model.vertices[i as usize];
+    let v = |i: u32| scene.positions[i as usize];
     if !view.texture {
         for t in &model.triangles {
             o.triangle(v(t[0]), v(t[1]), v(t[2]), col(FILL));
+        }
+    }
+    if let (true, Some(region)) = (view.regions, scene.region) {
+        for t in &model.triangles {
+            let [a, b, c] = t.map(|i| region[i as usize]);
+            // A joint triangle takes the colour two of its vertices share (or the first's).
+            let r = if b == c { b } else { a };
+            o.triangle(v(t[0]), v(t[1]), v(t[2]), region_colour(r, 0.45));
         }
     }
     if view.wireframe {
@@ -204,13 +282,18 @@ pub fn model_overlay(model: &Model, view: &ViewOptions, fit: &Fit, dpr: f32) -> 
             }
         }
     }
+    for &t in scene.overlapping {
+        if let Some(t) = model.triangles.get(t as usize) {
+            o.triangle(v(t[0]), v(t[1]), v(t[2]), col(OVERLAP));
+        }
+    }
     if view.silhouette {
         for l in &model.boundary {
             let pts: Vec<[f32; 2]> = l.iter().map(|&i| v(i)).collect();
             o.polyline(&pts, true, 2.0 * dpr, col(SILHOUETTE));
         }
     }
-    if view.skeleton {
+    if view.skeleton && !scene.posed {
         for p in &model.skeleton.polylines {
             o.polyline(p, false, 2.5 * dpr, col(SKELETON));
         }
@@ -221,7 +304,48 @@ pub fn model_overlay(model: &Model, view: &ViewOptions, fit: &Fit, dpr: f32) -> 
             o.disc(p, 5.0 * dpr, col(ENDPOINT));
         }
     }
+    let Some(rig) = scene.rig else {
+        return o.vertices;
+    };
+    let joints = scene.joints.unwrap_or(&rig.joints);
+    if let (true, Some(region)) = (view.needles, scene.region) {
+        // Each vertex joined to the nearest point of its posed bone.
+        for (i, p) in scene.positions.iter().enumerate() {
+            let Some(&[a, b]) = region.get(i).and_then(|&r| rig.bones.get(r as usize)) else {
+                continue;
+            };
+            let foot = nearest_on_segment(*p, joints[a], joints[b]);
+            o.line(*p, foot, dpr, col(NEEDLE));
+        }
+    }
+    if view.rig {
+        if scene.posed {
+            for &[a, b] in &rig.bones {
+                o.line(rig.joints[a], rig.joints[b], 3.0 * dpr, col(REST));
+            }
+        }
+        for &[a, b] in &rig.bones {
+            o.line(joints[a], joints[b], 7.0 * dpr, col(BONE_EDGE));
+            o.line(joints[a], joints[b], 4.0 * dpr, col(BONE));
+        }
+        for (j, &p) in joints.iter().enumerate() {
+            let selected = scene.selected == Some(j);
+            o.disc(p, 7.0 * dpr, col(BONE_EDGE));
+            o.disc(p, 5.0 * dpr, col(if selected { SELECTED } else { JOINT }));
+        }
+    }
     o.vertices
+}
+
+fn nearest_on_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    [a[0] + t * dx, a[1] + t * dy]
 }
 
 #[cfg(test)]

@@ -10,18 +10,22 @@ use serde::{Deserialize, Serialize};
 pub const MAX_CURVE_POINTS: usize = 100_000;
 pub const MAX_TUNES: usize = 10_000;
 
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct Edits {
     /// Depth of each bone's region, larger in front; `None` leaves the automatic order (parts
     /// further down a chain of bones in front of the parts they hang from).
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(test, ts(optional))]
     pub depth: Option<Vec<f32>>,
     /// Fine-tuning gestures, applied in order after Stage 2.
     #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(test, ts(optional, as = "Option<Vec<Tune>>"))]
     pub tune: Vec<Tune>,
 }
 
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(rename_all = "lowercase")]
 pub enum Tune {

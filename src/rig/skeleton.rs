@@ -6,6 +6,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 /// Rest-pose joints on the template image and the bones joining them (a tree or a forest).
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Rig {
     pub joints: Vec<[f32; 2]>,
@@ -13,6 +14,7 @@ pub struct Rig {
 }
 
 /// New positions of the rig's joints, same order, and the edits made on top of them.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Pose {
     pub joints: Vec<[f32; 2]>,
@@ -29,8 +31,10 @@ impl Pose {
     }
 }
 
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Key {
+    #[cfg_attr(test, ts(type = "number"))]
     pub frame: i64,
     pub joints: Vec<[f32; 2]>,
     #[serde(flatten)]
@@ -38,6 +42,7 @@ pub struct Key {
 }
 
 /// Key poses at frame numbers (keys.json).
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Keys {
     pub keys: Vec<Key>,

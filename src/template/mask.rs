@@ -117,6 +117,7 @@ pub fn check_size(w: u32, h: u32) -> Result<(), TemplateError> {
 }
 
 /// How the character is told from its background.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case", tag = "mode")]
 pub enum MaskMode {

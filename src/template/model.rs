@@ -13,6 +13,7 @@ pub const MIN_DENSITY: f32 = 2.0;
 pub const MAX_DENSITY: f32 = 200.0;
 
 /// What the user controls when building the template.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct ModelParams {
@@ -46,6 +47,7 @@ impl ModelParams {
     }
 }
 
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ModelStats {
     pub vertices: usize,
