@@ -374,8 +374,8 @@ mod tests {
         // The hub carries everything.
         let out = drag_joint(&r, &r.joints, h, [0.0, 0.0], false).unwrap();
         let d = p(r.joints[h]);
-        for k in 0..r.joints.len() {
-            assert!((p(out[k]) - (p(r.joints[k]) - d)).length() < 1e-4);
+        for (o, j) in out.iter().zip(&r.joints) {
+            assert!((p(*o) - (p(*j) - d)).length() < 1e-4);
         }
         // Dropping a joint onto its parent collapses a bone: allowed, the deformer keeps its rest
         // direction, and the numbers stay finite.

@@ -9,6 +9,7 @@ mod model;
 pub mod sample;
 pub mod skeleton;
 
+pub use mask::MaskMode;
 pub use model::{build_model, Model, ModelParams, ModelStats};
 
 /// Everything that can go wrong turning a picture into a template model.

@@ -1,16 +1,28 @@
-//! The browser face of the tool (§3 user interface): one `#[wasm_bindgen]` handle that owns the
-//! document and the renderer. Bytes come in as `&[u8]`, settings as serde structs, and every
-//! fallible call returns a `JsError` whose message the page shows as it is.
+//! The browser face of the tool (§3, the interactive system): one `#[wasm_bindgen]` handle, `App`,
+//! that owns the document and, apart from it, the viewport it draws into. Bytes come in as
+//! `&[u8]`, points as flat `f32` arrays in image pixels, settings and summaries as the serde types
+//! of the core, and every fallible call returns a `JsError` whose message the page shows as it is.
+//! A lost GPU device costs only the viewport: the page makes a new one and attaches it.
 
-use crate::doc::Document;
-use crate::render::scene::{model_overlay, textured_mesh};
-use crate::render::{Fit, Renderer, ViewOptions};
-use crate::template::ModelParams;
+mod timing;
+mod viewport;
+
+pub use timing::{time_deform, time_model_build};
+pub use viewport::Viewport;
+
+use crate::deform::depth;
+use crate::doc::{DocError, Document};
+use crate::render::scene::{overlay, textured, Scene, TexVertex};
+use crate::render::{Fit, ViewOptions};
+use crate::rig::{autorig, build, posing, Pose, Rig, Tune};
+use crate::template::{MaskMode, ModelParams};
 use wasm_bindgen::prelude::*;
-use web_sys::HtmlCanvasElement;
 
 /// Margin around the fitted picture, in CSS pixels.
 const MARGIN_CSS_PX: f32 = 12.0;
+/// Stage 2 runs while dragging when the last refinement took at most this long (ms): well inside
+/// a 60 Hz frame together with Stage 1, the upload and the draw.
+const LIVE_STAGE2_MS: f64 = 8.0;
 
 #[wasm_bindgen(start)]
 pub fn start() {
@@ -28,170 +40,181 @@ fn js_err(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }
 
+fn to_js<T: serde::Serialize>(v: &T) -> Result<JsValue, JsError> {
+    serde_wasm_bindgen::to_value(v).map_err(js_err)
+}
+
+/// A flat `[x0, y0, x1, y1, …]` array as points, refusing odd lengths.
+fn points(flat: &[f32]) -> Result<Vec<[f32; 2]>, JsError> {
+    if !flat.len().is_multiple_of(2) {
+        return Err(JsError::new(
+            "a list of points needs an even number of coordinates",
+        ));
+    }
+    Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+}
+
+/// How long the page's last edits took, for the status line and the timing script.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Timings {
+    /// Stage 1 (and Stage 2 when live) of the last preview.
+    pub preview_ms: f64,
+    /// From release to the refined shape: Stage 2, fine tuning and depth checks.
+    pub refine_ms: f64,
+    /// Building vertex data and uploading it in the last frame.
+    pub upload_ms: f64,
+    pub live_stage2: bool,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    /// The rest pose, with the rig being built.
+    Rig,
+    Pose,
+}
+
 #[wasm_bindgen]
 pub struct App {
     doc: Document,
+    gpu: Option<Viewport>,
     view: ViewOptions,
-    surface: wgpu::Surface<'static>,
-    config: wgpu::SurfaceConfiguration,
-    renderer: Renderer,
-    backend: String,
+    mode: Mode,
+    /// Zoom about the view's centre and pan in device pixels.
+    zoom: f32,
+    pan: [f32; 2],
+    size: [u32; 2],
     dpr: f32,
-    /// Geometry on the GPU is stale and must be uploaded before the next frame.
-    dirty: bool,
+    /// A rig gesture not yet committed (a joint being moved).
+    draft_rig: Option<Rig>,
+    /// Posed joints shown while a gesture goes on, and the joints it started from.
+    preview: Option<Vec<[f32; 2]>>,
+    base: Option<Vec<[f32; 2]>>,
+    selected: Option<usize>,
+    picture_dirty: bool,
+    triangles_dirty: bool,
+    vertices_dirty: bool,
+    overlay_dirty: bool,
+    vertex_data: Vec<TexVertex>,
+    timings: Timings,
 }
 
 #[wasm_bindgen]
 impl App {
-    /// Opens a renderer on `canvas` with `backend` ("webgpu" or "webgl") and the sample character.
-    /// Fails if that backend has no adapter here; the page then tries WebGL2 on a fresh canvas.
-    pub async fn create(canvas: HtmlCanvasElement, backend: String) -> Result<App, JsError> {
-        let backends = match backend.as_str() {
-            "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
-            "webgl" => wgpu::Backends::GL,
-            other => return Err(JsError::new(&format!("unknown backend {other}"))),
-        };
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = backends;
-        let instance = wgpu::Instance::new(desc);
-        let (w, h) = (canvas.width().max(1), canvas.height().max(1));
-        let surface = instance
-            .create_surface(wgpu::SurfaceTarget::Canvas(canvas))
-            .map_err(js_err)?;
-        let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
-                compatible_surface: Some(&surface),
-                ..Default::default()
-            })
-            .await
-            .map_err(|e| JsError::new(&format!("no {backend} adapter: {e}")))?;
-        let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("skelanim"),
-                required_limits: adapter.limits(),
-                ..Default::default()
-            })
-            .await
-            .map_err(js_err)?;
-        let caps = surface.get_capabilities(&adapter);
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .find(|f| !f.is_srgb())
-            .or_else(|| caps.formats.first().copied())
-            .ok_or_else(|| JsError::new("the canvas offers no texture format"))?;
-        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
-            wgpu::CompositeAlphaMode::Opaque
-        } else {
-            caps.alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto)
-        };
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            color_space: Default::default(),
-            width: w,
-            height: h,
-            present_mode: wgpu::PresentMode::Fifo,
-            desired_maximum_frame_latency: 2,
-            alpha_mode,
-            view_formats: vec![],
-        };
-        surface.configure(&device, &config);
-        let renderer = Renderer::new(device, queue, format);
+    /// The document with the built-in sample character, rigged; no viewport yet.
+    #[wasm_bindgen(constructor)]
+    pub fn new() -> Result<App, JsError> {
         let t0 = now_ms();
         let mut doc = Document::sample(ModelParams::default()).map_err(js_err)?;
         doc.model_mut().stats.build_ms = now_ms() - t0;
-        let mut app = App {
+        Ok(App {
             doc,
+            gpu: None,
             view: ViewOptions::default(),
-            surface,
-            config,
-            renderer,
-            backend: if backend == "webgpu" {
-                "WebGPU".into()
-            } else {
-                "WebGL2".into()
-            },
+            mode: Mode::Pose,
+            zoom: 1.0,
+            pan: [0.0, 0.0],
+            size: [1, 1],
             dpr: 1.0,
-            dirty: true,
-        };
-        app.upload_picture();
-        Ok(app)
+            draft_rig: None,
+            preview: None,
+            base: None,
+            selected: None,
+            picture_dirty: true,
+            triangles_dirty: true,
+            vertices_dirty: true,
+            overlay_dirty: true,
+            vertex_data: Vec::new(),
+            timings: Timings::default(),
+        })
     }
 
-    /// "WebGPU" or "WebGL2".
-    #[wasm_bindgen(getter)]
+    // ---- the viewport ----
+
+    /// Draws into `viewport` from now on (a new one after a lost device); everything is uploaded
+    /// again on the next frame.
+    pub fn attach(&mut self, mut viewport: Viewport) {
+        viewport.resize(self.size[0], self.size[1]);
+        self.gpu = Some(viewport);
+        self.picture_dirty = true;
+        self.touch_all();
+    }
+
+    /// Lets go of the viewport (its device is lost); the document stays.
+    pub fn detach(&mut self) {
+        self.gpu = None;
+    }
+
+    /// The renderer in use, or "" without one.
     pub fn backend(&self) -> String {
-        self.backend.clone()
+        self.gpu.as_ref().map(|g| g.backend()).unwrap_or_default()
     }
 
-    /// Replaces the character with a picture; on error the current one stays.
-    pub fn open_image(&mut self, bytes: &[u8]) -> Result<(), JsError> {
-        self.timed(|doc| doc.open(bytes))?;
-        self.upload_picture();
-        Ok(())
+    /// Why the viewport's device was lost, or `None` while it works.
+    pub fn device_lost(&self) -> Option<String> {
+        self.gpu
+            .as_ref()
+            .filter(|g| g.is_lost())
+            .map(|g| g.lost_reason())
     }
 
-    /// Re-meshes at a new density (pixels between boundary samples).
-    pub fn set_density(&mut self, density: f32) -> Result<(), JsError> {
-        let params = ModelParams {
-            density,
-            ..self.doc.params()
-        };
-        self.timed(|doc| doc.set_params(params))?;
-        self.dirty = true;
-        Ok(())
-    }
-
-    /// Toggles for texture, wireframe, silhouette, skeleton and backdrop (a `ViewOptions` object).
-    pub fn set_view(&mut self, view: JsValue) -> Result<(), JsError> {
-        self.view = serde_wasm_bindgen::from_value(view).map_err(js_err)?;
-        self.dirty = true;
-        Ok(())
-    }
-
-    /// The model's statistics (vertex and triangle counts, build time, …).
-    pub fn stats(&self) -> Result<JsValue, JsError> {
-        serde_wasm_bindgen::to_value(&self.doc.model().stats).map_err(js_err)
-    }
-
-    /// The canvas was resized to `width`×`height` device pixels at `dpr` device pixels per CSS pixel.
+    /// The canvas is `width`×`height` device pixels at `dpr` device pixels per CSS pixel.
     pub fn resize(&mut self, width: u32, height: u32, dpr: f32) {
-        let max = self.renderer.device().limits().max_texture_dimension_2d;
-        self.config.width = width.clamp(1, max);
-        self.config.height = height.clamp(1, max);
+        self.size = [width.max(1), height.max(1)];
         self.dpr = if dpr.is_finite() && dpr > 0.0 {
             dpr
         } else {
             1.0
         };
-        self.surface.configure(self.renderer.device(), &self.config);
-        self.dirty = true;
+        if let Some(g) = &mut self.gpu {
+            g.resize(self.size[0], self.size[1]);
+        }
+        self.overlay_dirty = true;
     }
 
-    /// Draws one frame.
-    pub fn render(&mut self) -> Result<(), JsError> {
-        let fit = self.fit();
-        if self.dirty {
-            let model = self.doc.model();
-            self.renderer.set_mesh(
-                &textured_mesh(model),
-                &model.triangles,
-                [model.width, model.height],
-            );
-            self.renderer
-                .set_overlay(&model_overlay(model, &self.view, &fit, self.dpr));
-            self.dirty = false;
+    /// Zoom (1 fits the picture) about the view's centre, then a pan in device pixels.
+    pub fn set_camera(&mut self, zoom: f32, pan_x: f32, pan_y: f32) {
+        if zoom.is_finite() && pan_x.is_finite() && pan_y.is_finite() {
+            self.zoom = zoom.clamp(0.1, 64.0);
+            self.pan = [pan_x, pan_y];
+            self.overlay_dirty = true;
         }
-        let frame = match self.surface.get_current_texture() {
+    }
+
+    /// A point on the canvas (device pixels) in image pixels.
+    pub fn to_image(&self, x: f32, y: f32) -> Vec<f32> {
+        self.fit().to_image([x, y]).to_vec()
+    }
+
+    /// Image pixels per device pixel (to turn an on-screen radius into image pixels).
+    pub fn image_px_per_device_px(&self) -> f32 {
+        1.0 / self.fit().scale.max(1e-6)
+    }
+
+    /// Draws one frame, uploading only what changed. Fails if the device was lost.
+    pub fn render(&mut self) -> Result<(), JsError> {
+        if let Some(why) = self.device_lost() {
+            return Err(JsError::new(&format!(
+                "the graphics device was lost ({why})"
+            )));
+        }
+        let fit = self.fit();
+        let t0 = now_ms();
+        self.upload(&fit);
+        let t1 = now_ms();
+        let Some(g) = &mut self.gpu else {
+            return Ok(());
+        };
+        if self.vertices_dirty || self.triangles_dirty || self.overlay_dirty {
+            self.timings.upload_ms = t1 - t0;
+        }
+        self.vertices_dirty = false;
+        self.triangles_dirty = false;
+        self.overlay_dirty = false;
+        let frame = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(self.renderer.device(), &self.config);
+                g.surface.configure(g.renderer.device(), &g.config);
                 return Ok(());
             }
             _ => return Ok(()),
@@ -199,125 +222,529 @@ impl App {
         let view = frame
             .texture
             .create_view(&wgpu::TextureViewDescriptor::default());
-        self.renderer
+        g.renderer
             .render(&view, &fit, self.view.texture, self.view.backdrop);
-        self.renderer.queue().present(frame);
+        g.renderer.queue().present(frame);
         Ok(())
     }
 
-    /// Runs a model rebuild and records its wall-clock time in the model's statistics.
-    fn timed(
-        &mut self,
-        f: impl FnOnce(&mut Document) -> Result<(), crate::template::TemplateError>,
-    ) -> Result<(), JsError> {
+    // ---- files ----
+
+    /// Opens a file by its content: a picture, a rig.json or a pose.json. Returns "picture",
+    /// "rig" or "pose"; on error nothing changes.
+    pub fn open_file(&mut self, bytes: &[u8]) -> Result<String, JsError> {
+        let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+        if first != Some(&b'{') {
+            let t0 = now_ms();
+            self.doc.open(bytes).map_err(js_err)?;
+            self.doc.model_mut().stats.build_ms = now_ms() - t0;
+            self.mode = Mode::Rig;
+            self.picture_dirty = true;
+            self.after_edit();
+            return Ok("picture".into());
+        }
+        let value: serde_json::Value = serde_json::from_slice(bytes)
+            .map_err(|e| JsError::new(&format!("not valid JSON: {e}")))?;
+        if value.get("bones").is_some() {
+            let rig: Rig = serde_json::from_value(value)
+                .map_err(|e| JsError::new(&format!("not a rig file: {e}")))?;
+            rig.validate().map_err(js_err)?;
+            self.doc.set_rig(Some(rig), "Open a rig").map_err(js_err)?;
+            self.mode = Mode::Pose;
+            self.after_edit();
+            Ok("rig".into())
+        } else if value.get("keys").is_some() {
+            Err(JsError::new(
+                "this is a keys.json animation; the timeline that opens it is not built yet",
+            ))
+        } else if value.get("joints").is_some() {
+            let pose: Pose = serde_json::from_value(value)
+                .map_err(|e| JsError::new(&format!("not a pose file: {e}")))?;
+            self.doc
+                .set_pose(Some(pose), "Open a pose")
+                .map_err(js_err)?;
+            self.mode = Mode::Pose;
+            self.after_edit();
+            Ok("pose".into())
+        } else {
+            Err(JsError::new(
+                "this JSON is neither a rig (joints and bones) nor a pose (joints)",
+            ))
+        }
+    }
+
+    /// The rig as rig.json.
+    pub fn rig_json(&self) -> Result<String, JsError> {
+        let rig = self
+            .doc
+            .rig()
+            .ok_or_else(|| JsError::new("there is no rig to save"))?;
+        serde_json::to_string(rig).map_err(js_err)
+    }
+
+    /// The current pose (rest if none) as pose.json.
+    pub fn pose_json(&self) -> Result<String, JsError> {
+        let pose = self.doc.pose_or_rest().map_err(js_err)?;
+        serde_json::to_string(&pose).map_err(js_err)
+    }
+
+    // ---- settings ----
+
+    /// The mesh settings (`ModelParams`).
+    pub fn params(&self) -> Result<JsValue, JsError> {
+        to_js(&self.doc.params())
+    }
+
+    pub fn set_density(&mut self, density: f32) -> Result<(), JsError> {
+        let params = ModelParams {
+            density,
+            ..self.doc.params()
+        };
+        self.remesh(params)
+    }
+
+    pub fn set_tolerance(&mut self, tolerance: f32) -> Result<(), JsError> {
+        let params = ModelParams {
+            tolerance,
+            ..self.doc.params()
+        };
+        self.remesh(params)
+    }
+
+    /// How the background is found: a `MaskMode` object.
+    pub fn set_mask(&mut self, mode: JsValue) -> Result<(), JsError> {
+        let mask: MaskMode = serde_wasm_bindgen::from_value(mode).map_err(js_err)?;
+        let params = ModelParams {
+            mask,
+            ..self.doc.params()
+        };
+        self.remesh(params)
+    }
+
+    /// The picture's colour at an image point (the eyedropper), or `None` off the picture.
+    pub fn colour_at(&self, x: f32, y: f32) -> Option<Vec<u8>> {
+        let p = self.doc.picture();
+        if !(x >= 0.0 && y >= 0.0 && x < p.width() as f32 && y < p.height() as f32) {
+            return None;
+        }
+        let px = p.get_pixel(x as u32, y as u32);
+        Some(vec![px[0], px[1], px[2]])
+    }
+
+    /// What is drawn: a `ViewOptions` object.
+    pub fn set_view(&mut self, view: JsValue) -> Result<(), JsError> {
+        self.view = serde_wasm_bindgen::from_value(view).map_err(js_err)?;
+        self.touch_all();
+        Ok(())
+    }
+
+    /// Area preservation (paper Fig. 3) on or off.
+    pub fn set_preserve_area(&mut self, on: bool) -> Result<(), JsError> {
+        let p = crate::deform::DeformParams {
+            preserve_area: on,
+            ..self.doc.deform_params()
+        };
+        self.doc.set_deform_params(p).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// "rig" (build the rig on the rest pose) or "pose".
+    pub fn set_mode(&mut self, mode: &str) {
+        self.mode = if mode == "rig" { Mode::Rig } else { Mode::Pose };
+        self.cancel_gesture();
+        self.touch_all();
+    }
+
+    // ---- reading ----
+
+    /// The document's `Summary` (undo labels, rig, area, overlaps, …).
+    pub fn summary(&self) -> Result<JsValue, JsError> {
+        to_js(&self.doc.summary())
+    }
+
+    /// The mesh's `ModelStats`.
+    pub fn stats(&self) -> Result<JsValue, JsError> {
+        to_js(&self.doc.model().stats)
+    }
+
+    /// How long the last preview, refinement and upload took (`Timings`).
+    pub fn timings(&self) -> Result<JsValue, JsError> {
+        to_js(&self.timings)
+    }
+
+    pub fn revision(&self) -> u32 {
+        self.doc.revision() as u32
+    }
+
+    /// The joints shown now (posed, or at rest while rigging), flat.
+    pub fn joints(&self) -> Vec<f32> {
+        self.shown_joints().into_iter().flatten().collect()
+    }
+
+    /// The joint drawn nearest an image point within `radius` image pixels, or -1.
+    pub fn joint_at(&self, x: f32, y: f32, radius: f32) -> i32 {
+        build::joint_at(&self.shown_joints(), [x, y], radius).map_or(-1, |j| j as i32)
+    }
+
+    /// The bone nearest an image point within `radius`, or -1 (rig mode).
+    pub fn bone_at(&self, x: f32, y: f32, radius: f32) -> i32 {
+        self.doc
+            .rig()
+            .and_then(|r| build::bone_at(r, [x, y], radius))
+            .map_or(-1, |b| b as i32)
+    }
+
+    pub fn select(&mut self, joint: i32) {
+        self.selected = usize::try_from(joint).ok();
+        self.overlay_dirty = true;
+    }
+
+    // ---- undo ----
+
+    pub fn undo(&mut self) -> Result<bool, JsError> {
+        self.cancel_gesture();
+        let done = self.doc.undo().map_err(js_err)?;
+        self.picture_dirty = true;
+        self.after_edit();
+        Ok(done)
+    }
+
+    pub fn redo(&mut self) -> Result<bool, JsError> {
+        self.cancel_gesture();
+        let done = self.doc.redo().map_err(js_err)?;
+        self.picture_dirty = true;
+        self.after_edit();
+        Ok(done)
+    }
+
+    // ---- rigging ----
+
+    /// Builds a rig from the curve skeleton in one step.
+    pub fn auto_rig(&mut self) -> Result<(), JsError> {
+        let rig = autorig::auto_rig(&self.doc.model().skeleton).ok_or_else(|| {
+            JsError::new("the curve skeleton is too small for a rig: place the joints by hand")
+        })?;
+        self.commit_rig(rig, "Auto rig")?;
+        self.mode = Mode::Pose;
+        Ok(())
+    }
+
+    pub fn clear_rig(&mut self) -> Result<(), JsError> {
+        self.doc.set_rig(None, "Clear the rig").map_err(js_err)?;
+        self.mode = Mode::Rig;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// A new joint at an image point, snapped to a suggested joint or a mesh vertex within
+    /// `snap` image pixels; returns its index.
+    pub fn add_joint(&mut self, x: f32, y: f32, snap: f32) -> Result<u32, JsError> {
+        let p = build::snap(self.doc.model(), [x, y], snap);
+        let (rig, j) = build::add_joint(&self.rig_or_empty(), p);
+        self.commit_rig(rig, "Place a joint")?;
+        Ok(j as u32)
+    }
+
+    /// Shows rest joint `j` at an image point while it is dragged (commit with `commit_rig_drag`).
+    pub fn drag_rest_joint(&mut self, j: u32, x: f32, y: f32, snap: f32) {
+        let p = build::snap(self.doc.model(), [x, y], snap);
+        self.draft_rig = Some(build::move_joint(&self.rig_or_empty(), j as usize, p));
+        self.overlay_dirty = true;
+    }
+
+    pub fn commit_rig_drag(&mut self) -> Result<(), JsError> {
+        let Some(rig) = self.draft_rig.take() else {
+            return Ok(());
+        };
+        let r = self.commit_rig(rig, "Move a joint");
+        self.overlay_dirty = true;
+        r
+    }
+
+    pub fn add_bone(&mut self, a: u32, b: u32) -> Result<(), JsError> {
+        let rig = build::add_bone(&self.rig_or_empty(), a as usize, b as usize).map_err(js_err)?;
+        self.commit_rig(rig, "Add a bone")
+    }
+
+    pub fn delete_joint(&mut self, j: u32) -> Result<(), JsError> {
+        let rig = build::delete_joint(&self.rig_or_empty(), j as usize);
+        self.selected = None;
+        self.commit_rig(rig, "Delete a joint")
+    }
+
+    pub fn delete_bone(&mut self, b: u32) -> Result<(), JsError> {
+        let rig = build::delete_bone(&self.rig_or_empty(), b as usize);
+        self.commit_rig(rig, "Delete a bone")
+    }
+
+    // ---- posing ----
+
+    /// Starts a pose gesture from the committed joints.
+    pub fn begin_pose(&mut self) -> Result<(), JsError> {
+        let pose = self.doc.pose_or_rest().map_err(js_err)?;
+        self.base = Some(pose.joints);
+        Ok(())
+    }
+
+    /// Joint `j` dragged to an image point (what hangs from it comes along; `keep_length` keeps
+    /// its bone's length): previewed, not committed.
+    pub fn drag_joint(&mut self, j: u32, x: f32, y: f32, keep_length: bool) -> Result<(), JsError> {
+        let (Some(rig), Some(base)) = (self.doc.rig(), &self.base) else {
+            return Err(JsError::new("no pose gesture is under way"));
+        };
+        let joints =
+            posing::drag_joint(rig, base, j as usize, [x, y], keep_length).map_err(js_err)?;
+        self.show_preview(joints)
+    }
+
+    /// A stroke in progress (flat image points): the chain it re-poses, previewed.
+    pub fn sketch_preview(&mut self, stroke: &[f32], snap: f32) -> Result<(), JsError> {
+        let (Some(rig), Some(base)) = (self.doc.rig(), &self.base) else {
+            return Err(JsError::new("no pose gesture is under way"));
+        };
+        let joints =
+            posing::fit_stroke(rig, base, &points(stroke)?, f64::from(snap)).map_err(js_err)?;
+        self.show_preview(joints)
+    }
+
+    /// Commits the previewed joints as one undo step and refines them with Stage 2.
+    pub fn commit_pose(&mut self, label: &str) -> Result<(), JsError> {
+        self.base = None;
+        let Some(joints) = self.preview.take() else {
+            self.cancel_gesture();
+            return Ok(());
+        };
+        let label = if label == "sketch" {
+            "Sketch a limb"
+        } else {
+            "Move a joint"
+        };
         let t0 = now_ms();
-        f(&mut self.doc).map_err(js_err)?;
-        self.doc.model_mut().stats.build_ms = now_ms() - t0;
+        let r = self.doc.set_joints(joints, label);
+        self.timings.refine_ms = now_ms() - t0;
+        self.timings.live_stage2 = self.timings.refine_ms <= LIVE_STAGE2_MS;
+        if r.is_err() {
+            self.doc.cancel_preview();
+        }
+        self.after_edit();
+        r.map_err(js_err)
+    }
+
+    /// Abandons a gesture: the committed shape comes back.
+    pub fn cancel_gesture(&mut self) {
+        self.base = None;
+        self.preview = None;
+        self.draft_rig = None;
+        self.doc.cancel_preview();
+        self.touch_all();
+    }
+
+    pub fn reset_pose(&mut self) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc.set_pose(None, "Reset the pose").map_err(js_err)?;
+        self.after_edit();
         Ok(())
     }
 
+    // ---- §3.4 depth and fine tuning ----
+
+    /// The part drawn on top at an image point comes in front of the others.
+    pub fn bring_to_front(&mut self, x: f32, y: f32) -> Result<(), JsError> {
+        self.doc.bring_to_front([x, y]).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// A point drag with a falloff `radius` (image pixels), previewed (`commit` false) or
+    /// committed as one undo step.
+    pub fn tune_drag(
+        &mut self,
+        from_x: f32,
+        from_y: f32,
+        to_x: f32,
+        to_y: f32,
+        radius: f32,
+        commit: bool,
+    ) -> Result<(), JsError> {
+        let tune = Tune::Drag {
+            from: [from_x, from_y],
+            to: [to_x, to_y],
+            radius: radius.max(0.0),
+        };
+        self.tune(tune, commit)
+    }
+
+    /// A sketch curve for the silhouette (flat image points), previewed or committed.
+    pub fn tune_curve(&mut self, curve: &[f32], commit: bool) -> Result<(), JsError> {
+        let curve = points(curve)?;
+        if curve.len() < 2 {
+            return Err(JsError::new("draw the curve along the outline you want"));
+        }
+        self.tune(Tune::Curve(curve), commit)
+    }
+}
+
+impl App {
     fn fit(&self) -> Fit {
         let m = self.doc.model();
-        Fit::contain(
-            [m.width, m.height],
-            [self.config.width, self.config.height],
-            MARGIN_CSS_PX * self.dpr,
-        )
+        let f = Fit::contain([m.width, m.height], self.size, MARGIN_CSS_PX * self.dpr);
+        let c = [self.size[0] as f32 * 0.5, self.size[1] as f32 * 0.5];
+        Fit {
+            scale: f.scale * self.zoom,
+            offset: [
+                c[0] + (f.offset[0] - c[0]) * self.zoom + self.pan[0],
+                c[1] + (f.offset[1] - c[1]) * self.zoom + self.pan[1],
+            ],
+            target: f.target,
+        }
     }
 
-    fn upload_picture(&mut self) {
-        self.renderer.set_image(self.doc.picture());
-        self.dirty = true;
+    fn touch_all(&mut self) {
+        self.triangles_dirty = true;
+        self.vertices_dirty = true;
+        self.overlay_dirty = true;
     }
-}
 
-/// The wasm timing page's measurement: builds the sample character's model at `size`² pixels
-/// `runs` times and reports each wall-clock time in milliseconds with the mesh size.
-#[wasm_bindgen]
-pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, JsError> {
-    #[derive(serde::Serialize)]
-    struct Timing {
-        size: u32,
-        density: f32,
-        times_ms: Vec<f64>,
-        vertices: usize,
-        triangles: usize,
+    fn after_edit(&mut self) {
+        self.preview = None;
+        self.touch_all();
     }
-    let picture = crate::template::sample::character(size.clamp(16, 4096));
-    let params = ModelParams {
-        density,
-        ..ModelParams::default()
-    };
-    let mut times_ms = Vec::new();
-    let mut counts = (0, 0);
-    for _ in 0..runs.clamp(1, 100) {
+
+    fn remesh(&mut self, params: ModelParams) -> Result<(), JsError> {
         let t0 = now_ms();
-        let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
-        times_ms.push(now_ms() - t0);
-        counts = (model.stats.vertices, model.stats.triangles);
+        self.doc.set_params(params).map_err(js_err)?;
+        self.doc.model_mut().stats.build_ms = now_ms() - t0;
+        self.after_edit();
+        Ok(())
     }
-    let t = Timing {
-        size,
-        density,
-        times_ms,
-        vertices: counts.0,
-        triangles: counts.1,
-    };
-    serde_wasm_bindgen::to_value(&t).map_err(js_err)
-}
 
-/// The wasm timing page's deformation measurement: Stage 1 per pose, Stage 2 precompute and solve
-/// to convergence, in milliseconds, on the sample character at `size`² pixels, or, with
-/// `slender`, on the slender limb scaled by `size` / 1000.
-#[wasm_bindgen]
-pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<JsValue, JsError> {
-    use crate::deform::{DeformParams, Deformer};
-    use crate::template::sample;
-    #[derive(serde::Serialize)]
-    struct Timing {
-        vertices: usize,
-        joint_vertices: usize,
-        iterations: usize,
-        precompute_ms: f64,
-        stage1_ms: Vec<f64>,
-        stage2_ms: Vec<f64>,
+    fn rig_or_empty(&self) -> Rig {
+        self.doc.rig().cloned().unwrap_or(Rig {
+            joints: Vec::new(),
+            bones: Vec::new(),
+        })
     }
-    let size = size.clamp(64, 4096);
-    let (picture, rig, pose) = if slender {
-        sample::slender(size as f32 / 1000.0)
-    } else {
-        (
-            sample::character(size),
-            sample::rig(size).map_err(js_err)?,
-            sample::pose(size).map_err(js_err)?,
-        )
-    };
-    let params = ModelParams {
-        density,
-        ..ModelParams::default()
-    };
-    let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
-    let t0 = now_ms();
-    let d = Deformer::new(&model, &rig, DeformParams::default()).map_err(js_err)?;
-    let precompute_ms = now_ms() - t0;
-    let frames = d.pose_frames(&pose).map_err(js_err)?;
-    let (mut stage1_ms, mut stage2_ms, mut iterations) = (Vec::new(), Vec::new(), 0);
-    for _ in 0..runs.clamp(1, 100) {
+
+    fn commit_rig(&mut self, rig: Rig, label: &'static str) -> Result<(), JsError> {
+        self.draft_rig = None;
+        self.doc.set_rig(Some(rig), label).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    fn tune(&mut self, tune: Tune, commit: bool) -> Result<(), JsError> {
+        let r = if commit {
+            self.doc.add_tune(tune)
+        } else {
+            self.doc.preview_tune(&tune)
+        };
+        self.after_edit();
+        r.map_err(|e: DocError| js_err(e))
+    }
+
+    fn show_preview(&mut self, joints: Vec<[f32; 2]>) -> Result<(), JsError> {
         let t0 = now_ms();
-        let s1 = d.stage1(&frames);
-        let t1 = now_ms();
-        let r = d.stage2(&frames, &s1, None);
-        stage1_ms.push(t1 - t0);
-        stage2_ms.push(now_ms() - t1);
-        iterations = r.iterations;
+        self.doc
+            .preview(&joints, self.timings.live_stage2)
+            .map_err(js_err)?;
+        self.timings.preview_ms = now_ms() - t0;
+        self.preview = Some(joints);
+        self.vertices_dirty = true;
+        self.overlay_dirty = true;
+        Ok(())
     }
-    let t = Timing {
-        vertices: model.vertices.len(),
-        joint_vertices: d.joint_vertex_count(),
-        iterations,
-        precompute_ms,
-        stage1_ms,
-        stage2_ms,
-    };
-    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+
+    fn shown_joints(&self) -> Vec<[f32; 2]> {
+        if self.mode == Mode::Rig {
+            return self
+                .draft_rig
+                .as_ref()
+                .or(self.doc.rig())
+                .map(|r| r.joints.clone())
+                .unwrap_or_default();
+        }
+        if let Some(p) = &self.preview {
+            return p.clone();
+        }
+        self.doc
+            .pose_or_rest()
+            .map(|p| p.joints)
+            .unwrap_or_default()
+    }
+
+    /// Builds and uploads what changed since the last frame.
+    fn upload(&mut self, fit: &Fit) {
+        let joints = self.shown_joints();
+        let Some(g) = &mut self.gpu else {
+            return;
+        };
+        if self.picture_dirty {
+            g.renderer.set_image(self.doc.picture());
+            let m = self.doc.model();
+            g.renderer.set_mesh(
+                &textured(&m.vertices, &m.vertices, [m.width, m.height]),
+                &m.triangles,
+                [m.width, m.height],
+            );
+            self.picture_dirty = false;
+        }
+        let model = self.doc.model();
+        let rest_mode = self.mode == Mode::Rig;
+        let shape = self.doc.shape();
+        let positions: Vec<[f32; 2]> = if rest_mode || shape.positions.len() != model.vertices.len()
+        {
+            model.vertices.clone()
+        } else {
+            shape
+                .positions
+                .iter()
+                .map(|p| [p.x as f32, p.y as f32])
+                .collect()
+        };
+        let deformer = self.doc.deformer().ok();
+        if self.triangles_dirty {
+            let order = match (deformer, self.doc.depth(), rest_mode) {
+                (Some(d), Some(depth), false) => {
+                    depth::draw_order(&model.triangles, &d.decomposition().region, &depth)
+                }
+                _ => model.triangles.clone(),
+            };
+            g.renderer.set_triangles(&order);
+        }
+        if self.vertices_dirty {
+            let (w, h) = (model.width.max(1) as f32, model.height.max(1) as f32);
+            self.vertex_data.clear();
+            self.vertex_data
+                .extend(
+                    positions
+                        .iter()
+                        .zip(&model.vertices)
+                        .map(|(&pos, r)| TexVertex {
+                            pos,
+                            uv: [r[0] / w, r[1] / h],
+                        }),
+                );
+            g.renderer.set_vertices(&self.vertex_data);
+        }
+        if self.overlay_dirty {
+            let rig = if rest_mode {
+                self.draft_rig.as_ref().or(self.doc.rig())
+            } else {
+                self.doc.rig()
+            };
+            let scene = Scene {
+                model,
+                positions: &positions,
+                rig,
+                joints: Some(&joints),
+                region: deformer.map(|d| d.decomposition().region.as_slice()),
+                overlapping: if rest_mode { &[] } else { &shape.overlapping },
+                selected: self.selected,
+                posed: !rest_mode && (self.doc.pose().is_some() || self.preview.is_some()),
+            };
+            let verts = overlay(&scene, &self.view, fit, self.dpr);
+            g.renderer.set_overlay(&verts);
+        }
+    }
 }

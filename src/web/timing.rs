@@ -1,0 +1,97 @@
+//! The wasm timing page's measurements (§5's timing comparison, in the browser): the template
+//! build and both deformation stages, timed with the page's clock.
+
+use super::{js_err, now_ms};
+use crate::template::ModelParams;
+use wasm_bindgen::prelude::*;
+
+/// The wasm timing page's measurement: builds the sample character's model at `size`² pixels
+/// `runs` times and reports each wall-clock time in milliseconds with the mesh size.
+#[wasm_bindgen]
+pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, JsError> {
+    #[derive(serde::Serialize)]
+    struct Timing {
+        size: u32,
+        density: f32,
+        times_ms: Vec<f64>,
+        vertices: usize,
+        triangles: usize,
+    }
+    let picture = crate::template::sample::character(size.clamp(16, 4096));
+    let params = ModelParams {
+        density,
+        ..ModelParams::default()
+    };
+    let mut times_ms = Vec::new();
+    let mut counts = (0, 0);
+    for _ in 0..runs.clamp(1, 100) {
+        let t0 = now_ms();
+        let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
+        times_ms.push(now_ms() - t0);
+        counts = (model.stats.vertices, model.stats.triangles);
+    }
+    let t = Timing {
+        size,
+        density,
+        times_ms,
+        vertices: counts.0,
+        triangles: counts.1,
+    };
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}
+
+/// The wasm timing page's deformation measurement: Stage 1 per pose, Stage 2 precompute and solve
+/// to convergence, in milliseconds, on the sample character at `size`² pixels, or, with
+/// `slender`, on the slender limb scaled by `size` / 1000.
+#[wasm_bindgen]
+pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<JsValue, JsError> {
+    use crate::deform::{DeformParams, Deformer};
+    use crate::template::sample;
+    #[derive(serde::Serialize)]
+    struct Timing {
+        vertices: usize,
+        joint_vertices: usize,
+        iterations: usize,
+        precompute_ms: f64,
+        stage1_ms: Vec<f64>,
+        stage2_ms: Vec<f64>,
+    }
+    let size = size.clamp(64, 4096);
+    let (picture, rig, pose) = if slender {
+        sample::slender(size as f32 / 1000.0)
+    } else {
+        (
+            sample::character(size),
+            sample::rig(size).map_err(js_err)?,
+            sample::pose(size).map_err(js_err)?,
+        )
+    };
+    let params = ModelParams {
+        density,
+        ..ModelParams::default()
+    };
+    let model = crate::template::build_model(&picture, &params).map_err(js_err)?;
+    let t0 = now_ms();
+    let d = Deformer::new(&model, &rig, DeformParams::default()).map_err(js_err)?;
+    let precompute_ms = now_ms() - t0;
+    let frames = d.pose_frames(&pose).map_err(js_err)?;
+    let (mut stage1_ms, mut stage2_ms, mut iterations) = (Vec::new(), Vec::new(), 0);
+    for _ in 0..runs.clamp(1, 100) {
+        let t0 = now_ms();
+        let s1 = d.stage1(&frames);
+        let t1 = now_ms();
+        let r = d.stage2(&frames, &s1, None);
+        stage1_ms.push(t1 - t0);
+        stage2_ms.push(now_ms() - t1);
+        iterations = r.iterations;
+    }
+    let t = Timing {
+        vertices: model.vertices.len(),
+        joint_vertices: d.joint_vertex_count(),
+        iterations,
+        precompute_ms,
+        stage1_ms,
+        stage2_ms,
+    };
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}
