@@ -1,188 +1,303 @@
-// The page: opens the renderer (WebGPU, else WebGL2 on a fresh canvas), shows the built-in
-// character, and wires the file input, drag and drop, the density slider and the view toggles.
-import init, { App } from "../pkg/skelanim.js";
+// The page: starts the engine (WebGPU, else WebGL2), builds the panels and tools, and keeps them
+// in step with the document: every edit ends in `changed()`, which reads the document's summary
+// into the store and asks for a frame. Keyboard shortcuts for every tool and for undo live here.
+import { Engine, EngineBroken } from "./engine";
+import { bannerPanel, showBanner } from "./panels/banner";
+import { byId, errorText } from "./panels/dom";
+import { files } from "./panels/files";
+import { meshPanel } from "./panels/mesh";
+import { statusPanel } from "./panels/status";
+import { toolbar } from "./panels/toolbar";
+import { viewPanel } from "./panels/view";
+import { Input } from "./input";
+import { SketchLayer } from "./sketch-layer";
+import { defaultView, Store, type ToolId } from "./store";
+import { tool, tools } from "./tools";
+import type { ToolContext } from "./tools/tool";
 
-/** Pictures larger than this are refused before reading (the decoder also checks pixel size). */
-const MAX_FILE_BYTES = 64 * 1024 * 1024;
-
-interface Stats {
-  vertices: number;
-  triangles: number;
-  boundary_loops: number;
-  build_ms: number;
-  mask_source: string;
-  components: number;
-}
-
-function byId<T extends HTMLElement>(id: string): T {
-  const el = document.getElementById(id);
-  if (!el) throw new Error(`the page is missing #${id}`);
-  return el as T;
-}
+const store = new Store({
+  tool: "pose",
+  view: defaultView,
+  zoom: 1,
+  pan: [0, 0],
+  dragRadius: 30,
+  hint: "",
+  message: null,
+  summary: null,
+  stats: null,
+  label: "Sample character",
+  backend: "",
+});
 
 const stage = byId<HTMLElement>("stage");
-const statusLine = byId<HTMLElement>("status");
-const message = byId<HTMLElement>("message");
-const rendererBadge = byId<HTMLElement>("renderer");
-const density = byId<HTMLInputElement>("density");
-const densityValue = byId<HTMLOutputElement>("density-value");
-const openFile = byId<HTMLInputElement>("open-file");
-const toggles = {
-  texture: byId<HTMLInputElement>("show-texture"),
-  wireframe: byId<HTMLInputElement>("show-wireframe"),
-  silhouette: byId<HTMLInputElement>("show-silhouette"),
-  skeleton: byId<HTMLInputElement>("show-skeleton"),
-};
+let engine: Engine | null = null;
+const layer = new SketchLayer(byId<HTMLCanvasElement>("sketch"), () => engine);
 
-function showMessage(text: string | null): void {
-  message.hidden = text === null;
-  message.textContent = text ?? "";
+let frameQueued = false;
+function redraw(): void {
+  if (frameQueued || !engine) return;
+  frameQueued = true;
+  requestAnimationFrame(() => {
+    frameQueued = false;
+    engine?.render();
+  });
 }
 
-function errorText(e: unknown): string {
-  return e instanceof Error ? e.message : String(e);
+/** Runs an engine call; its error becomes the message line and the work stays. */
+function attempt(f: () => void, prefix = ""): boolean {
+  try {
+    f();
+    return true;
+  } catch (e) {
+    if (!(e instanceof EngineBroken)) store.set({ message: `${prefix}${errorText(e)}` });
+    return false;
+  }
 }
 
-function sizeCanvas(canvas: HTMLCanvasElement): [number, number, number] {
+function hintFor(id: ToolId): string {
+  const s = store.state.summary;
+  const t = tool(id);
+  if (t.mode === "pose" && !s?.rigged) {
+    return (s?.joints ?? 0) > 0
+      ? "Join the joints with bones (Bone, B) before posing — or press Auto rig."
+      : "No rig yet: press Auto rig, or place joints (J) on the red and blue dots and join them (B).";
+  }
+  return ctx ? t.hint(ctx) : "";
+}
+
+/** The document changed: read its summary, refresh the hint and draw. */
+function changed(): void {
+  if (!engine) return;
+  try {
+    store.set({ summary: engine.summary(), stats: engine.stats() });
+    store.set({ hint: hintFor(store.state.tool) });
+  } catch (e) {
+    if (!(e instanceof EngineBroken)) store.set({ message: errorText(e) });
+  }
+  document.body.dataset.revision = String(store.state.summary?.revision ?? 0);
+  redraw();
+}
+
+let ctx: ToolContext | null = null;
+
+function pick(id: ToolId): void {
+  if (!engine) return;
+  const t = tool(id);
+  input?.cancelActive();
+  attempt(() => engine?.setMode(t.mode));
+  store.set({ tool: id, message: null });
+  store.set({ hint: hintFor(id) });
+  redraw();
+}
+
+function camera(): void {
+  const [px, py] = store.state.pan;
+  attempt(() => engine?.setCamera(store.state.zoom, px, py));
+  redraw();
+}
+
+function sizeCanvases(): [number, number, number] {
   const dpr = window.devicePixelRatio || 1;
   const w = Math.max(1, Math.round(stage.clientWidth * dpr));
   const h = Math.max(1, Math.round(stage.clientHeight * dpr));
-  canvas.width = w;
-  canvas.height = h;
+  const view = byId<HTMLCanvasElement>("view");
+  view.width = w;
+  view.height = h;
+  layer.resize(w, h);
   return [w, h, dpr];
 }
 
-/** A canvas that has held a WebGPU context cannot be given a WebGL2 one: replace it. */
-function freshCanvas(old: HTMLCanvasElement): HTMLCanvasElement {
-  const c = document.createElement("canvas");
-  c.id = old.id;
-  c.setAttribute("aria-label", old.getAttribute("aria-label") ?? "");
-  old.replaceWith(c);
-  return c;
-}
+let input: Input | null = null;
 
-async function openRenderer(): Promise<App> {
-  let canvas = byId<HTMLCanvasElement>("view");
-  if ("gpu" in navigator) {
-    sizeCanvas(canvas);
-    try {
-      return await App.create(canvas, "webgpu");
-    } catch (e) {
-      console.info(`WebGPU unavailable, using WebGL2: ${errorText(e)}`);
-      canvas = freshCanvas(canvas);
+function keyboard(): void {
+  window.addEventListener("keydown", (e) => {
+    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !engine) return;
+    const k = e.key.toLowerCase();
+    const mod = e.ctrlKey || e.metaKey;
+    if (mod && k === "z") {
+      e.preventDefault();
+      attempt(() => (e.shiftKey ? engine?.redo() : engine?.undo()));
+      changed();
+      return;
     }
-  }
-  sizeCanvas(canvas);
-  return await App.create(canvas, "webgl");
+    if (mod && k === "y") {
+      e.preventDefault();
+      attempt(() => engine?.redo());
+      changed();
+      return;
+    }
+    if (mod) return;
+    if (k === "escape") {
+      input?.cancelActive();
+      return;
+    }
+    if (k === "delete" || k === "backspace") {
+      // The selected joint goes, with its bones.
+      if (store.state.tool === "joint") {
+        const j = engine.selected();
+        if (j >= 0) attempt(() => engine?.deleteJoint(j));
+        changed();
+      }
+      return;
+    }
+    if (k === "a") {
+      autoRig();
+      return;
+    }
+    if (k === "r") {
+      resetPose();
+      return;
+    }
+    if (k === "0") {
+      store.set({ zoom: 1, pan: [0, 0] });
+      camera();
+      return;
+    }
+    const t = tools.find((t) => t.key === k);
+    if (t) pick(t.id);
+  });
 }
 
-function report(app: App, what: string): void {
-  const s = app.stats() as Stats;
-  const extra = s.components > 1 ? ` · kept the largest of ${s.components} pieces` : "";
-  statusLine.textContent =
-    `${what}: ${s.vertices} vertices · ${s.triangles} triangles · ` +
-    `${s.boundary_loops} boundary loop${s.boundary_loops === 1 ? "" : "s"} · ` +
-    `built in ${s.build_ms.toFixed(1)} ms (${s.mask_source})${extra}`;
+function autoRig(): void {
+  if (attempt(() => engine?.autoRig())) {
+    store.set({ message: null });
+    pick("pose");
+  }
+  changed();
+}
+
+function resetPose(): void {
+  attempt(() => engine?.resetPose());
+  changed();
 }
 
 async function main(): Promise<void> {
-  await init();
-  const app = await openRenderer();
-  rendererBadge.textContent = app.backend;
-  document.body.dataset.renderer = app.backend;
-  let label = "Sample character";
-  let frameQueued = false;
-  const draw = (): void => {
-    if (frameQueued) return;
-    frameQueued = true;
-    requestAnimationFrame(() => {
-      frameQueued = false;
-      try {
-        app.render();
-      } catch (e) {
-        showMessage(`Drawing failed: ${errorText(e)}`);
+  bannerPanel();
+  const [w, h, dpr] = sizeCanvases();
+  engine = await Engine.start(byId<HTMLCanvasElement>("view"), {
+    broken: (reason) => {
+      console.error(`skelanim stopped: ${reason}`);
+      showBanner("skelanim hit an internal error and stopped so it cannot damage your work. Reload the page to go on.");
+    },
+    recovered: (backend, reason) => {
+      console.info(`renderer restarted on ${backend} after: ${reason}`);
+      store.set({ backend, message: null });
+      document.body.dataset.renderer = backend;
+      document.body.dataset.recoveries = String(Number(document.body.dataset.recoveries ?? "0") + 1);
+      const [w2, h2, d2] = sizeCanvases();
+      engine?.resize(w2, h2, d2);
+      redraw();
+    },
+    canvasReplaced: () => undefined,
+  });
+  const e = engine;
+  e.resize(w, h, dpr);
+  ctx = {
+    engine: e,
+    store,
+    layer,
+    changed,
+    redraw: () => {
+      // The area readout follows a preview too: squash and stretch is shown live.
+      attempt(() => store.set({ summary: e.summary() }));
+      redraw();
+    },
+    fail: (err) => {
+      if (!(err instanceof EngineBroken)) store.set({ message: errorText(err) });
+      changed();
+    },
+    pickRadius: () => 14 * (window.devicePixelRatio || 1) * e.imagePxPerDevicePx(),
+  };
+  store.set({ backend: e.backend });
+  document.body.dataset.renderer = e.backend;
+  statusPanel(store);
+  toolbar(store, {
+    pick,
+    autoRig,
+    undo: () => {
+      attempt(() => e.undo());
+      changed();
+    },
+    redo: () => {
+      attempt(() => e.redo());
+      changed();
+    },
+    resetPose,
+  });
+  files(store, stage, {
+    open: (name, bytes) => {
+      let kind = "";
+      if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
+        const labels: Record<string, string> = {
+          picture: "",
+          rig: `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`,
+          pose: `Opened the pose from ${name}.`,
+        };
+        if (kind === "picture") {
+          store.set({ label: name, zoom: 1, pan: [0, 0], message: null });
+          camera();
+          pick("joint");
+        } else {
+          store.set({ message: null });
+          pick("pose");
+          store.set({ hint: labels[kind] ?? "" });
+        }
+      } else {
+        store.set({ message: `${store.state.message ?? ""} Your work is kept.` });
       }
-    });
-  };
-  const resize = (): void => {
-    const canvas = byId<HTMLCanvasElement>("view");
-    const [w, h, dpr] = sizeCanvas(canvas);
-    app.resize(w, h, dpr);
-    draw();
-  };
-  new ResizeObserver(resize).observe(stage);
-  resize();
-  report(app, label);
-
-  const applyView = (): void => {
-    app.set_view({
-      texture: toggles.texture.checked,
-      wireframe: toggles.wireframe.checked,
-      silhouette: toggles.silhouette.checked,
-      skeleton: toggles.skeleton.checked,
-      backdrop: false,
-    });
-    draw();
-  };
-  Object.values(toggles).forEach((t) => t.addEventListener("change", applyView));
-
-  let densityQueued = false;
-  density.addEventListener("input", () => {
-    densityValue.textContent = `${density.value} px`;
-    if (densityQueued) return;
-    densityQueued = true;
-    // Re-mesh at most once per frame while the slider moves.
-    requestAnimationFrame(() => {
-      densityQueued = false;
+      changed();
+    },
+    rigJson: () => e.rigJson(),
+    poseJson: () => e.poseJson(),
+    fail: (err) => store.set({ message: errorText(err) }),
+  });
+  meshPanel(store, {
+    params: () => {
       try {
-        app.set_density(Number(density.value));
-        showMessage(null);
-        report(app, label);
-      } catch (e) {
-        showMessage(`Cannot re-mesh at ${density.value} px: ${errorText(e)}`);
+        return e.params();
+      } catch {
+        return null;
       }
-      draw();
-    });
+    },
+    setDensity: (d) => {
+      attempt(() => e.setDensity(d), `Cannot re-mesh at ${d} px: `);
+      changed();
+    },
+    setTolerance: (t) => {
+      attempt(() => e.setTolerance(t), "Cannot key the background: ");
+      changed();
+    },
+    setMask: (m) => {
+      attempt(() => e.setMask(m), "Cannot find the character that way: ");
+      changed();
+    },
+    pickColour: () => pick("eyedropper"),
   });
-
-  const open = async (file: File): Promise<void> => {
-    if (file.size > MAX_FILE_BYTES) {
-      showMessage(`“${file.name}” is too large to open (over 64 MB). The current character is kept.`);
-      return;
-    }
-    statusLine.textContent = `Opening ${file.name}…`;
-    try {
-      const bytes = new Uint8Array(await file.arrayBuffer());
-      app.open_image(bytes);
-      label = file.name;
-      showMessage(null);
-    } catch (e) {
-      showMessage(`Could not open “${file.name}”: ${errorText(e)}. The current character is kept.`);
-    }
-    report(app, label);
-    draw();
-  };
-  openFile.addEventListener("change", () => {
-    const file = openFile.files?.[0];
-    openFile.value = "";
-    if (file) void open(file);
-  });
-  stage.addEventListener("dragover", (e) => {
-    e.preventDefault();
-    stage.classList.add("dragging");
-  });
-  stage.addEventListener("dragleave", () => stage.classList.remove("dragging"));
-  stage.addEventListener("drop", (e) => {
-    e.preventDefault();
-    stage.classList.remove("dragging");
-    const file = e.dataTransfer?.files?.[0];
-    if (file) void open(file);
-  });
+  viewPanel(
+    store,
+    (v) => {
+      attempt(() => e.setView(v));
+      redraw();
+    },
+    (on) => {
+      attempt(() => e.setPreserveArea(on));
+      changed();
+    },
+  );
+  attempt(() => e.setView(store.state.view));
+  input = new Input(stage, store, () => engine, () => ctx, camera);
+  keyboard();
+  new ResizeObserver(() => {
+    const [w2, h2, d2] = sizeCanvases();
+    attempt(() => e.resize(w2, h2, d2));
+    redraw();
+  }).observe(stage);
+  changed();
+  pick("pose");
   document.body.dataset.ready = "1";
 }
 
 main().catch((e) => {
-  rendererBadge.textContent = "no renderer";
-  showMessage(`skelanim could not start: ${errorText(e)}`);
-  statusLine.textContent = "";
+  store.set({ backend: "", message: `skelanim could not start: ${errorText(e)}` });
+  byId<HTMLElement>("status").textContent = "";
 });

@@ -395,6 +395,11 @@ impl App {
             .map_or(-1, |b| b as i32)
     }
 
+    /// The selected joint, or -1.
+    pub fn selected(&self) -> i32 {
+        self.selected.map_or(-1, |j| j as i32)
+    }
+
     pub fn select(&mut self, joint: i32) {
         self.selected = usize::try_from(joint).ok();
         self.overlay_dirty = true;
@@ -464,6 +469,36 @@ impl App {
 
     pub fn add_bone(&mut self, a: u32, b: u32) -> Result<(), JsError> {
         let rig = build::add_bone(&self.rig_or_empty(), a as usize, b as usize).map_err(js_err)?;
+        self.commit_rig(rig, "Add a bone")
+    }
+
+    /// A bone between the joints at two image points, placing a joint (snapped) at either end
+    /// that has none within `radius`: one undo step.
+    pub fn connect(
+        &mut self,
+        ax: f32,
+        ay: f32,
+        bx: f32,
+        by: f32,
+        radius: f32,
+    ) -> Result<(), JsError> {
+        let mut rig = self.rig_or_empty();
+        let end = |p: [f32; 2], rig: &mut Rig| match build::joint_at(&rig.joints, p, radius) {
+            Some(j) => j,
+            None => {
+                let (r, j) = build::add_joint(rig, build::snap(self.doc.model(), p, radius));
+                *rig = r;
+                j
+            }
+        };
+        let a = end([ax, ay], &mut rig);
+        let b = end([bx, by], &mut rig);
+        if a == b {
+            return Err(JsError::new(
+                "both ends are the same joint: drag to another joint",
+            ));
+        }
+        let rig = build::add_bone(&rig, a, b).map_err(js_err)?;
         self.commit_rig(rig, "Add a bone")
     }
 

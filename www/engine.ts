@@ -1,0 +1,305 @@
+// The one module that talks to the wasm package. It owns the `App` handle (the document) and its
+// `Viewport` (the GPU side), gives the rest of the page typed calls, and keeps the page alive:
+// - a lost GPU device (driver reset, GPU process crash, a destroyed device) is noticed on every
+//   frame and by a watchdog, and a new viewport is attached — the same backend on the same canvas,
+//   else WebGL2 on a fresh canvas — while the document is untouched;
+// - a Rust panic (a WebAssembly trap) marks the handle broken once: no call reaches it again, and
+//   the page is told so it can show its banner.
+import init, { App, Viewport } from "../pkg/skelanim.js";
+import type { MaskMode } from "./api/MaskMode";
+import type { ModelParams } from "./api/ModelParams";
+import type { ModelStats } from "./api/ModelStats";
+import type { Summary } from "./api/Summary";
+import type { ViewOptions } from "./api/ViewOptions";
+
+export type { MaskMode, ModelParams, ModelStats, Summary, ViewOptions };
+
+/** How long the last edits took (the Rust `web::Timings`). */
+export interface Timings {
+  preview_ms: number;
+  refine_ms: number;
+  upload_ms: number;
+  live_stage2: boolean;
+}
+
+export type Backend = "webgpu" | "webgl";
+export type OpenedKind = "picture" | "rig" | "pose";
+
+/** Thrown by every call once the handle has been given up after a panic. */
+export class EngineBroken extends Error {
+  constructor() {
+    super("skelanim stopped after an internal error");
+  }
+}
+
+function errorText(e: unknown): string {
+  return e instanceof Error ? e.message : String(e);
+}
+
+/** A canvas that has held a WebGPU context cannot be given a WebGL2 one: replace it. */
+function freshCanvas(old: HTMLCanvasElement): HTMLCanvasElement {
+  const c = document.createElement("canvas");
+  c.id = old.id;
+  c.className = old.className;
+  c.width = old.width;
+  c.height = old.height;
+  c.setAttribute("aria-label", old.getAttribute("aria-label") ?? "");
+  old.replaceWith(c);
+  return c;
+}
+
+export interface EngineEvents {
+  /** The handle panicked: show the banner; nothing more can be done without a reload. */
+  broken(reason: string): void;
+  /** The renderer was replaced after a lost device. */
+  recovered(backend: string, reason: string): void;
+  /** The canvas element was replaced (the input layer must listen to the new one). */
+  canvasReplaced(canvas: HTMLCanvasElement): void;
+}
+
+export class Engine {
+  private broken = false;
+  private recovering = false;
+  private lostAt: number[] = [];
+  backend = "";
+
+  private constructor(
+    private readonly app: App,
+    public canvas: HTMLCanvasElement,
+    private readonly events: EngineEvents,
+  ) {
+    // The device can be lost while nothing is drawn: look now and then.
+    window.setInterval(() => void this.checkDevice(), 1000);
+  }
+
+  static async start(canvas: HTMLCanvasElement, events: EngineEvents): Promise<Engine> {
+    await init();
+    const engine = new Engine(new App(), canvas, events);
+    await engine.attachViewport(false);
+    return engine;
+  }
+
+  get isBroken(): boolean {
+    return this.broken;
+  }
+
+  /** Every call goes through here: a trap marks the handle broken; other errors pass on. */
+  private guard<T>(f: (app: App) => T): T {
+    if (this.broken) throw new EngineBroken();
+    try {
+      return f(this.app);
+    } catch (e) {
+      if (e instanceof WebAssembly.RuntimeError || /recursive use of an object/.test(errorText(e))) {
+        this.broken = true;
+        this.events.broken(errorText(e));
+        throw new EngineBroken();
+      }
+      throw e;
+    }
+  }
+
+  /** Opens a viewport: WebGPU where the browser offers it (unless `webglOnly`), else WebGL2. */
+  private async attachViewport(webglOnly: boolean): Promise<void> {
+    const tries: Backend[] = !webglOnly && "gpu" in navigator ? ["webgpu", "webgl"] : ["webgl"];
+    let lastError: unknown = null;
+    for (const backend of tries) {
+      try {
+        if (backend === "webgl" && this.canvas.dataset.context === "webgpu") {
+          this.canvas = freshCanvas(this.canvas);
+          this.events.canvasReplaced(this.canvas);
+        }
+        const vp = await Viewport.create(this.canvas, backend);
+        this.canvas.dataset.context = backend;
+        this.backend = vp.backend;
+        this.guard((app) => app.attach(vp));
+        return;
+      } catch (e) {
+        if (e instanceof EngineBroken) throw e;
+        lastError = e;
+        console.info(`${backend} unavailable: ${errorText(e)}`);
+        // A failed WebGPU attempt may still have claimed the canvas.
+        if (backend === "webgpu") this.canvas.dataset.context = "webgpu";
+      }
+    }
+    throw new Error(`no renderer could start: ${errorText(lastError)}`);
+  }
+
+  /** If the device is gone, attach a new viewport; after two losses within 10 s, use WebGL2. */
+  async checkDevice(): Promise<boolean> {
+    if (this.broken || this.recovering) return false;
+    let reason: string | undefined;
+    try {
+      reason = this.guard((app) => app.device_lost());
+    } catch {
+      return false;
+    }
+    if (reason === undefined || reason === null) return false;
+    this.recovering = true;
+    try {
+      const now = performance.now();
+      this.lostAt = [...this.lostAt.filter((t) => now - t < 10_000), now];
+      this.guard((app) => app.detach());
+      await this.attachViewport(this.lostAt.length >= 2);
+      this.events.recovered(this.backend, reason);
+      return true;
+    } catch (e) {
+      if (!(e instanceof EngineBroken)) this.events.broken(`the renderer could not be restarted: ${errorText(e)}`);
+      return false;
+    } finally {
+      this.recovering = false;
+    }
+  }
+
+  /** Draws a frame; a lost device starts the recovery instead. */
+  render(): void {
+    try {
+      this.guard((app) => app.render());
+    } catch (e) {
+      if (e instanceof EngineBroken) return;
+      void this.checkDevice();
+    }
+  }
+
+  resize(width: number, height: number, dpr: number): void {
+    this.guard((app) => app.resize(width, height, dpr));
+  }
+  setCamera(zoom: number, panX: number, panY: number): void {
+    this.guard((app) => app.set_camera(zoom, panX, panY));
+  }
+  toImage(x: number, y: number): [number, number] {
+    const p = this.guard((app) => app.to_image(x, y));
+    return [p[0], p[1]];
+  }
+  imagePxPerDevicePx(): number {
+    return this.guard((app) => app.image_px_per_device_px());
+  }
+
+  // files
+  openFile(bytes: Uint8Array): OpenedKind {
+    return this.guard((app) => app.open_file(bytes)) as OpenedKind;
+  }
+  rigJson(): string {
+    return this.guard((app) => app.rig_json());
+  }
+  poseJson(): string {
+    return this.guard((app) => app.pose_json());
+  }
+
+  // settings
+  params(): ModelParams {
+    return this.guard((app) => app.params()) as ModelParams;
+  }
+  setDensity(d: number): void {
+    this.guard((app) => app.set_density(d));
+  }
+  setTolerance(t: number): void {
+    this.guard((app) => app.set_tolerance(t));
+  }
+  setMask(mode: MaskMode): void {
+    this.guard((app) => app.set_mask(mode));
+  }
+  colourAt(x: number, y: number): [number, number, number] | null {
+    const c = this.guard((app) => app.colour_at(x, y));
+    return c ? [c[0], c[1], c[2]] : null;
+  }
+  setView(view: ViewOptions): void {
+    this.guard((app) => app.set_view(view));
+  }
+  setPreserveArea(on: boolean): void {
+    this.guard((app) => app.set_preserve_area(on));
+  }
+  setMode(mode: "rig" | "pose"): void {
+    this.guard((app) => app.set_mode(mode));
+  }
+
+  // reading
+  summary(): Summary {
+    return this.guard((app) => app.summary()) as Summary;
+  }
+  stats(): ModelStats {
+    return this.guard((app) => app.stats()) as ModelStats;
+  }
+  timings(): Timings {
+    return this.guard((app) => app.timings()) as Timings;
+  }
+  jointAt(x: number, y: number, radius: number): number {
+    return this.guard((app) => app.joint_at(x, y, radius));
+  }
+  boneAt(x: number, y: number, radius: number): number {
+    return this.guard((app) => app.bone_at(x, y, radius));
+  }
+  selected(): number {
+    return this.guard((app) => app.selected());
+  }
+  select(joint: number): void {
+    this.guard((app) => app.select(joint));
+  }
+
+  // undo
+  undo(): boolean {
+    return this.guard((app) => app.undo());
+  }
+  redo(): boolean {
+    return this.guard((app) => app.redo());
+  }
+
+  // rigging
+  autoRig(): void {
+    this.guard((app) => app.auto_rig());
+  }
+  clearRig(): void {
+    this.guard((app) => app.clear_rig());
+  }
+  addJoint(x: number, y: number, snap: number): number {
+    return this.guard((app) => app.add_joint(x, y, snap));
+  }
+  dragRestJoint(j: number, x: number, y: number, snap: number): void {
+    this.guard((app) => app.drag_rest_joint(j, x, y, snap));
+  }
+  commitRigDrag(): void {
+    this.guard((app) => app.commit_rig_drag());
+  }
+  addBone(a: number, b: number): void {
+    this.guard((app) => app.add_bone(a, b));
+  }
+  connect(a: [number, number], b: [number, number], radius: number): void {
+    this.guard((app) => app.connect(a[0], a[1], b[0], b[1], radius));
+  }
+  deleteJoint(j: number): void {
+    this.guard((app) => app.delete_joint(j));
+  }
+  deleteBone(b: number): void {
+    this.guard((app) => app.delete_bone(b));
+  }
+
+  // posing
+  beginPose(): void {
+    this.guard((app) => app.begin_pose());
+  }
+  dragJoint(j: number, x: number, y: number, keepLength: boolean): void {
+    this.guard((app) => app.drag_joint(j, x, y, keepLength));
+  }
+  sketchPreview(stroke: number[], snap: number): void {
+    this.guard((app) => app.sketch_preview(new Float32Array(stroke), snap));
+  }
+  commitPose(kind: "drag" | "sketch"): void {
+    this.guard((app) => app.commit_pose(kind));
+  }
+  cancelGesture(): void {
+    this.guard((app) => app.cancel_gesture());
+  }
+  resetPose(): void {
+    this.guard((app) => app.reset_pose());
+  }
+
+  // depth and fine tuning
+  bringToFront(x: number, y: number): void {
+    this.guard((app) => app.bring_to_front(x, y));
+  }
+  tuneDrag(from: [number, number], to: [number, number], radius: number, commit: boolean): void {
+    this.guard((app) => app.tune_drag(from[0], from[1], to[0], to[1], radius, commit));
+  }
+  tuneCurve(curve: number[], commit: boolean): void {
+    this.guard((app) => app.tune_curve(new Float32Array(curve), commit));
+  }
+}

@@ -1,0 +1,65 @@
+// Files: one Open… (and drag and drop) for pictures, rig.json and pose.json, recognised by their
+// content; Save rig and Save pose download them in the formats the command line reads.
+import type { Store } from "../store";
+import { byId } from "./dom";
+
+/** Files larger than this are refused before reading (the decoder also checks pixel size). */
+const MAX_FILE_BYTES = 64 * 1024 * 1024;
+
+export interface FileActions {
+  open(name: string, bytes: Uint8Array): void;
+  rigJson(): string;
+  poseJson(): string;
+  fail(e: unknown): void;
+}
+
+function download(name: string, text: string): void {
+  const url = URL.createObjectURL(new Blob([text], { type: "application/json" }));
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10_000);
+}
+
+export function files(store: Store, stage: HTMLElement, act: FileActions): void {
+  const input = byId<HTMLInputElement>("open-file");
+  const read = async (file: File): Promise<void> => {
+    if (file.size > MAX_FILE_BYTES) {
+      store.set({ message: `“${file.name}” is too large to open (over 64 MB). Your work is kept.` });
+      return;
+    }
+    act.open(file.name, new Uint8Array(await file.arrayBuffer()));
+  };
+  input.addEventListener("change", () => {
+    const file = input.files?.[0];
+    input.value = "";
+    if (file) void read(file);
+  });
+  stage.addEventListener("dragover", (e) => {
+    e.preventDefault();
+    stage.classList.add("dragging");
+  });
+  stage.addEventListener("dragleave", () => stage.classList.remove("dragging"));
+  stage.addEventListener("drop", (e) => {
+    e.preventDefault();
+    stage.classList.remove("dragging");
+    const file = e.dataTransfer?.files?.[0];
+    if (file) void read(file);
+  });
+  const save = (name: string, text: () => string) => () => {
+    try {
+      download(name, text());
+    } catch (e) {
+      act.fail(e);
+    }
+  };
+  byId("save-rig").addEventListener("click", save("rig.json", act.rigJson));
+  byId("save-pose").addEventListener("click", save("pose.json", act.poseJson));
+  store.subscribe((s) => {
+    byId<HTMLButtonElement>("save-rig").disabled = (s.summary?.joints ?? 0) === 0;
+    byId<HTMLButtonElement>("save-pose").disabled = !(s.summary?.rigged ?? false);
+  });
+}

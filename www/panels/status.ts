@@ -1,0 +1,38 @@
+// The footer and the canvas corner: the message line, the hint for the current tool, the status
+// line (mesh, rig, Stage 2), the renderer badge and the area readout that teachers point at.
+import type { Store } from "../store";
+import { byId } from "./dom";
+
+export function statusPanel(store: Store): void {
+  const message = byId<HTMLElement>("message");
+  const hint = byId<HTMLElement>("hint");
+  const status = byId<HTMLElement>("status");
+  const area = byId<HTMLElement>("area");
+  const badge = byId<HTMLElement>("renderer");
+  store.subscribe((s) => {
+    message.hidden = s.message === null;
+    message.textContent = s.message ?? "";
+    hint.textContent = s.hint;
+    badge.textContent = s.backend || "no renderer";
+    const st = s.stats;
+    const sum = s.summary;
+    if (!st) return;
+    const parts = [`${s.label}: ${st.vertices} vertices · ${st.triangles} triangles · built in ${st.build_ms.toFixed(1)} ms (${st.mask_source})`];
+    if (st.components > 1) parts.push(`kept the largest of ${st.components} pieces`);
+    if (sum && sum.joints > 0) parts.push(`${sum.joints} joints · ${sum.bones} bones`);
+    if (sum?.rigged && sum.posed) {
+      parts.push(`Stage 2: ${sum.stage2_iterations} iterations on ${sum.unknowns} joint-area vertices`);
+      if (sum.inverted_triangles > 0) parts.push(`${sum.inverted_triangles} folded triangles`);
+      if (sum.overlaps > 0) parts.push(`parts overlap (Depth tool)`);
+    }
+    status.textContent = parts.join(" · ");
+    if (sum?.rigged) {
+      const pct = sum.area_ratio * 100;
+      area.hidden = false;
+      area.textContent = `Area ${pct.toFixed(1)}%${sum.preserve_area ? "" : " (not kept)"}`;
+      area.classList.toggle("off", Math.abs(pct - 100) > 2);
+    } else {
+      area.hidden = true;
+    }
+  });
+}

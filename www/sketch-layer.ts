@@ -1,0 +1,53 @@
+// A 2D canvas over the GPU canvas for what a gesture draws before it is committed: the stroke
+// being sketched, the curve being drawn, the bone being dragged out. It maps image pixels to the
+// screen the way the renderer does, by asking the engine.
+import type { Engine } from "./engine";
+
+export class SketchLayer {
+  private ctx: CanvasRenderingContext2D | null;
+
+  constructor(
+    private readonly canvas: HTMLCanvasElement,
+    private readonly engine: () => Engine | null,
+  ) {
+    this.ctx = canvas.getContext("2d");
+  }
+
+  resize(width: number, height: number): void {
+    this.canvas.width = width;
+    this.canvas.height = height;
+  }
+
+  private toScreen(p: [number, number]): [number, number] {
+    const e = this.engine();
+    if (!e) return p;
+    const origin = e.toImage(0, 0);
+    const k = e.imagePxPerDevicePx();
+    return [(p[0] - origin[0]) / k, (p[1] - origin[1]) / k];
+  }
+
+  clear(): void {
+    this.ctx?.clearRect(0, 0, this.canvas.width, this.canvas.height);
+  }
+
+  stroke(points: [number, number][]): void {
+    const c = this.ctx;
+    if (!c || points.length === 0) return;
+    this.clear();
+    c.lineWidth = 3 * (window.devicePixelRatio || 1);
+    c.lineCap = "round";
+    c.lineJoin = "round";
+    c.strokeStyle = "rgba(230, 40, 140, 0.85)";
+    c.beginPath();
+    points.forEach((p, i) => {
+      const [x, y] = this.toScreen(p);
+      if (i === 0) c.moveTo(x, y);
+      else c.lineTo(x, y);
+    });
+    c.stroke();
+  }
+
+  line(a: [number, number], b: [number, number]): void {
+    this.stroke([a, b]);
+  }
+}

@@ -1,0 +1,17 @@
+// Every pointer tool, in toolbar order.
+import { boneTool } from "./bone";
+import { curveTool } from "./curve";
+import { depthTool } from "./depth";
+import { dragTool } from "./drag";
+import { eyedropperTool } from "./eyedropper";
+import { jointTool } from "./joint";
+import { poseTool } from "./pose";
+import { sketchTool } from "./sketch";
+import type { Tool } from "./tool";
+import type { ToolId } from "../store";
+
+export const tools: Tool[] = [jointTool, boneTool, poseTool, sketchTool, depthTool, curveTool, dragTool, eyedropperTool];
+
+export function tool(id: ToolId): Tool {
+  return tools.find((t) => t.id === id) ?? poseTool;
+}
