@@ -228,6 +228,24 @@ export class Engine {
   boneAt(x: number, y: number, radius: number): number {
     return this.guard((app) => app.bone_at(x, y, radius));
   }
+  /** For the browser tests: a real Rust panic inside the handle. */
+  panicForTest(): void {
+    this.guard((app) => app.panic_for_test());
+  }
+  /** The joints shown now, in image pixels. */
+  joints(): [number, number][] {
+    const flat = this.guard((app) => app.joints());
+    const out: [number, number][] = [];
+    for (let i = 0; i + 1 < flat.length; i += 2) out.push([flat[i], flat[i + 1]]);
+    return out;
+  }
+  /** An image point in CSS pixels from the canvas's top-left corner. */
+  toCss(p: [number, number]): [number, number] {
+    const origin = this.toImage(0, 0);
+    const k = this.imagePxPerDevicePx();
+    const dpr = window.devicePixelRatio || 1;
+    return [(p[0] - origin[0]) / k / dpr, (p[1] - origin[1]) / k / dpr];
+  }
   selected(): number {
     return this.guard((app) => app.selected());
   }

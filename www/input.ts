@@ -51,9 +51,13 @@ export class Input {
 
   private pointer(e: PointerEvent): Pointer | null {
     const engine = this.engine();
-    if (!engine) return null;
+    if (!engine || engine.isBroken) return null;
     const [x, y] = this.device(e);
-    return { image: engine.toImage(x, y), shift: e.shiftKey, alt: e.altKey };
+    try {
+      return { image: engine.toImage(x, y), shift: e.shiftKey, alt: e.altKey };
+    } catch {
+      return null;
+    }
   }
 
   private run(f: (ctx: ToolContext) => void): void {

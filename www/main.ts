@@ -228,24 +228,26 @@ async function main(): Promise<void> {
     open: (name, bytes) => {
       let kind = "";
       if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
-        const labels: Record<string, string> = {
-          picture: "",
-          rig: `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`,
-          pose: `Opened the pose from ${name}.`,
-        };
+        store.set({ message: null });
         if (kind === "picture") {
-          store.set({ label: name, zoom: 1, pan: [0, 0], message: null });
+          store.set({ label: name, zoom: 1, pan: [0, 0] });
           camera();
           pick("joint");
+          changed();
         } else {
-          store.set({ message: null });
           pick("pose");
-          store.set({ hint: labels[kind] ?? "" });
+          changed();
+          store.set({
+            hint:
+              kind === "rig"
+                ? `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`
+                : `Opened the pose from ${name}.`,
+          });
         }
       } else {
-        store.set({ message: `${store.state.message ?? ""} Your work is kept.` });
+        store.set({ message: `${store.state.message ?? ""}. Your work is kept.` });
+        changed();
       }
-      changed();
     },
     rigJson: () => e.rigJson(),
     poseJson: () => e.poseJson(),
@@ -294,6 +296,11 @@ async function main(): Promise<void> {
   }).observe(stage);
   changed();
   pick("pose");
+  if (new URLSearchParams(location.search).has("test")) {
+    // The browser tests' window into the page: where joints are on screen, and a way to make
+    // the handle panic. Pointer input still goes through the real events.
+    Object.assign(window, { skelanim: { engine: e, store } });
+  }
   document.body.dataset.ready = "1";
 }
 

@@ -118,7 +118,8 @@ pub const SELECTED: ([u8; 3], f32) = ([255, 80, 200], 1.0);
 /// The rest skeleton under a pose, faint (paper Fig. 4b).
 pub const REST: ([u8; 3], f32) = ([60, 90, 200], 0.45);
 pub const NEEDLE: ([u8; 3], f32) = ([120, 40, 160], 0.55);
-pub const OVERLAP: ([u8; 3], f32) = ([240, 30, 30], 0.45);
+pub const OVERLAP: ([u8; 3], f32) = ([240, 30, 30], 0.18);
+pub const OVERLAP_EDGE: ([u8; 3], f32) = ([220, 20, 20], 0.8);
 
 /// A colour per bone region: hues spread by the golden angle, so neighbours differ.
 pub fn region_colour(bone: u32, alpha: f32) -> [f32; 4] {
@@ -282,9 +283,12 @@ pub fn overlay(scene: &Scene, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<Co
             }
         }
     }
+    // Overlapping parts: a light tint that leaves the texture readable, and red edges.
     for &t in scene.overlapping {
         if let Some(t) = model.triangles.get(t as usize) {
             o.triangle(v(t[0]), v(t[1]), v(t[2]), col(OVERLAP));
+            let pts = [v(t[0]), v(t[1]), v(t[2])];
+            o.polyline(&pts, true, dpr, col(OVERLAP_EDGE));
         }
     }
     if view.silhouette {

@@ -159,11 +159,20 @@ fn lead(stroke: &[DVec2], length: f64) -> DVec2 {
 }
 
 /// The chain a stroke starting at joint `j` heading `dir` re-poses: `j`, then along the bone that
-/// points most nearly along `dir`, through joints with two bones, to the next branch point or end.
+/// points most nearly along `dir` — among the bones that lead away from the hub, so a stroke from
+/// a shoulder draws the arm, not the neck — through joints with two bones, to the next branch
+/// point or end.
 pub fn chain_from(rig: &Rig, joints: &[[f32; 2]], j: usize, dir: DVec2) -> Vec<usize> {
     let at = incidence(rig);
     let here = to_dvec(joints[j]);
-    let first = at[j].iter().max_by(|a, b| {
+    let up = parent(rig, &at, j);
+    let outward: Vec<&(usize, usize)> = at[j].iter().filter(|(_, o)| Some(*o) != up).collect();
+    let candidates = if outward.is_empty() {
+        at[j].iter().collect()
+    } else {
+        outward
+    };
+    let first = candidates.into_iter().max_by(|a, b| {
         let along = |o: usize| (to_dvec(joints[o]) - here).normalize_or_zero().dot(dir);
         along(a.1).total_cmp(&along(b.1))
     });
@@ -289,19 +298,26 @@ mod tests {
     #[test]
     fn a_stroke_places_the_chain_by_rest_lengths() {
         let r = figure();
-        // From the shoulder, straight down twice the arm's length: the arm stretches to match.
-        let stroke: Vec<[f32; 2]> = (0..=160).map(|k| [100.0, 50.0 + k as f32]).collect();
+        // From the pelvis (the hub), straight up: the spine (0 → 1) stretches to the stroke's
+        // length and the arms, hanging from the chest, come along.
+        let stroke: Vec<[f32; 2]> = (0..=160).map(|k| [100.0, 100.0 - k as f32]).collect();
         let out = fit_stroke(&r, &r.joints, &stroke, 10.0).unwrap();
-        // The chest's chain heading down is the spine (1 → 0), which ends at the branch 0.
-        assert_eq!(out[1], r.joints[1]);
+        assert_eq!(out[0], r.joints[0]);
         assert!(
-            (p(out[0]) - DVec2::new(100.0, 210.0)).length() < 1e-3,
+            (p(out[1]) - DVec2::new(100.0, -60.0)).length() < 1e-3,
             "{out:?}"
         );
-        // The legs hang from the moved pelvis and come along; the arms stay.
-        assert!((p(out[5]) - DVec2::new(100.0, 310.0)).length() < 1e-3);
-        assert!((p(out[9]) - DVec2::new(130.0, 310.0)).length() < 1e-3);
-        assert_eq!(out[7], r.joints[7]);
+        assert!((p(out[3]) - DVec2::new(180.0, -60.0)).length() < 1e-3);
+        assert!((p(out[7]) - DVec2::new(20.0, -60.0)).length() < 1e-3);
+        assert_eq!(out[5], r.joints[5]);
+
+        // From the chest heading right: the arm, not the spine back to the hub.
+        let stroke: Vec<[f32; 2]> = (0..=100)
+            .map(|k| [100.0 + k as f32, 50.0 + k as f32])
+            .collect();
+        let out = fit_stroke(&r, &r.joints, &stroke, 10.0).unwrap();
+        assert_eq!(out[0], r.joints[0]);
+        assert!(out[3][1] > 100.0, "{out:?}");
 
         // From the hand, a stroke up of the arm's length bends the arm; nothing else moves.
         let stroke: Vec<[f32; 2]> = (0..=40)

@@ -395,6 +395,12 @@ impl App {
             .map_or(-1, |b| b as i32)
     }
 
+    /// Panics on purpose, so the browser tests can check that a panic leaves a working page
+    /// with a banner (the page calls it only from its test hook).
+    pub fn panic_for_test(&self) {
+        panic!("a panic asked for by the test hook");
+    }
+
     /// The selected joint, or -1.
     pub fn selected(&self) -> i32 {
         self.selected.map_or(-1, |j| j as i32)

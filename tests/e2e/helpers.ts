@@ -58,11 +58,11 @@ export async function look(page: Page): Promise<CanvasLook> {
   return { drawn: drawn / n, magenta: magenta / n, skin: skin / n };
 }
 
-/** Loads the page and waits until the renderer has drawn the sample. */
+/** Loads the page (with its test hook) and waits until the renderer has drawn the sample. */
 export async function openPage(page: Page): Promise<void> {
   const errors: string[] = [];
   page.on("pageerror", (e) => errors.push(e.message));
-  await page.goto("/");
+  await page.goto("/?test");
   await expect(page.locator("body")).toHaveAttribute("data-ready", "1", { timeout: 60_000 });
   expect(errors).toEqual([]);
   await expect.poll(async () => (await look(page)).drawn).toBeGreaterThan(0.05);
@@ -71,4 +71,68 @@ export async function openPage(page: Page): Promise<void> {
 export function vertexCount(status: string): number {
   const m = /(\d+) vertices/.exec(status);
   return m ? Number(m[1]) : NaN;
+}
+
+/** The canvas as raw RGBA, from a real screenshot. */
+export async function pixels(page: Page): Promise<PNG> {
+  return PNG.sync.read(await page.locator("#view").screenshot());
+}
+
+/** Share of pixels that differ noticeably between two screenshots of the canvas. */
+export function difference(a: PNG, b: PNG): number {
+  if (a.width !== b.width || a.height !== b.height) return 1;
+  let n = 0;
+  for (let i = 0; i < a.data.length; i += 4) {
+    const d = Math.abs(a.data[i] - b.data[i]) + Math.abs(a.data[i + 1] - b.data[i + 1]) + Math.abs(a.data[i + 2] - b.data[i + 2]);
+    if (d > 40) n++;
+  }
+  return n / (a.width * a.height);
+}
+
+/** Where joint `j` is drawn now, in page pixels (asked of the page's test hook). */
+export async function jointOnPage(page: Page, j: number): Promise<[number, number]> {
+  const p = await page.evaluate((j) => {
+    const e = (window as unknown as { skelanim: { engine: { joints(): [number, number][]; toCss(p: [number, number]): [number, number] } } }).skelanim.engine;
+    return e.toCss(e.joints()[j]);
+  }, j);
+  const box = await page.locator("#view").boundingBox();
+  if (!box) throw new Error("no canvas");
+  return [box.x + p[0], box.y + p[1]];
+}
+
+/** Where an image point is on the page. */
+export async function imageOnPage(page: Page, x: number, y: number): Promise<[number, number]> {
+  const p = await page.evaluate(([x, y]) => {
+    const e = (window as unknown as { skelanim: { engine: { toCss(p: [number, number]): [number, number] } } }).skelanim.engine;
+    return e.toCss([x, y]);
+  }, [x, y]);
+  const box = await page.locator("#view").boundingBox();
+  if (!box) throw new Error("no canvas");
+  return [box.x + p[0], box.y + p[1]];
+}
+
+/** Presses the mouse at `from`, moves to `to` in `steps` events, and lets go (unless `hold`). */
+export async function drag(page: Page, from: [number, number], to: [number, number], steps = 12, hold = false): Promise<void> {
+  await page.mouse.move(from[0], from[1]);
+  await page.mouse.down();
+  for (let k = 1; k <= steps; k++) {
+    await page.mouse.move(from[0] + ((to[0] - from[0]) * k) / steps, from[1] + ((to[1] - from[1]) * k) / steps);
+  }
+  if (!hold) await page.mouse.up();
+}
+
+/** The area readout as a percentage. */
+export async function areaPercent(page: Page): Promise<number> {
+  const t = (await page.locator("#area").textContent()) ?? "";
+  const m = /Area ([\d.]+)%/.exec(t);
+  return m ? Number(m[1]) : NaN;
+}
+
+/** Waits until the document's revision is past `rev`. */
+export async function revisionAbove(page: Page, rev: number): Promise<void> {
+  await expect.poll(async () => Number(await page.locator("body").getAttribute("data-revision"))).toBeGreaterThan(rev);
+}
+
+export async function revision(page: Page): Promise<number> {
+  return Number(await page.locator("body").getAttribute("data-revision"));
 }

@@ -30,7 +30,7 @@ test("an unreadable file shows a message and keeps the character", async ({ page
     .setInputFiles({ name: "broken.png", mimeType: "image/png", buffer: Buffer.from("\x89PNG\r\n\x1a\nthis is not really a picture") });
   await expect(page.locator("#message")).toBeVisible();
   await expect(page.locator("#message")).toContainText("Could not open “broken.png”");
-  await expect(page.locator("#message")).toContainText("current character is kept");
+  await expect(page.locator("#message")).toContainText("Your work is kept");
   await expect(page.locator("#status")).toContainText("Sample character:");
   const after = await look(page);
   expect(after.skin).toBeGreaterThan(before.skin * 0.8);

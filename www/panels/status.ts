@@ -3,6 +3,10 @@
 import type { Store } from "../store";
 import { byId } from "./dom";
 
+function count(n: number, one: string): string {
+  return `${n} ${one}${n === 1 ? "" : "s"}`;
+}
+
 export function statusPanel(store: Store): void {
   const message = byId<HTMLElement>("message");
   const hint = byId<HTMLElement>("hint");
@@ -19,7 +23,7 @@ export function statusPanel(store: Store): void {
     if (!st) return;
     const parts = [`${s.label}: ${st.vertices} vertices · ${st.triangles} triangles · built in ${st.build_ms.toFixed(1)} ms (${st.mask_source})`];
     if (st.components > 1) parts.push(`kept the largest of ${st.components} pieces`);
-    if (sum && sum.joints > 0) parts.push(`${sum.joints} joints · ${sum.bones} bones`);
+    if (sum && sum.joints > 0) parts.push(`${count(sum.joints, "joint")} · ${count(sum.bones, "bone")}`);
     if (sum?.rigged && sum.posed) {
       parts.push(`Stage 2: ${sum.stage2_iterations} iterations on ${sum.unknowns} joint-area vertices`);
       if (sum.inverted_triangles > 0) parts.push(`${sum.inverted_triangles} folded triangles`);

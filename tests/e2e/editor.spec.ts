@@ -1,0 +1,275 @@
+// The editor as a user meets it, with the real pointer and keyboard on both renderers: rigging in
+// one click and by hand, posing by dragging and by sketching (live preview, refinement on
+// release), undo and redo, area preservation on and off, depth, rig and pose files, a background
+// that can be fixed, bad files, and a page that survives a lost GPU device and a panic.
+import { expect, test, type Page } from "@playwright/test";
+import { readFileSync } from "node:fs";
+import {
+  areaPercent,
+  difference,
+  drag,
+  imageOnPage,
+  jointOnPage,
+  look,
+  magentaStar,
+  makePng,
+  openPage,
+  pixels,
+  revision,
+  revisionAbove,
+} from "./helpers";
+
+// The sample rig (assets/sample_rig.json): 5 is the left hand, 6–8 the right shoulder, elbow and
+// hand, 2 the pelvis.
+const RIGHT_ELBOW = 7;
+const RIGHT_HAND = 8;
+const RIGHT_SHOULDER = 6;
+
+async function statusText(page: Page): Promise<string> {
+  return (await page.locator("#status").textContent()) ?? "";
+}
+
+async function download(page: Page, button: string): Promise<string> {
+  const [file] = await Promise.all([page.waitForEvent("download"), page.getByRole("button", { name: button }).click()]);
+  const path = await file.path();
+  return readFileSync(path, "utf8");
+}
+
+function closeJoints(a: number[][], b: number[][]): boolean {
+  return a.length === b.length && a.every((p, i) => Math.abs(p[0] - b[i][0]) < 1e-3 && Math.abs(p[1] - b[i][1]) < 1e-3);
+}
+
+test("a dragged joint moves the character while the button is down, Stage 2 refines on release, and undo and redo restore both", async ({ page }) => {
+  await openPage(page);
+  const before = await pixels(page);
+  const rev = await revision(page);
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const target = await imageOnPage(page, 470, 140);
+  await drag(page, hand, target, 12, true);
+  // Still pressed: Stage 1 has redrawn, nothing is committed yet.
+  await expect.poll(async () => difference(before, await pixels(page))).toBeGreaterThan(0.003);
+  expect(await revision(page)).toBe(rev);
+  await page.mouse.up();
+  await revisionAbove(page, rev);
+  const after = await pixels(page);
+  expect(difference(before, after)).toBeGreaterThan(0.003);
+  await expect(page.locator("#undo")).toBeEnabled();
+
+  await page.keyboard.press("Control+z");
+  await expect.poll(async () => difference(before, await pixels(page))).toBeLessThan(0.001);
+  await page.keyboard.press("Control+Shift+z");
+  await expect.poll(async () => difference(after, await pixels(page))).toBeLessThan(0.001);
+  await page.keyboard.press("Control+z");
+  await page.keyboard.press("Control+y");
+  await expect.poll(async () => difference(after, await pixels(page))).toBeLessThan(0.001);
+  // Reset pose puts the rest pose back, as one more undoable step.
+  await page.getByRole("button", { name: "Reset pose" }).click();
+  await expect.poll(async () => difference(before, await pixels(page))).toBeLessThan(0.001);
+});
+
+test("a sketched stroke from the shoulder re-poses the arm along it", async ({ page }) => {
+  await openPage(page);
+  await page.keyboard.press("s");
+  await expect(page.locator("#tool-sketch")).toHaveAttribute("aria-pressed", "true");
+  const shoulder = await jointOnPage(page, RIGHT_SHOULDER);
+  const end = await imageOnPage(page, 300, 30);
+  const rev = await revision(page);
+  await drag(page, shoulder, end, 20);
+  await revisionAbove(page, rev);
+  // The arm's chain ends at the hand, which lands at the end of the stroke.
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  expect(Math.hypot(hand[0] - end[0], hand[1] - end[1])).toBeLessThan(6);
+  const elbow = await jointOnPage(page, RIGHT_ELBOW);
+  expect(elbow[1]).toBeLessThan(shoulder[1]);
+  // A click is not a stroke: a message, and nothing changes.
+  const rev2 = await revision(page);
+  await page.mouse.click(shoulder[0], shoulder[1]);
+  await expect(page.locator("#message")).toContainText("did not start on a joint or was too short");
+  expect(await revision(page)).toBe(rev2);
+});
+
+test("auto rig gives a picture a rig in one click, and a limb can then be posed", async ({ page }) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "star.png", mimeType: "image/png", buffer: magentaStar() });
+  await expect(page.locator("#status")).toContainText("star.png:");
+  expect(await statusText(page)).not.toContain("joints");
+  await expect(page.locator("#tool-pose")).toBeDisabled();
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await expect(page.locator("#status")).toContainText(/\d+ joints · \d+ bones/);
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  const joints = await page.evaluate(() => (window as unknown as { skelanim: { engine: { joints(): number[][] } } }).skelanim.engine.joints());
+  expect(joints.length).toBeGreaterThanOrEqual(6);
+  // The last joint is a limb's end (joints run from the middle outwards).
+  const before = await pixels(page);
+  const tip = await jointOnPage(page, joints.length - 1);
+  const rev = await revision(page);
+  await drag(page, tip, [tip[0] + 40, tip[1] + 30]);
+  await revisionAbove(page, rev);
+  expect(difference(before, await pixels(page))).toBeGreaterThan(0.002);
+  expect((await look(page)).magenta).toBeGreaterThan(0.05);
+});
+
+test("a rig can be built by hand: joints by clicking, a bone by dragging between them", async ({ page }) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "star.png", mimeType: "image/png", buffer: magentaStar() });
+  await expect(page.locator("#tool-joint")).toHaveAttribute("aria-pressed", "true");
+  await expect(page.locator("#hint")).toContainText("suggested joints");
+  const a = await imageOnPage(page, 150, 150);
+  const b = await imageOnPage(page, 150, 60);
+  await page.mouse.click(a[0], a[1]);
+  await expect(page.locator("#status")).toContainText("1 joint · 0 bones");
+  await page.keyboard.press("b");
+  await drag(page, a, b);
+  await expect(page.locator("#status")).toContainText("2 joints · 1 bone");
+  await expect(page.locator("#tool-pose")).toBeEnabled();
+  // Undo takes the bone and its new end joint away in one step.
+  await page.keyboard.press("Control+z");
+  await expect(page.locator("#status")).toContainText("1 joint · 0 bones");
+});
+
+test("the area readout stays near 100% while a bone stretches, and leaves it without area preservation", async ({ page }) => {
+  await openPage(page);
+  await expect(page.locator("#area")).toHaveText("Area 100.0%");
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const far = await imageOnPage(page, 500, 380);
+  await drag(page, hand, far, 12, true);
+  const live = await areaPercent(page);
+  expect(Math.abs(live - 100)).toBeLessThan(2);
+  await page.mouse.up();
+  await expect.poll(async () => Math.abs((await areaPercent(page)) - 100)).toBeLessThan(2);
+  await page.getByLabel("Keep the area").uncheck();
+  await expect.poll(async () => Math.abs((await areaPercent(page)) - 100)).toBeGreaterThan(2);
+  await expect(page.locator("#area")).toContainText("not kept");
+  await page.getByLabel("Keep the area").check();
+  await expect.poll(async () => Math.abs((await areaPercent(page)) - 100)).toBeLessThan(2);
+});
+
+test("after a pose that overlaps, a depth click changes which part is on top", async ({ page }) => {
+  await openPage(page);
+  // The right forearm and hand swung across the chest.
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const across = await imageOnPage(page, 240, 250);
+  const rev = await revision(page);
+  await drag(page, hand, across);
+  await revisionAbove(page, rev);
+  await expect(page.locator("#status")).toContainText("parts overlap");
+  const armOnTop = await pixels(page);
+  await page.keyboard.press("d");
+  // Click the chest where the arm is not: the chest comes in front and hides the hand.
+  const chest = await imageOnPage(page, 236, 200);
+  const rev2 = await revision(page);
+  await page.mouse.click(chest[0], chest[1]);
+  await revisionAbove(page, rev2);
+  await expect.poll(async () => difference(armOnTop, await pixels(page))).toBeGreaterThan(0.002);
+});
+
+test("rig and pose files open by their content and save back the same", async ({ page }) => {
+  await openPage(page);
+  const rigText = readFileSync("assets/sample_rig.json", "utf8");
+  const poseText = readFileSync("assets/sample_pose.json", "utf8");
+  await page.locator("#open-file").setInputFiles({ name: "rig.json", mimeType: "application/json", buffer: Buffer.from(rigText) });
+  await expect(page.locator("#hint")).toContainText("Opened the rig from rig.json");
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  const rev = await revision(page);
+  await page.locator("#open-file").setInputFiles({ name: "pose.json", mimeType: "application/json", buffer: Buffer.from(poseText) });
+  await revisionAbove(page, rev);
+  await expect(page.locator("#message")).toBeHidden();
+  const rig = JSON.parse(await download(page, "Save rig"));
+  const wantRig = JSON.parse(rigText);
+  expect(rig.bones).toEqual(wantRig.bones);
+  expect(closeJoints(rig.joints, wantRig.joints)).toBe(true);
+  const pose = JSON.parse(await download(page, "Save pose"));
+  expect(closeJoints(pose.joints, JSON.parse(poseText).joints)).toBe(true);
+});
+
+test("files that do not fit are refused with a message and the work stays", async ({ page }) => {
+  await openPage(page);
+  const before = await statusText(page);
+  const far = { joints: [[1e30, 0], [10, 10]], bones: [[0, 1]] };
+  await page.locator("#open-file").setInputFiles({ name: "far.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(far)) });
+  await expect(page.locator("#message")).toContainText("far outside");
+  await expect(page.locator("#message")).toContainText("Your work is kept");
+  const wrong = { joints: [[1, 2]] };
+  await page.locator("#open-file").setInputFiles({ name: "pose.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(wrong)) });
+  await expect(page.locator("#message")).toContainText("the rig has 15");
+  await page.locator("#open-file").setInputFiles({ name: "x.json", mimeType: "application/json", buffer: Buffer.from("{ not json") });
+  await expect(page.locator("#message")).toContainText("not valid JSON");
+  expect(await statusText(page)).toBe(before);
+});
+
+test("an opaque picture with stray translucent pixels is keyed, and the user can switch to alpha and back", async ({ page }) => {
+  await openPage(page);
+  // A black cross on white; a few half-transparent pixels in two corners.
+  const png = makePng(240, 200, (x, y) => {
+    if ((x < 2 && y < 2) || (x > 237 && y > 197)) return [255, 255, 255, 100];
+    const inside = (Math.abs(x - 120) < 15 && y > 20 && y < 180) || (Math.abs(y - 100) < 15 && x > 20 && x < 220);
+    return inside ? [0, 0, 0, 255] : [255, 255, 255, 255];
+  });
+  await page.locator("#open-file").setInputFiles({ name: "cross.png", mimeType: "image/png", buffer: png });
+  await expect(page.locator("#status")).toContainText("(keyed)");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  // A cross: four arm ends and a centre, not a rectangle's two ends.
+  await expect(page.locator("#status")).toContainText(/([5-9]|\d\d) joints/);
+  await page.locator("#mask-mode").selectOption("alpha");
+  await expect(page.locator("#status")).toContainText("(alpha)");
+  await page.locator("#mask-mode").selectOption("key");
+  await expect(page.locator("#status")).toContainText("(keyed)");
+  // The eyedropper keys out the colour clicked.
+  await page.getByRole("button", { name: "Pick colour" }).click();
+  const corner = await imageOnPage(page, 10, 190);
+  await page.mouse.click(corner[0], corner[1]);
+  await expect(page.locator("#key-swatch")).toHaveAttribute("title", /rgb\(255, 255, 255\)/);
+});
+
+test("a destroyed GPU device is replaced and the character is drawn again, work intact", async ({ page }, info) => {
+  test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
+  // Keep every WebGPU device the page asks for, so the test can destroy it as a driver would.
+  await page.addInitScript({
+    content: `
+      window.__devices = [];
+      const original = GPUAdapter.prototype.requestDevice;
+      GPUAdapter.prototype.requestDevice = async function (desc) {
+        const d = await original.call(this, desc);
+        window.__devices.push(d);
+        return d;
+      };`,
+  });
+  await openPage(page);
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 60, hand[1] - 120]);
+  await revisionAbove(page, rev);
+  const posed = await pixels(page);
+  const destroyed = await page.evaluate(() => {
+    const devices = (window as unknown as { __devices: { destroy(): void }[] }).__devices;
+    devices.forEach((d) => d.destroy());
+    return devices.length;
+  });
+  expect(destroyed).toBeGreaterThan(0);
+  await expect(page.locator("body")).toHaveAttribute("data-recoveries", /[1-9]/, { timeout: 15_000 });
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
+  await expect(page.locator("#undo")).toBeEnabled();
+  // Still a working editor.
+  await page.keyboard.press("Control+z");
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeGreaterThan(0.003);
+});
+
+test("a panic leaves a banner that offers a reload, and the page no longer calls the broken handle", async ({ page }) => {
+  const errors: string[] = [];
+  await openPage(page);
+  page.on("pageerror", (e) => errors.push(e.message));
+  await page.evaluate(() => {
+    try {
+      (window as unknown as { skelanim: { engine: { panicForTest(): void } } }).skelanim.engine.panicForTest();
+    } catch {
+      // The engine reports the panic through its banner.
+    }
+  });
+  await expect(page.locator("#banner")).toBeVisible();
+  await expect(page.locator("#banner")).toContainText("Reload");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await page.keyboard.press("Control+z");
+  const hand = await jointOnPage(page, RIGHT_HAND).catch(() => [300, 300] as [number, number]);
+  await drag(page, hand, [hand[0] + 20, hand[1]]);
+  expect(errors).toEqual([]);
+});
