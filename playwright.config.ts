@@ -35,6 +35,7 @@ export default defineConfig({
     {
       // WebGPU works headless only on SwiftShader's Vulkan with these switches.
       name: "webgpu",
+      testIgnore: /unshared-webgpu/,
       use: {
         launchOptions: {
           executablePath,
@@ -52,7 +53,20 @@ export default defineConfig({
     {
       // Without them navigator.gpu has no adapter and the page must fall back to WebGL2.
       name: "webgl",
+      testIgnore: /unshared-webgpu/,
       use: { launchOptions: { executablePath, args: common } },
+    },
+    {
+      // A WebGPU adapter whose canvas frames the compositor cannot take: the first frame shown
+      // destroys every device (see tests/e2e/unshared-webgpu.spec.ts). The page must carry on.
+      name: "webgpu-unshared",
+      testMatch: /unshared-webgpu/,
+      use: {
+        launchOptions: {
+          executablePath,
+          args: [...common, "--enable-unsafe-webgpu", "--enable-features=Vulkan", "--use-angle=swiftshader"],
+        },
+      },
     },
   ],
 });

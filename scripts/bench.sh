@@ -12,3 +12,5 @@ trap 'kill $server 2>/dev/null || true' EXIT
 for _ in $(seq 50); do curl -sf http://127.0.0.1:4173/ > /dev/null && break; sleep 0.2; done
 echo "== wasm (release, headless Chromium)"
 node scripts/wasm-bench.mjs
+echo "== editor: dragging a joint and refining on release (headless Chromium, both renderers)"
+node scripts/edit-bench.mjs

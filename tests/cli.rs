@@ -545,6 +545,51 @@ fn deform_bad_input_exits_2_with_one_line() {
         &format!(r#"{{{straight}, "tune": [{{"pinch": [1,2]}}]}}"#),
         "pose.json",
     );
+    // Finite but absurd coordinates: refused at once, not solved until killed.
+    refused(
+        r#"{"joints": [[50,80],[1e30,80],[370,80]], "bones": [[0,1],[1,2]]}"#,
+        r#"{"joints": [[50,80],[210,80],[370,80]]}"#,
+        "joint 1 at (1000000000000000000000000000000, 80) is far outside the 420×160 picture",
+    );
+    refused(
+        rig3,
+        r#"{"joints": [[50,80],[1e30,-1e30],[370,80]]}"#,
+        "far outside the 420×160 picture",
+    );
+    // Bad weights for Stage 2.
+    let (r, p) = (d.path().join("rig.json"), d.path().join("pose.json"));
+    std::fs::write(&r, rig3).unwrap();
+    std::fs::write(&p, r#"{"joints": [[50,80],[210,80],[370,80]]}"#).unwrap();
+    let base = [
+        "deform",
+        img.to_str().unwrap(),
+        "--rig",
+        r.to_str().unwrap(),
+        "--pose",
+        p.to_str().unwrap(),
+    ];
+    assert_bad_input(&[&base[..], &["--weights", "0,0"]].concat(), "weights");
+    assert_bad_input(&[&base[..], &["--weights", "1,x"]].concat(), "not a number");
+}
+
+#[test]
+fn deform_without_area_preservation_lets_a_stretch_change_the_area() {
+    let d = dir();
+    let img = save(&bar(), d.path(), "bar.png");
+    // The forearm stretched to twice its length along the bar.
+    let pose = r#"{"joints": [[50,80],[210,80],[530,80]]}"#;
+    let area = |extra: &[&str]| {
+        let m = deform_bar(d.path(), &img, pose, extra);
+        let s = &m["stats"];
+        s["area"].as_f64().unwrap() / s["rest_area"].as_f64().unwrap()
+    };
+    let kept = area(&[]);
+    let free = area(&["--no-area-preservation"]);
+    assert!((kept - 1.0).abs() < 0.03, "kept {kept}");
+    assert!(free > 1.3, "free {free}");
+    // Weights are accepted and normalised: all on edge lengths still keeps the area.
+    let edges = area(&["--weights", "0,1"]);
+    assert!((edges - 1.0).abs() < 0.05, "edges only {edges}");
 }
 
 #[test]

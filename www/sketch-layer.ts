@@ -11,6 +11,7 @@ export class SketchLayer {
     private readonly engine: () => Engine | null,
   ) {
     this.ctx = canvas.getContext("2d");
+    canvas.hidden = true;
   }
 
   resize(width: number, height: number): void {
@@ -26,14 +27,17 @@ export class SketchLayer {
     return [(p[0] - origin[0]) / k, (p[1] - origin[1]) / k];
   }
 
+  /** Clears and hides the layer: an empty layer over the canvas still costs compositing. */
   clear(): void {
     this.ctx?.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    this.canvas.hidden = true;
   }
 
   stroke(points: [number, number][]): void {
     const c = this.ctx;
     if (!c || points.length === 0) return;
-    this.clear();
+    this.ctx?.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    this.canvas.hidden = false;
     c.lineWidth = 3 * (window.devicePixelRatio || 1);
     c.lineCap = "round";
     c.lineJoin = "round";

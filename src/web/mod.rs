@@ -237,6 +237,7 @@ impl App {
         if first != Some(&b'{') {
             let t0 = now_ms();
             self.doc.open(bytes).map_err(js_err)?;
+            self.new_deformer();
             self.doc.model_mut().stats.build_ms = now_ms() - t0;
             self.mode = Mode::Rig;
             self.picture_dirty = true;
@@ -250,6 +251,7 @@ impl App {
                 .map_err(|e| JsError::new(&format!("not a rig file: {e}")))?;
             rig.validate().map_err(js_err)?;
             self.doc.set_rig(Some(rig), "Open a rig").map_err(js_err)?;
+            self.new_deformer();
             self.mode = Mode::Pose;
             self.after_edit();
             Ok("rig".into())
@@ -641,6 +643,11 @@ impl App {
         }
     }
 
+    /// The rig or mesh changed: Stage 2 is not live until a refinement has been timed on it.
+    fn new_deformer(&mut self) {
+        self.timings.live_stage2 = false;
+    }
+
     fn touch_all(&mut self) {
         self.triangles_dirty = true;
         self.vertices_dirty = true;
@@ -653,6 +660,7 @@ impl App {
     }
 
     fn remesh(&mut self, params: ModelParams) -> Result<(), JsError> {
+        self.new_deformer();
         let t0 = now_ms();
         self.doc.set_params(params).map_err(js_err)?;
         self.doc.model_mut().stats.build_ms = now_ms() - t0;
@@ -668,6 +676,7 @@ impl App {
     }
 
     fn commit_rig(&mut self, rig: Rig, label: &'static str) -> Result<(), JsError> {
+        self.new_deformer();
         self.draft_rig = None;
         self.doc.set_rig(Some(rig), label).map_err(js_err)?;
         self.after_edit();
