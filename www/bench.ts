@@ -1,6 +1,6 @@
 // The wasm timing page: times the template build at 512² and 1024², and the two deformation
 // stages on the rigged sample and on a slender limb at several mesh sizes, and prints the medians.
-import init, { time_deform, time_model_build } from "../pkg/skelanim.js";
+import { timing } from "./engine";
 
 interface ModelTiming {
   size: number;
@@ -25,7 +25,7 @@ function median(xs: number[]): number {
 }
 
 async function run(): Promise<void> {
-  await init();
+  const { time_deform, time_model_build } = await timing();
   const out = document.getElementById("result");
   if (!out) return;
   const model = [];

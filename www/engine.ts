@@ -5,7 +5,7 @@
 //   else WebGL2 on a fresh canvas — while the document is untouched;
 // - a Rust panic (a WebAssembly trap) marks the handle broken once: no call reaches it again, and
 //   the page is told so it can show its banner.
-import init, { App, Viewport } from "../pkg/skelanim.js";
+import init, { App, Viewport, time_deform, time_model_build } from "../pkg/skelanim.js";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -24,6 +24,12 @@ export interface Timings {
 
 export type Backend = "webgpu" | "webgl";
 export type OpenedKind = "picture" | "rig" | "pose";
+
+/** The wasm timing page's measurements (bench.html), loaded on their own. */
+export async function timing(): Promise<{ time_deform: typeof time_deform; time_model_build: typeof time_model_build }> {
+  await init();
+  return { time_deform, time_model_build };
+}
 
 /** Thrown by every call once the handle has been given up after a panic. */
 export class EngineBroken extends Error {

@@ -111,7 +111,13 @@ let input: Input | null = null;
 
 function keyboard(): void {
   window.addEventListener("keydown", (e) => {
-    if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement || !engine) return;
+    // Text fields and menus keep their keys; after a checkbox or slider the shortcuts still work.
+    const target = e.target;
+    const typing =
+      (target instanceof HTMLInputElement && ["text", "number", "search"].includes(target.type)) ||
+      target instanceof HTMLSelectElement ||
+      target instanceof HTMLTextAreaElement;
+    if (typing || !engine) return;
     const k = e.key.toLowerCase();
     const mod = e.ctrlKey || e.metaKey;
     if (mod && k === "z") {

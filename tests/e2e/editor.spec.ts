@@ -273,3 +273,52 @@ test("a panic leaves a banner that offers a reload, and the page no longer calls
   await drag(page, hand, [hand[0] + 20, hand[1]]);
   expect(errors).toEqual([]);
 });
+
+test("fine tuning: a dragged point pulls its neighbourhood, a sketch curve reshapes the outline, both undoable", async ({ page }) => {
+  await openPage(page);
+  const start = await pixels(page);
+  // Shortcuts still work after a checkbox was clicked.
+  await page.getByLabel("Regions (by bone)").check();
+  await page.getByLabel("Regions (by bone)").uncheck();
+  await page.keyboard.press("g");
+  await expect(page.locator("#tool-drag")).toHaveAttribute("aria-pressed", "true");
+  await page.locator("#drag-radius").fill("40");
+  await page.locator("#drag-radius").dispatchEvent("change");
+  const cheek = await imageOnPage(page, 300, 110);
+  const rev = await revision(page);
+  await drag(page, cheek, [cheek[0] + 30, cheek[1]]);
+  await revisionAbove(page, rev);
+  const dragged = await pixels(page);
+  expect(difference(start, dragged)).toBeGreaterThan(0.001);
+  await expect(page.locator("#undo")).toHaveAttribute("title", /Drag a point/);
+
+  await page.keyboard.press("c");
+  // Along the right side of the trousers, bulging outwards.
+  const pts: [number, number][] = [];
+  for (let k = 0; k <= 12; k++) pts.push(await imageOnPage(page, 300 + 14 * Math.sin((Math.PI * k) / 12), 330 + 8 * k));
+  const rev2 = await revision(page);
+  await page.mouse.move(pts[0][0], pts[0][1]);
+  await page.mouse.down();
+  for (const p of pts.slice(1)) await page.mouse.move(p[0], p[1]);
+  await page.mouse.up();
+  await revisionAbove(page, rev2);
+  expect(difference(dragged, await pixels(page))).toBeGreaterThan(0.0005);
+  await expect(page.locator("#undo")).toHaveAttribute("title", /Reshape the outline/);
+  await page.keyboard.press("Control+z");
+  await page.keyboard.press("Control+z");
+  await expect.poll(async () => difference(start, await pixels(page))).toBeLessThan(0.001);
+});
+
+test("the wheel zooms about the pointer and 0 fits the picture again", async ({ page }) => {
+  await openPage(page);
+  const fitted = await pixels(page);
+  const face = await imageOnPage(page, 256, 110);
+  await page.mouse.move(face[0], face[1]);
+  await page.mouse.wheel(0, -600);
+  await expect.poll(async () => difference(fitted, await pixels(page))).toBeGreaterThan(0.05);
+  // The point under the pointer stays under it.
+  const after = await imageOnPage(page, 256, 110);
+  expect(Math.hypot(after[0] - face[0], after[1] - face[1])).toBeLessThan(3);
+  await page.keyboard.press("0");
+  await expect.poll(async () => difference(fitted, await pixels(page))).toBeLessThan(0.001);
+});
