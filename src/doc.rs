@@ -234,31 +234,42 @@ impl Document {
     }
 
     pub fn undo(&mut self) -> Result<bool, DocError> {
-        let Some((label, before)) = self.undo.pop() else {
-            return Ok(false);
-        };
-        let now = self.state.clone();
-        if let Err(e) = self.enter(before.clone()) {
-            self.undo.push((label, before));
-            return Err(e);
-        }
-        self.redo.push((label, now));
-        self.revision += 1;
-        Ok(true)
+        self.step(false)
     }
 
     pub fn redo(&mut self) -> Result<bool, DocError> {
-        let Some((label, after)) = self.redo.pop() else {
+        self.step(true)
+    }
+
+    /// One step back (or forward with `forward`): the state at the top of that stack comes in and
+    /// the current one goes on the other; if it cannot be entered, both stacks stay as they were.
+    fn step(&mut self, forward: bool) -> Result<bool, DocError> {
+        let popped = if forward {
+            self.redo.pop()
+        } else {
+            self.undo.pop()
+        };
+        let Some((label, state)) = popped else {
             return Ok(false);
         };
         let now = self.state.clone();
-        if let Err(e) = self.enter(after.clone()) {
-            self.redo.push((label, after));
-            return Err(e);
+        let entered = self.enter(state.clone());
+        let (back, other) = if forward {
+            (&mut self.redo, &mut self.undo)
+        } else {
+            (&mut self.undo, &mut self.redo)
+        };
+        match entered {
+            Ok(()) => {
+                other.push((label, now));
+                self.revision += 1;
+                Ok(true)
+            }
+            Err(e) => {
+                back.push((label, state));
+                Err(e)
+            }
         }
-        self.undo.push((label, now));
-        self.revision += 1;
-        Ok(true)
     }
 
     // ---- previews (no undo step: what the pointer shows before it is let go) ----

@@ -492,7 +492,7 @@ fn deform_bad_input_exits_2_with_one_line() {
     let rig3 = ARM_RIG;
     let pose2 = r#"{"joints": [[50,80],[210,80]]}"#;
     // Writes the rig and pose as given and expects a refusal naming `needle`.
-    let refused = |rig: &str, pose: &str, needle: &str| {
+    let refused_with = |rig: &str, pose: &str, extra: &[&str], needle: &str| {
         let (r, p) = (d.path().join("rig.json"), d.path().join("pose.json"));
         std::fs::write(&r, rig).unwrap();
         std::fs::write(&p, pose).unwrap();
@@ -504,8 +504,9 @@ fn deform_bad_input_exits_2_with_one_line() {
             "--pose",
             p.to_str().unwrap(),
         ];
-        assert_bad_input(&args, needle);
+        assert_bad_input(&[&args[..], extra].concat(), needle);
     };
+    let refused = |rig: &str, pose: &str, needle: &str| refused_with(rig, pose, &[], needle);
     refused(rig3, pose2, "the pose has 2 joints but the rig has 3");
     refused(rig3, r#"{"joints": [[50,80],"#, "pose.json");
     refused(
@@ -557,19 +558,9 @@ fn deform_bad_input_exits_2_with_one_line() {
         "far outside the 420×160 picture",
     );
     // Bad weights for Stage 2.
-    let (r, p) = (d.path().join("rig.json"), d.path().join("pose.json"));
-    std::fs::write(&r, rig3).unwrap();
-    std::fs::write(&p, r#"{"joints": [[50,80],[210,80],[370,80]]}"#).unwrap();
-    let base = [
-        "deform",
-        img.to_str().unwrap(),
-        "--rig",
-        r.to_str().unwrap(),
-        "--pose",
-        p.to_str().unwrap(),
-    ];
-    assert_bad_input(&[&base[..], &["--weights", "0,0"]].concat(), "weights");
-    assert_bad_input(&[&base[..], &["--weights", "1,x"]].concat(), "not a number");
+    let straight = r#"{"joints": [[50,80],[210,80],[370,80]]}"#;
+    refused_with(rig3, straight, &["--weights", "0,0"], "weights");
+    refused_with(rig3, straight, &["--weights", "1,x"], "not a number");
 }
 
 #[test]

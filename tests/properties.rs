@@ -3,8 +3,8 @@
 //! (in energy or in inverted triangles).
 
 use proptest::prelude::*;
-use skelanim::deform::{DeformParams, Deformer};
-use skelanim::rig::{Edits, Pose, Rig, Tune};
+use skelanim::deform::{DeformError, DeformParams, Deformer};
+use skelanim::rig::{Edits, Pose, Rig, RigError, Tune};
 use skelanim::template::sample::character;
 use skelanim::{build_model, Model, ModelParams};
 use std::sync::OnceLock;
@@ -67,7 +67,11 @@ proptest! {
             let [a, b] = rig.bones[0];
             joints[b] = joints[a];
         }
-        let out = d.deform(&Pose::new(joints)).unwrap();
+        let out = match d.deform(&Pose::new(joints)) {
+            // A joint flung further than two picture sides off the picture is refused.
+            Err(DeformError::Rig(RigError::OutsidePicture { .. })) => return Ok(()),
+            r => r.unwrap(),
+        };
         prop_assert!(out.stage1.iter().all(|p| p.is_finite()));
         prop_assert!(out.vertices().iter().all(|p| p.is_finite()));
         let s = &out.stage2;
@@ -82,7 +86,8 @@ proptest! {
         let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
         let pose = Pose::new(vec![[x, 50.0]; n]);
         let r = d.deform(&pose);
-        if n != 3 || !x.is_finite() {
+        // The picture is 192 px; poses may reach two picture sides beyond it.
+        if n != 3 || !x.is_finite() || !(-384.0..=576.0).contains(&x) {
             prop_assert!(r.is_err());
         } else {
             prop_assert!(r.unwrap().vertices().iter().all(|p| p.is_finite()));

@@ -1,6 +1,7 @@
 //! CPU side of drawing: fitting the image into the view, and the overlay geometry (lines as quads,
 //! points as small discs) built in image pixels so the GPU only applies one transform.
 
+use crate::rig::build::nearest_on_segment;
 use crate::rig::Rig;
 use crate::template::Model;
 use bytemuck::{Pod, Zeroable};
@@ -339,17 +340,6 @@ pub fn overlay(scene: &Scene, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<Co
         }
     }
     o.vertices
-}
-
-fn nearest_on_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    [a[0] + t * dx, a[1] + t * dy]
 }
 
 #[cfg(test)]

@@ -40,19 +40,21 @@ pub fn joint_at(joints: &[[f32; 2]], p: [f32; 2], radius: f32) -> Option<usize> 
         .min_by(|&a, &b| dist2(joints[a], p).total_cmp(&dist2(joints[b], p)))
 }
 
+/// The point of segment `a`–`b` nearest `p`.
+pub fn nearest_on_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    [a[0] + t * dx, a[1] + t * dy]
+}
+
 /// The bone nearest `p` within `radius` (distance to the segment).
 pub fn bone_at(rig: &Rig, p: [f32; 2], radius: f32) -> Option<usize> {
-    let d = |&[a, b]: &[usize; 2]| {
-        let (pa, pb) = (rig.joints[a], rig.joints[b]);
-        let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
-        let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 {
-            (((p[0] - pa[0]) * dx + (p[1] - pa[1]) * dy) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        dist2([pa[0] + t * dx, pa[1] + t * dy], p)
-    };
+    let d = |&[a, b]: &[usize; 2]| dist2(nearest_on_segment(p, rig.joints[a], rig.joints[b]), p);
     (0..rig.bones.len())
         .filter(|&b| d(&rig.bones[b]) <= radius * radius)
         .min_by(|&a, &b| d(&rig.bones[a]).total_cmp(&d(&rig.bones[b])))

@@ -416,19 +416,11 @@ impl App {
     // ---- undo ----
 
     pub fn undo(&mut self) -> Result<bool, JsError> {
-        self.cancel_gesture();
-        let done = self.doc.undo().map_err(js_err)?;
-        self.picture_dirty = true;
-        self.after_edit();
-        Ok(done)
+        self.history(Document::undo)
     }
 
     pub fn redo(&mut self) -> Result<bool, JsError> {
-        self.cancel_gesture();
-        let done = self.doc.redo().map_err(js_err)?;
-        self.picture_dirty = true;
-        self.after_edit();
-        Ok(done)
+        self.history(Document::redo)
     }
 
     // ---- rigging ----
@@ -641,6 +633,18 @@ impl App {
             ],
             target: f.target,
         }
+    }
+
+    /// Undo or redo: the picture may change too, so everything is uploaded again.
+    fn history(
+        &mut self,
+        step: fn(&mut Document) -> Result<bool, DocError>,
+    ) -> Result<bool, JsError> {
+        self.cancel_gesture();
+        let done = step(&mut self.doc).map_err(js_err)?;
+        self.picture_dirty = true;
+        self.after_edit();
+        Ok(done)
     }
 
     /// The rig or mesh changed: Stage 2 is not live until a refinement has been timed on it.
