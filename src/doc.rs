@@ -72,6 +72,21 @@ pub struct Document {
 /// Side of the built-in sample picture.
 pub const SAMPLE_SIZE: u32 = 512;
 
+/// How long the page's last edits took (measured by the page's clock; the core has none), for
+/// the status line and the timing script.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
+pub struct Timings {
+    /// Stage 1 (and Stage 2 when live) of the last preview.
+    pub preview_ms: f64,
+    /// From release to the refined shape: Stage 2, fine tuning and the overlap check.
+    pub refine_ms: f64,
+    /// Building vertex data and uploading it in the last frame.
+    pub upload_ms: f64,
+    /// Stage 2 runs during drags (the last refinement fitted in the frame budget).
+    pub live_stage2: bool,
+}
+
 /// A summary of the document for the page: what can be undone, what the rig and shape are like.
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, serde::Serialize)]

@@ -10,17 +10,11 @@ import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
 import type { Summary } from "./api/Summary";
+import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
-export type { MaskMode, ModelParams, ModelStats, Summary, ViewOptions };
+export type { MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOptions };
 
-/** How long the last edits took (the Rust `web::Timings`). */
-export interface Timings {
-  preview_ms: number;
-  refine_ms: number;
-  upload_ms: number;
-  live_stage2: boolean;
-}
 
 export type Backend = "webgpu" | "webgl";
 export type OpenedKind = "picture" | "rig" | "pose";

@@ -62,7 +62,13 @@ function hintFor(id: ToolId): string {
       ? "Join the joints with bones (Bone, B) before posing — or press Auto rig."
       : "No rig yet: press Auto rig, or place joints (J) on the red and blue dots and join them (B).";
   }
-  return ctx ? t.hint(ctx) : "";
+  const base = ctx ? t.hint(ctx) : "";
+  // What to try next, once the basics are done.
+  if ((id === "pose" || id === "sketch") && s?.posed) {
+    if (s.overlaps > 0) return `${base} Parts now overlap: Depth (D) picks which is in front.`;
+    if (s.preserve_area) return `${base} Untick “Keep the area” to see the area change under squash and stretch.`;
+  }
+  return base;
 }
 
 /** The document changed: read its summary, refresh the hint and draw. */

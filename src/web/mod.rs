@@ -11,7 +11,7 @@ pub use timing::{time_deform, time_model_build};
 pub use viewport::Viewport;
 
 use crate::deform::depth;
-use crate::doc::{DocError, Document};
+use crate::doc::{DocError, Document, Timings};
 use crate::render::scene::{overlay, textured, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
 use crate::rig::{autorig, build, posing, Pose, Rig, Tune};
@@ -52,18 +52,6 @@ fn points(flat: &[f32]) -> Result<Vec<[f32; 2]>, JsError> {
         ));
     }
     Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
-}
-
-/// How long the page's last edits took, for the status line and the timing script.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct Timings {
-    /// Stage 1 (and Stage 2 when live) of the last preview.
-    pub preview_ms: f64,
-    /// From release to the refined shape: Stage 2, fine tuning and depth checks.
-    pub refine_ms: f64,
-    /// Building vertex data and uploading it in the last frame.
-    pub upload_ms: f64,
-    pub live_stage2: bool,
 }
 
 #[derive(Clone, Copy, PartialEq)]
