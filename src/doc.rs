@@ -408,7 +408,7 @@ impl Document {
             Some(d) if d.rest().len() == self.shape.positions.len() => (
                 d.area(&self.shape.positions) / d.area(d.rest()).max(1e-12),
                 d.inverted_triangles(&self.shape.positions),
-                d.joint_vertex_count(),
+                d.unknown_count(),
             ),
             _ => (1.0, 0, 0),
         };

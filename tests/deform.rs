@@ -318,3 +318,72 @@ fn the_sample_bends_at_elbows_and_knees_without_inverted_triangles() {
         assert!(out.stage2.energy < out.stage2.energy_stage1, "pose {case}");
     }
 }
+
+#[test]
+fn the_papers_own_joint_area_is_selectable_and_smaller_than_the_bands() {
+    use skelanim::template::sample::{character, pose, rig};
+    let m = build_model(&character(512), &ModelParams::default()).unwrap();
+    let r = rig(512).unwrap();
+    let bands = Deformer::new(&m, &r, DeformParams::default()).unwrap();
+    let paper = Deformer::new(
+        &m,
+        &r,
+        DeformParams {
+            joint_area: 0.0,
+            ..DeformParams::default()
+        },
+    )
+    .unwrap();
+    // Joint triangles only: fewer unknowns than the bands, but some, and not the whole mesh.
+    assert!(paper.unknown_count() > 0);
+    assert!(paper.unknown_count() < bands.unknown_count());
+    assert!(
+        paper.unknown_count() < m.vertices.len() / 2,
+        "{}",
+        paper.unknown_count()
+    );
+    // The paper's "joint vertices" leave the silhouette out.
+    assert!(paper.joint_vertex_count() < paper.unknown_count());
+    let out = paper.deform(&pose(512).unwrap()).unwrap();
+    assert!(out.vertices().iter().all(|p| p.is_finite()));
+}
+
+#[test]
+fn absurd_deformation_settings_are_refused() {
+    let (m, r) = arm();
+    for p in [
+        DeformParams {
+            w_laplacian: -1.0,
+            ..DeformParams::default()
+        },
+        DeformParams {
+            w_edge: f64::NAN,
+            ..DeformParams::default()
+        },
+        DeformParams {
+            w_laplacian: 0.0,
+            w_edge: 0.0,
+            ..DeformParams::default()
+        },
+        DeformParams {
+            joint_area: -0.5,
+            ..DeformParams::default()
+        },
+        DeformParams {
+            joint_area: 1e9,
+            ..DeformParams::default()
+        },
+        DeformParams {
+            joint_area: f64::NAN,
+            ..DeformParams::default()
+        },
+    ] {
+        assert!(Deformer::new(&m, &r, p).is_err(), "{p:?}");
+    }
+    // A bone under a pixel long.
+    let short = Rig {
+        joints: vec![[100.0, 100.0], [100.6, 100.0]],
+        bones: vec![[0, 1]],
+    };
+    assert!(Deformer::new(&m, &short, DeformParams::default()).is_err());
+}

@@ -1,6 +1,6 @@
 //! Property tests over random rigs, poses and fine-tuning gestures on the sample character: the
 //! deformer never panics, its output is always finite, and Stage 2 never ends worse than Stage 1
-//! (in energy or in inverted triangles).
+//! (fewer inverted triangles, or as many and no more energy).
 
 use proptest::prelude::*;
 use skelanim::deform::{DeformError, DeformParams, Deformer};
@@ -76,8 +76,12 @@ proptest! {
         prop_assert!(out.vertices().iter().all(|p| p.is_finite()));
         let s = &out.stage2;
         prop_assert!(s.energy.is_finite());
-        prop_assert!(s.energy <= s.energy_stage1 * (1.0 + 1e-9) + 1e-9, "{} > {}", s.energy, s.energy_stage1);
-        prop_assert!(d.inverted_triangles(out.vertices()) <= d.inverted_triangles(&out.stage1));
+        // Never worse: fewer inverted triangles, or as many and no more energy.
+        let (folds, folds1) = (d.inverted_triangles(out.vertices()), d.inverted_triangles(&out.stage1));
+        prop_assert!(folds <= folds1);
+        if folds == folds1 {
+            prop_assert!(s.energy <= s.energy_stage1 * (1.0 + 1e-9) + 1e-9, "{} > {}", s.energy, s.energy_stage1);
+        }
     }
 
     #[test]

@@ -268,7 +268,11 @@ struct DeformStats {
     stage1_inverted_triangles: usize,
     stage2_iterations: usize,
     stage2_converged: bool,
+    /// Stage 2's unknowns that are not on the silhouette (the paper's joint vertices).
     joint_vertices: usize,
+    /// Every vertex Stage 2 solves for, and their share of the mesh.
+    unknowns: usize,
+    unknown_share: f64,
     energy_stage1: f64,
     energy: f64,
     /// Pairs of bones whose regions overlap after the deformation (§3.4).
@@ -391,6 +395,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 stage2_iterations: result.as_ref().map(|r| r.iterations).unwrap_or(0),
                 stage2_converged: result.as_ref().is_none_or(|r| r.converged),
                 joint_vertices: deformer.joint_vertex_count(),
+                unknowns: deformer.unknown_count(),
+                unknown_share: deformer.unknown_count() as f64 / model.vertices.len().max(1) as f64,
                 energy_stage1,
                 energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
                 overlapping_regions: overlaps.iter().map(|(pair, _)| [pair.0, pair.1]).collect(),

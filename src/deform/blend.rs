@@ -158,9 +158,10 @@ impl JointBlend {
             }
             // Whatever lies within a band length of a joint is part of its joint area, whichever
             // bone it belongs to: a shoulder also bends the side of the chest below it.
+            // A joint with no band (joint area 0: the paper's joint triangles only) adds nothing.
             let near = |band: &Band| {
-                let reach = band.bones.iter().map(|b| b.1).fold(f64::INFINITY, f64::min);
-                p.distance(band.centre) < reach
+                let reach = band.bones.iter().map(|b| b.1).reduce(f64::min);
+                reach.is_some_and(|r| p.distance(band.centre) < r)
             };
             if joints.iter().any(near) {
                 area[v] = true;

@@ -10,7 +10,9 @@ pub mod stage2;
 pub mod tune;
 
 use crate::rig::decompose::{decompose, Adjacency};
-use crate::rig::{BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass};
+use crate::rig::{
+    BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass, VertexClass,
+};
 use crate::template::Model;
 use blend::JointBlend;
 use glam::DVec2;
@@ -27,6 +29,9 @@ pub enum DeformError {
     #[error("the joint-area solver failed: {0}")]
     Solver(String),
 }
+
+/// The longest joint-area band, in half-widths of the limb; past it the "joint area" is the limb.
+pub const MAX_JOINT_AREA: f64 = 20.0;
 
 /// What the user can adjust about the deformation.
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
@@ -63,10 +68,11 @@ impl Default for DeformParams {
 
 impl DeformParams {
     fn stage2(&self) -> Result<Stage2Params, DeformError> {
-        if !(self.joint_area.is_finite() && self.joint_area >= 0.0) {
-            return Err(DeformError::BadParams(
-                "the joint area must be a non-negative number".into(),
-            ));
+        if !(0.0..=MAX_JOINT_AREA).contains(&self.joint_area) {
+            return Err(DeformError::BadParams(format!(
+                "the joint area must be between 0 (the paper's joint triangles only) and {MAX_JOINT_AREA} half-widths, got {}",
+                self.joint_area
+            )));
         }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(DeformError::BadParams(
@@ -257,8 +263,19 @@ impl Deformer {
             .unwrap_or_else(|| depth::automatic(&self.rig))
     }
 
-    pub fn joint_vertex_count(&self) -> usize {
+    /// The vertices Stage 2 solves for, silhouette ones included.
+    pub fn unknown_count(&self) -> usize {
         self.solver.unknown_count()
+    }
+
+    /// The unknowns that are not on the silhouette: the paper's "joint vertices" (Table 1 counts
+    /// silhouette vertices apart).
+    pub fn joint_vertex_count(&self) -> usize {
+        self.solver
+            .unknowns()
+            .iter()
+            .filter(|&&v| self.decomposition.vertex_class[v as usize] != VertexClass::Silhouette)
+            .count()
     }
 
     pub fn params(&self) -> &DeformParams {

@@ -49,8 +49,8 @@ pub struct Stage2Params {
     pub tolerance: f64,
     /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
     pub untangle: bool,
-    /// Keep the area the silhouette encloses at Stage 1's (which the needles keep at the rest
-    /// area): squeezing the inside of a bend then bulges the joint instead of losing area.
+    /// Keep the area the silhouette encloses at its rest area (which the needles keep region by
+    /// region): squeezing the inside of a bend then bulges the joint instead of losing area.
     pub keep_area: bool,
 }
 
@@ -106,6 +106,9 @@ pub struct JointSolver {
     /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
     loops: Vec<Vec<u32>>,
     loop_sign: f64,
+    /// The area the loops enclose at rest: what the area constraint holds (Stage 1's own area
+    /// counts its folded triangles, so it is no invariant).
+    rest_enclosed: f64,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
     /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
     lap_start: Vec<u32>,
@@ -315,6 +318,7 @@ impl JointSolver {
         let mut solver = JointSolver {
             loops: loops.to_vec(),
             loop_sign,
+            rest_enclosed: loop_sign * enclosed(loops, rest),
             unknown_of,
             unknowns,
             edges,
@@ -395,6 +399,11 @@ impl JointSolver {
         }
         self.field_llt = Some(cholesky(self.unknowns.len(), &field)?);
         Ok(())
+    }
+
+    /// The vertices solved for, by mesh index.
+    pub fn unknowns(&self) -> &[u32] {
+        &self.unknowns
     }
 
     pub fn unknown_count(&self) -> usize {
@@ -503,10 +512,9 @@ impl JointSolver {
             result.iterations += iterations;
             result.converged = converged;
             let inverted = self.inverted(&x);
-            if energy.is_finite()
-                && energy <= energy_stage1
-                && (inverted, energy) < (best.0, best.1)
-            {
+            // Fewer inverted triangles always win, then lower energy: a fold-free result beats
+            // a folded Stage 1 even at a higher energy.
+            if energy.is_finite() && (inverted, energy) < (best.0, best.1) {
                 best = (inverted, energy, x.clone());
             }
             if inverted == 0 || round == UNTANGLE_ROUNDS || !self.params.untangle {
@@ -668,7 +676,7 @@ impl JointSolver {
         // energy, so the iterations stop once it has changed by less than the tolerance a few
         // times in a row (or nothing moves any more).
         let mut stalled = 0;
-        let area_target = self.loop_sign * enclosed(&self.loops, stage1);
+        let area_target = self.rest_enclosed;
         let mut grad = Mat::<f64>::zeros(n, 1);
         let mut cache = AreaSolve {
             solved: Mat::<f64>::zeros(n, 1),

@@ -30,7 +30,7 @@ pub enum RigError {
     DuplicateBone(usize, usize),
     #[error("bone {0} closes a cycle; the bones must form a tree or a forest")]
     Cycle(usize),
-    #[error("bone {0} has zero length in the rest pose")]
+    #[error("bone {0} has zero length in the rest pose (it must be at least a pixel long)")]
     ZeroLengthBone(usize),
     #[error("the pose has {got} joints but the rig has {want}")]
     JointCount { got: usize, want: usize },

@@ -54,8 +54,9 @@ const REST_MARGIN: f32 = 0.25;
 /// fine; a coordinate of 1e30 is a broken file).
 const POSE_MARGIN: f32 = 2.0;
 
-/// Shortest rest bone accepted, in pixels.
-const MIN_BONE_LENGTH: f64 = 0.5;
+/// Shortest rest bone accepted, in pixels: a bone shorter than a pixel has no direction to speak
+/// of, and its stretch would be noise.
+const MIN_BONE_LENGTH: f64 = 1.0;
 
 fn check_finite(joints: &[[f32; 2]]) -> Result<(), RigError> {
     match joints
@@ -173,14 +174,31 @@ impl Rig {
         frames(&self.bones, joints, Some(&self.rest_frames()))
     }
 
-    /// §3.5 The skeleton between two poses at `t` ∈ [0, 1]: every bone's angle moves along the
-    /// shorter arc and its length linearly, and joints are rebuilt from each tree's root (its
-    /// lowest-numbered joint, which moves linearly), so bones stay connected. Joints no bone
-    /// reaches move linearly.
+    /// §3.5 The skeleton between two poses at `t` ∈ [0, 1]: every bone's angle relative to the
+    /// bone it hangs from moves along the shorter arc (a tree's first bones: their own angle), its
+    /// length linearly, and joints are rebuilt from each tree's root (its lowest-numbered joint,
+    /// which moves linearly), so bones stay connected. Interpolating relative angles keeps a child
+    /// that turns back against its parent by more than 90° from swinging the long way round.
+    /// Joints no bone reaches move linearly.
     pub fn interpolate(&self, a: &[[f32; 2]], b: &[[f32; 2]], t: f64) -> Vec<[f32; 2]> {
+        use std::f64::consts::TAU;
         let n = self.joints.len();
         let lerp = |i: usize| to_dvec(a[i]).lerp(to_dvec(b[i]), t);
+        let wrap = |x: f64| x - TAU * (x / TAU).round();
         let (fa, fb) = (self.pose_frames(a), self.pose_frames(b));
+        // World angle of every bone at `t`, parents first.
+        let mut angle = vec![0.0; self.bones.len()];
+        for (k, parent) in self.bone_tree() {
+            let (ra, rb) = match parent {
+                Some(p) => (
+                    wrap(fa[k].angle() - fa[p].angle()),
+                    wrap(fb[k].angle() - fb[p].angle()),
+                ),
+                None => (fa[k].angle(), fb[k].angle()),
+            };
+            let rel = ra + wrap(rb - ra) * t;
+            angle[k] = parent.map_or(0.0, |p| angle[p]) + rel;
+        }
         let mut out: Vec<Option<DVec2>> = vec![None; n];
         let mut incident: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (k, &[i, j]) in self.bones.iter().enumerate() {
@@ -201,11 +219,8 @@ impl Rig {
                     if out[q].is_some() {
                         continue;
                     }
-                    let mut turn = fb[k].angle() - fa[k].angle();
-                    turn -= std::f64::consts::TAU * (turn / std::f64::consts::TAU).round();
-                    let angle = fa[k].angle() + turn * t;
                     let length = fa[k].length + (fb[k].length - fa[k].length) * t;
-                    let v = DVec2::from_angle(angle) * length;
+                    let v = DVec2::from_angle(angle[k]) * length;
                     // The bone runs i → j; walking from j to i goes against it.
                     out[q] = Some(if i == p { pp + v } else { pp - v });
                     stack.push(q);
@@ -418,6 +433,33 @@ mod tests {
             (mid.y.atan2(mid.x).to_degrees() - 85.0).abs() < 1e-3,
             "{mid}"
         );
+    }
+
+    #[test]
+    fn a_child_turning_back_against_its_parent_goes_the_short_way_relative_to_it() {
+        let r = arm();
+        let a = r.joints.clone();
+        // The upper arm turns +120° about the shoulder; the forearm turns another +120° relative
+        // to it, which in world terms is 240° = −120°.
+        let elbow = DVec2::from_angle(120f64.to_radians()) * 10.0;
+        let tip = elbow + DVec2::from_angle(240f64.to_radians()) * 10.0;
+        let b = vec![
+            a[0],
+            [elbow.x as f32, elbow.y as f32],
+            [tip.x as f32, tip.y as f32],
+        ];
+        let end = r.interpolate(&a, &b, 1.0);
+        assert!((to_dvec(end[2]) - tip).length() < 1e-4);
+        let mid = r.interpolate(&a, &b, 0.5);
+        let upper = to_dvec(mid[1]) - to_dvec(mid[0]);
+        let fore = to_dvec(mid[2]) - to_dvec(mid[1]);
+        // Halfway: the upper arm at 60°, the forearm 60° further round relative to it (not −120°).
+        assert!(
+            (upper.to_angle().to_degrees() - 60.0).abs() < 1e-3,
+            "{upper}"
+        );
+        let rel = upper.angle_to(fore).to_degrees();
+        assert!((rel - 60.0).abs() < 1e-3, "relative angle {rel}");
     }
 
     #[test]

@@ -51,6 +51,7 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
     struct Timing {
         vertices: usize,
         joint_vertices: usize,
+        unknowns: usize,
         iterations: usize,
         precompute_ms: f64,
         stage1_ms: Vec<f64>,
@@ -88,6 +89,7 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
     let t = Timing {
         vertices: model.vertices.len(),
         joint_vertices: d.joint_vertex_count(),
+        unknowns: d.unknown_count(),
         iterations,
         precompute_ms,
         stage1_ms,
