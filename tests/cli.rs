@@ -447,15 +447,27 @@ fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
     let d = dir();
     let img = save(&bar(), d.path(), "bar.png");
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    std::fs::write(
-        p("rig.json"),
-        r#"{"joints": [[50,80],[370,80]], "bones": [[0,1]]}"#,
-    )
-    .unwrap();
-    for (len, name) in [(160.0, "half"), (640.0, "double")] {
+    // Stage 1 only: (rig, pose joints for a squash and a stretch, expected area over rest area).
+    // A bone from end to end of the bar keeps its area exactly; a bone between the centres of
+    // its round ends leaves caps past its ends, which keep their shape and scale by 1/s, so their
+    // area by 1/s² (the bar's body is 320 × 50 px, its caps together a disc of radius 25).
+    let body = 320.0 * 50.0;
+    let caps = std::f64::consts::PI * 25.0 * 25.0;
+    let cases = [
+        ([25.0, 395.0], 0.5, 1.0),
+        ([25.0, 395.0], 2.0, 1.0),
+        ([50.0, 370.0], 0.5, (body + caps * 4.0) / (body + caps)),
+        ([50.0, 370.0], 2.0, (body + caps / 4.0) / (body + caps)),
+    ];
+    for ([a, b], s, want) in cases {
+        std::fs::write(
+            p("rig.json"),
+            format!(r#"{{"joints": [[{a},80],[{b},80]], "bones": [[0,1]]}}"#),
+        )
+        .unwrap();
         std::fs::write(
             p("pose.json"),
-            format!(r#"{{"joints": [[50,80],[{},80]]}}"#, 50.0 + len),
+            format!(r#"{{"joints": [[{a},80],[{},80]]}}"#, a + (b - a) * s),
         )
         .unwrap();
         let o = skelanim(&[
@@ -469,19 +481,23 @@ fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
             "--json",
             &p("o.json"),
         ]);
+        let name = format!("bone {a}–{b} × {s}");
         assert!(
             o.status.success(),
             "{name}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
         let m: Value = serde_json::from_slice(&std::fs::read(p("o.json")).unwrap()).unwrap();
-        let s = &m["stats"];
-        let (a, r) = (
-            s["area"].as_f64().unwrap(),
-            s["rest_area"].as_f64().unwrap(),
+        let st = &m["stats"];
+        let (area, rest) = (
+            st["area"].as_f64().unwrap(),
+            st["rest_area"].as_f64().unwrap(),
         );
-        assert!((a - r).abs() / r < 0.02, "{name}: area {a} vs {r}");
-        assert_eq!(s["stage2_iterations"], 0);
+        assert!(
+            (area / rest - want).abs() < 0.02,
+            "{name}: area {area} of {rest}, want {want}"
+        );
+        assert_eq!(st["stage2_iterations"], 0);
     }
 }
 
@@ -574,13 +590,20 @@ fn deform_without_area_preservation_lets_a_stretch_change_the_area() {
         let s = &m["stats"];
         s["area"].as_f64().unwrap() / s["rest_area"].as_f64().unwrap()
     };
+    // Kept: the body's area, with the wrist's half-disc cap (radius 25) scaled by 1/2 in each
+    // direction (see the stretch test above).
+    let (body, cap) = (320.0 * 50.0, std::f64::consts::PI * 25.0 * 25.0 / 2.0);
+    let want = (body + cap + cap / 4.0) / (body + 2.0 * cap);
     let kept = area(&[]);
     let free = area(&["--no-area-preservation"]);
-    assert!((kept - 1.0).abs() < 0.03, "kept {kept}");
+    assert!((kept - want).abs() < 0.02, "kept {kept}, want {want}");
     assert!(free > 1.3, "free {free}");
     // Weights are accepted and normalised: all on edge lengths still keeps the area.
     let edges = area(&["--weights", "0,1"]);
-    assert!((edges - 1.0).abs() < 0.05, "edges only {edges}");
+    assert!(
+        (edges - want).abs() < 0.03,
+        "edges only {edges}, want {want}"
+    );
 }
 
 #[test]

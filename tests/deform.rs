@@ -83,15 +83,17 @@ fn bend(rig: &Rig, degrees: f64) -> Pose {
 #[test]
 fn bottle_keeps_its_area_under_squash_and_stretch() {
     let m = bottle();
+    // One bone from end to end, as in the paper's figure: no vertex lies past its ends, where
+    // needles scale evenly (so a cap keeps its shape, and its area changes with the stretch).
     let rig = Rig {
-        joints: vec![[100.0, 375.0], [100.0, 35.0]],
+        joints: vec![[100.0, 381.0], [100.0, 29.0]],
         bones: vec![[0, 1]],
     };
     let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
     let rest_area = d.area(d.rest());
     for s in [0.5, 0.75, 1.25, 1.5, 2.0] {
-        let top = 375.0 - 340.0 * s;
-        let pose = Pose::new(vec![[100.0, 375.0], [100.0, top as f32]]);
+        let top = 381.0 - 352.0 * s;
+        let pose = Pose::new(vec![[100.0, 381.0], [100.0, top as f32]]);
         let out = d.deform(&pose).unwrap();
         let area = d.area(out.vertices());
         assert!(
@@ -111,7 +113,7 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
     )
     .unwrap();
     let out = grow
-        .deform(&Pose::new(vec![[100.0, 375.0], [100.0, -305.0]]))
+        .deform(&Pose::new(vec![[100.0, 381.0], [100.0, -323.0]]))
         .unwrap();
     assert!(grow.area(out.vertices()) > 1.9 * rest_area);
 }

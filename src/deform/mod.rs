@@ -96,6 +96,14 @@ pub(crate) fn doubled_area(t: &[u32; 3], positions: &[DVec2]) -> f64 {
     (b - a).perp_dot(c - a)
 }
 
+/// A Stage 2 edge at rest, for its target under a pose.
+#[derive(Clone, Copy, Debug)]
+struct EdgeRest {
+    vector: DVec2,
+    bones: [u32; 2],
+    in_cap: [bool; 2],
+}
+
 /// The result of deforming to one pose.
 #[derive(Clone, Debug)]
 pub struct Deformation {
@@ -125,11 +133,16 @@ pub struct Deformer {
     needles: Needles,
     blend: JointBlend,
     solver: JointSolver,
-    /// For each Stage 2 edge: its rest vector and the bones of its two ends (for the targets).
-    edge_rest: Vec<(DVec2, u32, u32)>,
+    /// For each Stage 2 edge: its rest vector, the bones of its two ends, and whether the edge
+    /// lies past the end of each of those bones (in a cap, which scales evenly; see `stage1`).
+    edge_rest: Vec<EdgeRest>,
     params: DeformParams,
     /// The picture's size, which poses must stay within reach of.
     size: [u32; 2],
+    /// Whether each vertex lies past its own bone's ends (in a cap), and each triangle's rest
+    /// area: what the area Stage 1 means to give a pose is made of.
+    in_cap: Vec<bool>,
+    triangle_area: Vec<f64>,
 }
 
 impl Deformer {
@@ -174,6 +187,20 @@ impl Deformer {
             &rest_frames,
         );
         let needles = Needles::new(&rest, &decomposition.region, &rest_frames);
+        let in_cap: Vec<bool> = rest
+            .iter()
+            .zip(&decomposition.region)
+            .map(|(p, &b)| {
+                let f = &rest_frames[b as usize];
+                let (along, _) = f.local(*p);
+                along < 0.0 || along > f.length
+            })
+            .collect();
+        let triangle_area = model
+            .triangles
+            .iter()
+            .map(|t| 0.5 * doubled_area(t, &rest).abs())
+            .collect();
         // The vertices Stage 2 solves for: every vertex of a joint triangle (§3.2) and the bands
         // around the joints that bones share.
         let mut joint_area = vec![whole; rest.len()];
@@ -210,11 +237,18 @@ impl Deformer {
             .iter()
             .map(|&(i, j)| {
                 let (i, j) = (i as usize, j as usize);
-                (
-                    rest[j] - rest[i],
-                    decomposition.region[i],
-                    decomposition.region[j],
-                )
+                let bones = [decomposition.region[i], decomposition.region[j]];
+                let middle = (rest[i] + rest[j]) * 0.5;
+                let in_cap = bones.map(|b| {
+                    let f = &rest_frames[b as usize];
+                    let (along, _) = f.local(middle);
+                    along < 0.0 || along > f.length
+                });
+                EdgeRest {
+                    vector: rest[j] - rest[i],
+                    bones,
+                    in_cap,
+                }
             })
             .collect();
         Ok(Deformer {
@@ -231,6 +265,8 @@ impl Deformer {
             edge_rest,
             params,
             size: [model.width, model.height],
+            in_cap,
+            triangle_area,
         })
     }
 
@@ -301,10 +337,10 @@ impl Deformer {
     }
 
     /// Target edges (rest orientation, second vertex minus first): each rest edge squashed and
-    /// stretched the way Stage 1 squashes and stretches its bones, so Stage 2 keeps Stage 1's area
-    /// preservation instead of undoing it.
+    /// stretched the way Stage 1 squashes and stretches its bones (evenly in a cap past a bone's
+    /// end), so Stage 2 keeps Stage 1's area preservation instead of undoing it.
     pub fn edge_targets(&self, frames: &[BoneFrame]) -> Vec<DVec2> {
-        let scaled = |e: DVec2, b: u32| {
+        let scaled = |e: DVec2, b: u32, cap: bool| {
             let (r, p) = (&self.rest_frames[b as usize], &frames[b as usize]);
             let s = stretch(r, p);
             let across = if self.params.preserve_area {
@@ -312,12 +348,17 @@ impl Deformer {
             } else {
                 1.0
             };
+            let along = if cap { across } else { s };
             let (a, c) = (e.dot(r.dir), e.dot(r.dir.perp()));
-            r.dir * (a * s) + r.dir.perp() * (c * across)
+            r.dir * (a * along) + r.dir.perp() * (c * across)
         };
         self.edge_rest
             .iter()
-            .map(|&(e, bi, bj)| (scaled(e, bi) + scaled(e, bj)) * 0.5)
+            .map(|e| {
+                (scaled(e.vector, e.bones[0], e.in_cap[0])
+                    + scaled(e.vector, e.bones[1], e.in_cap[1]))
+                    * 0.5
+            })
             .collect()
     }
 
@@ -363,7 +404,47 @@ impl Deformer {
                 start = (r, candidate);
             }
         }
-        self.solver.solve(stage1, &targets, Some(start.1))
+        self.solver
+            .solve(stage1, &targets, Some(start.1), self.intended_area(frames))
+    }
+
+    /// The area Stage 1's needles give the character in a pose, folds aside: along its bones each
+    /// region keeps its rest area (its needles shrink as the bone stretches), while a cap past a
+    /// bone's end scales evenly by the reciprocal of the stretch, so its area by its square.
+    /// Without area preservation every region grows with its bone. Stage 2 holds this area.
+    pub fn intended_area(&self, frames: &[BoneFrame]) -> f64 {
+        let factor: Vec<(f64, f64)> = self
+            .rest_frames
+            .iter()
+            .zip(frames)
+            .map(|(r, p)| {
+                let s = stretch(r, p);
+                if self.params.preserve_area {
+                    (1.0, 1.0 / (s * s))
+                } else {
+                    (s, 1.0)
+                }
+            })
+            .collect();
+        let region = &self.decomposition.region;
+        self.triangles
+            .iter()
+            .zip(&self.triangle_area)
+            .map(|(t, &a)| {
+                let f: f64 = t
+                    .iter()
+                    .map(|&v| {
+                        let (body, cap) = factor[region[v as usize] as usize];
+                        if self.in_cap[v as usize] {
+                            cap
+                        } else {
+                            body
+                        }
+                    })
+                    .sum();
+                a * f / 3.0
+            })
+            .sum()
     }
 
     /// Every bone's rotation from rest (radians), unwrapped along the bone tree so bones that meet

@@ -106,9 +106,6 @@ pub struct JointSolver {
     /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
     loops: Vec<Vec<u32>>,
     loop_sign: f64,
-    /// The area the loops enclose at rest: what the area constraint holds (Stage 1's own area
-    /// counts its folded triangles, so it is no invariant).
-    rest_enclosed: f64,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
     /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
     lap_start: Vec<u32>,
@@ -147,6 +144,8 @@ struct Goal<'a> {
     stage1: &'a [DVec2],
     targets: &'a [DVec2],
     base: &'a [f64],
+    /// The area the silhouette is held at.
+    area: f64,
 }
 
 /// The signed area the closed loops enclose at `x` (shoelace formula).
@@ -318,7 +317,6 @@ impl JointSolver {
         let mut solver = JointSolver {
             loops: loops.to_vec(),
             loop_sign,
-            rest_enclosed: loop_sign * enclosed(loops, rest),
             unknown_of,
             unknowns,
             edges,
@@ -470,11 +468,13 @@ impl JointSolver {
     /// `edges()` entry, in rest orientation (running from the edge's first to its second vertex).
     /// `start` (all vertices; only the unknowns are read) is where the iterations begin, Stage 1
     /// if `None`. The result is never worse than Stage 1.
+    /// `area` is what the silhouette should enclose (held when `keep_area` is set).
     pub fn solve(
         &self,
         stage1: &[DVec2],
         targets: &[DVec2],
         start: Option<&[DVec2]>,
+        area: f64,
     ) -> Stage2Result {
         let energy_stage1 = self.energy(stage1, targets);
         let mut result = Stage2Result {
@@ -500,6 +500,7 @@ impl JointSolver {
             stage1,
             targets,
             base: &base,
+            area,
         };
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
         let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
@@ -663,6 +664,7 @@ impl JointSolver {
             stage1,
             targets,
             base,
+            area: area_target,
         } = *goal;
         let n = 2 * self.unknowns.len();
         let mut rhs = Mat::<f64>::zeros(n, 1);
@@ -676,7 +678,6 @@ impl JointSolver {
         // energy, so the iterations stop once it has changed by less than the tolerance a few
         // times in a row (or nothing moves any more).
         let mut stalled = 0;
-        let area_target = self.rest_enclosed;
         let mut grad = Mat::<f64>::zeros(n, 1);
         let mut cache = AreaSolve {
             solved: Mat::<f64>::zeros(n, 1),
