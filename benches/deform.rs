@@ -8,7 +8,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};
 use skelanim::rig::{Pose, Rig};
-use skelanim::template::sample::{character, pose, rig, slender};
+use skelanim::sample::{character, pose, rig, slender};
 use skelanim::{build_model, Model, ModelParams};
 use std::hint::black_box;
 

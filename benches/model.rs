@@ -2,10 +2,10 @@
 //! the native side of that measurement). Run with `cargo bench --bench model`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use skelanim::sample::character;
 use skelanim::template::contour::silhouette;
 use skelanim::template::mask::foreground;
 use skelanim::template::mesh::triangulate;
-use skelanim::template::sample::character;
 use skelanim::template::skeleton::curve_skeleton;
 use skelanim::{build_model, ModelParams};
 use std::hint::black_box;

@@ -7,8 +7,9 @@
 
 use crate::deform::{depth, DeformError, DeformParams, Deformer};
 use crate::rig::{posing, Pose, Rig, RigError, Tune};
+use crate::sample;
 use crate::template::mask::decode_image;
-use crate::template::{build_model, sample, Model, ModelParams, TemplateError};
+use crate::template::{build_model, Model, ModelParams, TemplateError};
 use glam::DVec2;
 use image::RgbaImage;
 use std::sync::Arc;

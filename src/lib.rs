@@ -7,6 +7,7 @@ pub mod deform;
 pub mod doc;
 pub mod render;
 pub mod rig;
+pub mod sample;
 pub mod template;
 #[cfg(target_arch = "wasm32")]
 pub mod web;

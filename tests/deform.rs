@@ -279,7 +279,7 @@ fn inbetweens_carry_fine_tuning_and_folded_limbs_overlap() {
 
 #[test]
 fn the_sample_bends_at_elbows_and_knees_without_inverted_triangles() {
-    use skelanim::template::sample::{character, rig};
+    use skelanim::sample::{character, rig};
     let m = build_model(
         &character(512),
         &ModelParams {
@@ -323,7 +323,7 @@ fn the_sample_bends_at_elbows_and_knees_without_inverted_triangles() {
 
 #[test]
 fn the_papers_own_joint_area_is_selectable_and_smaller_than_the_bands() {
-    use skelanim::template::sample::{character, pose, rig};
+    use skelanim::sample::{character, pose, rig};
     let m = build_model(&character(512), &ModelParams::default()).unwrap();
     let r = rig(512).unwrap();
     let bands = Deformer::new(&m, &r, DeformParams::default()).unwrap();

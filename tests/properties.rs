@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use skelanim::deform::{DeformError, DeformParams, Deformer};
 use skelanim::rig::{Edits, Pose, Rig, RigError, Tune};
-use skelanim::template::sample::character;
+use skelanim::sample::character;
 use skelanim::{build_model, Model, ModelParams};
 use std::sync::OnceLock;
 

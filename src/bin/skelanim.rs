@@ -460,7 +460,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     "--size must be between 16 and 4096, got {size}"
                 )));
             }
-            skelanim::template::sample::character(size)
+            skelanim::sample::character(size)
                 .save(&out)
                 .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
         }

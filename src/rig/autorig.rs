@@ -220,8 +220,9 @@ pub(crate) fn at_length(line: &[DVec2], t: f64) -> Option<DVec2> {
 mod tests {
     use super::*;
     use crate::deform::{DeformParams, Deformer};
+    use crate::sample;
     use crate::template::mask::Mask;
-    use crate::template::{build_model, sample, Model, ModelParams};
+    use crate::template::{build_model, Model, ModelParams};
     use image::{Rgba, RgbaImage};
 
     fn picture(w: u32, h: u32, inside: impl Fn(f64, f64) -> bool) -> RgbaImage {

@@ -144,11 +144,9 @@ mod tests {
 
     #[test]
     fn clicks_snap_to_suggestions_then_vertices() {
-        let model = crate::template::build_model(
-            &crate::template::sample::character(256),
-            &Default::default(),
-        )
-        .unwrap();
+        let model =
+            crate::template::build_model(&crate::sample::character(256), &Default::default())
+                .unwrap();
         let e = model.skeleton.endpoints[0];
         assert_eq!(snap(&model, [e[0] + 3.0, e[1]], 8.0), e);
         let v = model.vertices[model.vertices.len() / 2];

@@ -6,7 +6,6 @@ pub mod contour;
 pub mod mask;
 pub mod mesh;
 mod model;
-pub mod sample;
 pub mod skeleton;
 
 pub use mask::MaskMode;

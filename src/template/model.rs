@@ -156,7 +156,7 @@ mod tests {
 
     #[test]
     fn sample_character_builds_a_sound_model() {
-        let img = super::super::sample::character(512);
+        let img = crate::sample::character(512);
         let m = build_model(&img, &ModelParams::default()).unwrap();
         let s = &m.stats;
         assert_eq!(s.mask_source, "alpha");
@@ -177,7 +177,7 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_refused() {
-        let img = super::super::sample::character(128);
+        let img = crate::sample::character(128);
         for d in [0.0, -1.0, f32::NAN, f32::INFINITY, 1000.0] {
             let p = ModelParams {
                 density: d,

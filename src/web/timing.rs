@@ -17,7 +17,7 @@ pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, J
         vertices: usize,
         triangles: usize,
     }
-    let picture = crate::template::sample::character(size.clamp(16, 4096));
+    let picture = crate::sample::character(size.clamp(16, 4096));
     let params = ModelParams {
         density,
         ..ModelParams::default()
@@ -46,7 +46,7 @@ pub fn time_model_build(size: u32, density: f32, runs: u32) -> Result<JsValue, J
 #[wasm_bindgen]
 pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<JsValue, JsError> {
     use crate::deform::{DeformParams, Deformer};
-    use crate::template::sample;
+    use crate::sample;
     #[derive(serde::Serialize)]
     struct Timing {
         vertices: usize,

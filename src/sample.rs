@@ -8,9 +8,9 @@ use glam::Vec2;
 use image::{Rgba, RgbaImage};
 
 /// The sample's rig (head, spine, two-bone arms and legs) for the 512 px picture.
-const RIG_JSON: &str = include_str!("../../assets/sample_rig.json");
+const RIG_JSON: &str = include_str!("../assets/sample_rig.json");
 /// A pose of that rig: one elbow bent, the other raised, one shin stretched.
-const POSE_JSON: &str = include_str!("../../assets/sample_pose.json");
+const POSE_JSON: &str = include_str!("../assets/sample_pose.json");
 
 fn scaled(joints: &mut [[f32; 2]], size: u32) {
     let s = size.max(16) as f32 / 512.0;
