@@ -389,3 +389,40 @@ fn absurd_deformation_settings_are_refused() {
     };
     assert!(Deformer::new(&m, &short, DeformParams::default()).is_err());
 }
+
+#[test]
+fn joint_areas_grow_only_where_joints_bend() {
+    use skelanim::sample::{character, pose, rig};
+    let m = build_model(&character(512), &ModelParams::default()).unwrap();
+    let r = rig(512).unwrap();
+    let d = Deformer::new(&m, &r, DeformParams::default()).unwrap();
+    let paper = Deformer::new(
+        &m,
+        &r,
+        DeformParams {
+            joint_area: 0.0,
+            ..DeformParams::default()
+        },
+    )
+    .unwrap();
+    let solve = |p: &Pose| {
+        let frames = d.pose_frames(p).unwrap();
+        let s1 = d.stage1(&frames);
+        let out = d.stage2(&frames, &s1, None);
+        assert_eq!(d.inverted_triangles(&out.positions), 0);
+        out.unknowns
+    };
+    // At rest no joint bends: only the paper's joint triangles are solved.
+    let rest = solve(&Pose::new(r.joints.clone()));
+    assert_eq!(rest, paper.unknown_count());
+    // The sample pose bends both elbows: bands there, still a small share of the mesh (about a
+    // quarter, most of it the joint triangles of the wide torso).
+    let posed = solve(&pose(512).unwrap());
+    assert!(posed > rest, "{posed} vs {rest}");
+    assert!(
+        (posed as f64) < 0.3 * m.vertices.len() as f64,
+        "{posed} of {}",
+        m.vertices.len()
+    );
+    assert!(posed < d.unknown_count());
+}

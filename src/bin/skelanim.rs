@@ -268,9 +268,10 @@ struct DeformStats {
     stage1_inverted_triangles: usize,
     stage2_iterations: usize,
     stage2_converged: bool,
-    /// Stage 2's unknowns that are not on the silhouette (the paper's joint vertices).
+    /// Stage 2's unknowns for this pose that are not on the silhouette (the paper's joint
+    /// vertices).
     joint_vertices: usize,
-    /// Every vertex Stage 2 solves for, and their share of the mesh.
+    /// Every vertex Stage 2 solved for in this pose, and their share of the mesh.
     unknowns: usize,
     unknown_share: f64,
     energy_stage1: f64,
@@ -394,9 +395,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 stage1_inverted_triangles: deformer.inverted_triangles(&stage1),
                 stage2_iterations: result.as_ref().map(|r| r.iterations).unwrap_or(0),
                 stage2_converged: result.as_ref().is_none_or(|r| r.converged),
-                joint_vertices: deformer.joint_vertex_count(),
-                unknowns: deformer.unknown_count(),
-                unknown_share: deformer.unknown_count() as f64 / model.vertices.len().max(1) as f64,
+                joint_vertices: result.as_ref().map_or(0, |r| r.joint_vertices),
+                unknowns: result.as_ref().map_or(0, |r| r.unknowns),
+                unknown_share: result.as_ref().map_or(0.0, |r| r.unknowns as f64)
+                    / model.vertices.len().max(1) as f64,
                 energy_stage1,
                 energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
                 overlapping_regions: overlaps.iter().map(|(pair, _)| [pair.0, pair.1]).collect(),

@@ -77,15 +77,16 @@ pub struct JointBlend {
 }
 
 impl JointBlend {
-    /// Marks the band vertices in `area` and records how each of them turns. `radius` is the band
-    /// length in half-widths of the limb across each bone (see [`half_width`]).
+    /// Marks the band vertices in `area` and records how each of them turns. `radii[j]` is the
+    /// band length at joint `j` in half-widths of the limb across each bone (see [`half_width`]);
+    /// 0 gives that joint no band.
     pub fn new(
         rest: &[DVec2],
         region: &[u32],
         loops: &[Vec<u32>],
         rig: &Rig,
         rest_frames: &[BoneFrame],
-        radius: f64,
+        radii: &[f64],
         area: &mut [bool],
     ) -> Self {
         // For every shared joint: its position and, for each of its bones, the band length: the
@@ -99,6 +100,10 @@ impl JointBlend {
                     .filter(|&b| rig.bones[b].contains(&j))
                     .filter_map(|b| {
                         let f = &rest_frames[b];
+                        let radius = radii.get(j).copied().unwrap_or(0.0);
+                        if radius <= 0.0 {
+                            return None;
+                        }
                         let reach =
                             (radius * half_width(rest, loops, centre, f.dir)).min(0.5 * f.length);
                         (reach.is_finite() && reach > 0.0).then_some((b as u32, reach))

@@ -19,6 +19,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use stage1::{stretch, Needles};
 use stage2::{JointSolver, Stage2Params, Stage2Result};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
 
 #[derive(Debug, thiserror::Error)]
 pub enum DeformError {
@@ -96,6 +99,25 @@ pub(crate) fn doubled_area(t: &[u32; 3], positions: &[DVec2]) -> f64 {
     (b - a).perp_dot(c - a)
 }
 
+/// Band lengths come in steps of this many half-widths of the limb.
+const BAND_STEP: f64 = 0.25;
+/// A joint bent by θ radians gets a band of `BAND_PER_RADIAN · θ` half-widths: the turning start
+/// has no folds once the band is longer than θ/2 half-widths (see `blend`), so this leaves a half
+/// again as much for the iterations.
+const BAND_PER_RADIAN: f64 = 0.6;
+/// Setups kept at once; past it the cache starts again (a drag passes through a few).
+const SETUP_CACHE: usize = 24;
+
+/// What Stage 2 needs for one choice of joint areas: how its starting guess turns the band
+/// vertices, the factorised system over its unknowns, and each of its edges at rest.
+struct Setup {
+    blend: JointBlend,
+    solver: JointSolver,
+    /// For each Stage 2 edge: its rest vector, the bones of its two ends, and whether the edge
+    /// lies past the end of each of those bones (in a cap, which scales evenly; see `stage1`).
+    edge_rest: Vec<EdgeRest>,
+}
+
 /// A Stage 2 edge at rest, for its target under a pose.
 #[derive(Clone, Copy, Debug)]
 struct EdgeRest {
@@ -131,11 +153,17 @@ pub struct Deformer {
     rest_frames: Vec<BoneFrame>,
     decomposition: Decomposition,
     needles: Needles,
-    blend: JointBlend,
-    solver: JointSolver,
-    /// For each Stage 2 edge: its rest vector, the bones of its two ends, and whether the edge
-    /// lies past the end of each of those bones (in a cap, which scales evenly; see `stage1`).
-    edge_rest: Vec<EdgeRest>,
+    /// Every mesh edge once, and the vertices of §3.2's joint triangles (always unknowns).
+    edges: Vec<(usize, usize)>,
+    joint_triangle_vertices: Vec<bool>,
+    /// The joints that bones share, where bands can form; a band key gives each its level.
+    shared: Vec<usize>,
+    /// Solve every vertex (the whole-mesh comparison) instead of the joint areas.
+    whole: bool,
+    stage2_params: Stage2Params,
+    /// The Stage 2 setups made so far, by band key: a pose re-uses the factorisation of any
+    /// earlier pose whose joints bend as much, so dragging refactorises only when a band grows.
+    setups: RefCell<HashMap<Vec<u8>, Rc<Setup>>>,
     params: DeformParams,
     /// The picture's size, which poses must stay within reach of.
     size: [u32; 2],
@@ -201,57 +229,16 @@ impl Deformer {
             .iter()
             .map(|t| 0.5 * doubled_area(t, &rest).abs())
             .collect();
-        // The vertices Stage 2 solves for: every vertex of a joint triangle (§3.2) and the bands
-        // around the joints that bones share.
-        let mut joint_area = vec![whole; rest.len()];
+        // Every vertex of a joint triangle (§3.2) is always solved for; bands are added per pose.
+        let mut joint_triangle_vertices = vec![false; rest.len()];
         for (t, c) in model.triangles.iter().zip(&decomposition.triangle_class) {
             if *c == TriangleClass::Joint {
                 for &v in t {
-                    joint_area[v as usize] = true;
+                    joint_triangle_vertices[v as usize] = true;
                 }
             }
         }
-        let mut band = vec![false; rest.len()];
-        let blend = JointBlend::new(
-            &rest,
-            &decomposition.region,
-            &model.boundary,
-            rig,
-            &rest_frames,
-            params.joint_area,
-            &mut band,
-        );
-        for (a, b) in joint_area.iter_mut().zip(band) {
-            *a |= b;
-        }
-        let solver = JointSolver::new(
-            &rest,
-            adjacency.edges(),
-            &model.triangles,
-            &model.boundary,
-            &joint_area,
-            stage2,
-        )?;
-        let edge_rest = solver
-            .edges()
-            .iter()
-            .map(|&(i, j)| {
-                let (i, j) = (i as usize, j as usize);
-                let bones = [decomposition.region[i], decomposition.region[j]];
-                let middle = (rest[i] + rest[j]) * 0.5;
-                let in_cap = bones.map(|b| {
-                    let f = &rest_frames[b as usize];
-                    let (along, _) = f.local(middle);
-                    along < 0.0 || along > f.length
-                });
-                EdgeRest {
-                    vector: rest[j] - rest[i],
-                    bones,
-                    in_cap,
-                }
-            })
-            .collect();
-        Ok(Deformer {
+        let d = Deformer {
             rest,
             triangles: model.triangles.clone(),
             loops: model.boundary.clone(),
@@ -260,14 +247,127 @@ impl Deformer {
             rest_frames,
             decomposition,
             needles,
-            blend,
-            solver,
-            edge_rest,
+            edges: adjacency.edges().collect(),
+            joint_triangle_vertices,
+            shared: rig.shared_joints(),
+            whole,
+            stage2_params: stage2,
+            setups: RefCell::new(HashMap::new()),
             params,
             size: [model.width, model.height],
             in_cap,
             triangle_area,
-        })
+        };
+        // The rest pose's setup (the paper's joint area), made now so a system that cannot be
+        // factorised is an error here rather than a silent Stage 1 later.
+        d.setup(&vec![0; d.shared.len()])?;
+        Ok(d)
+    }
+
+    /// The most band a joint can get, as a level.
+    fn max_level(&self) -> u8 {
+        (self.params.joint_area / BAND_STEP)
+            .ceil()
+            .min(f64::from(u8::MAX)) as u8
+    }
+
+    /// The band key for a pose: each shared joint's level, from how far its bones have turned
+    /// against each other since rest (the most over every pair of its bones).
+    fn band_key(&self, frames: &[BoneFrame]) -> Vec<u8> {
+        let wrap = |a: f64| DVec2::from_angle(a).to_angle();
+        let max = self.max_level();
+        self.shared
+            .iter()
+            .map(|&j| {
+                let bones: Vec<usize> = (0..self.rig.bones.len())
+                    .filter(|&b| self.rig.bones[b].contains(&j))
+                    .collect();
+                let mut bend = 0.0f64;
+                for (k, &a) in bones.iter().enumerate() {
+                    for &b in &bones[k + 1..] {
+                        let now = frames[a].angle() - frames[b].angle();
+                        let rest = self.rest_frames[a].angle() - self.rest_frames[b].angle();
+                        bend = bend.max(wrap(now - rest).abs());
+                    }
+                }
+                let level = (BAND_PER_RADIAN * bend / BAND_STEP).ceil();
+                (level.min(f64::from(max))) as u8
+            })
+            .collect()
+    }
+
+    /// The vertices Stage 2 solves for under a band key, and the blend that starts them.
+    fn joint_area(&self, key: &[u8]) -> (Vec<bool>, JointBlend) {
+        let mut radii = vec![0.0; self.rig.joints.len()];
+        for (&j, &level) in self.shared.iter().zip(key) {
+            radii[j] = (f64::from(level) * BAND_STEP).min(self.params.joint_area);
+        }
+        let mut area = if self.whole {
+            vec![true; self.rest.len()]
+        } else {
+            self.joint_triangle_vertices.clone()
+        };
+        let mut band = vec![false; self.rest.len()];
+        let blend = JointBlend::new(
+            &self.rest,
+            &self.decomposition.region,
+            &self.loops,
+            &self.rig,
+            &self.rest_frames,
+            &radii,
+            &mut band,
+        );
+        for (a, b) in area.iter_mut().zip(band) {
+            *a |= b;
+        }
+        (area, blend)
+    }
+
+    /// The Stage 2 setup for a band key, made (and factorised) the first time it is needed.
+    fn setup(&self, key: &[u8]) -> Result<Rc<Setup>, DeformError> {
+        if let Some(s) = self.setups.borrow().get(key) {
+            return Ok(s.clone());
+        }
+        let (area, blend) = self.joint_area(key);
+        let solver = JointSolver::new(
+            &self.rest,
+            self.edges.iter().copied(),
+            &self.triangles,
+            &self.loops,
+            &area,
+            self.stage2_params,
+        )?;
+        let region = &self.decomposition.region;
+        let edge_rest = solver
+            .edges()
+            .iter()
+            .map(|&(i, j)| {
+                let (i, j) = (i as usize, j as usize);
+                let bones = [region[i], region[j]];
+                let middle = (self.rest[i] + self.rest[j]) * 0.5;
+                let in_cap = bones.map(|b| {
+                    let f = &self.rest_frames[b as usize];
+                    let (along, _) = f.local(middle);
+                    along < 0.0 || along > f.length
+                });
+                EdgeRest {
+                    vector: self.rest[j] - self.rest[i],
+                    bones,
+                    in_cap,
+                }
+            })
+            .collect();
+        let setup = Rc::new(Setup {
+            blend,
+            solver,
+            edge_rest,
+        });
+        let mut cache = self.setups.borrow_mut();
+        if cache.len() >= SETUP_CACHE {
+            cache.clear();
+        }
+        cache.insert(key.to_vec(), setup.clone());
+        Ok(setup)
     }
 
     pub fn decomposition(&self) -> &Decomposition {
@@ -299,23 +399,25 @@ impl Deformer {
             .unwrap_or_else(|| depth::automatic(&self.rig))
     }
 
-    /// The vertices Stage 2 solves for, silhouette ones included.
+    /// The most vertices Stage 2 may solve for (every joint at its widest band), silhouette ones
+    /// included. A pose solves for its own share, reported in its `Stage2Result`.
     pub fn unknown_count(&self) -> usize {
-        self.solver.unknown_count()
+        let key = vec![self.max_level(); self.shared.len()];
+        self.joint_area(&key).0.iter().filter(|&&u| u).count()
     }
 
-    /// The unknowns that are not on the silhouette: the paper's "joint vertices" (Table 1 counts
+    /// The most unknowns off the silhouette: the paper's "joint vertices" (Table 1 counts
     /// silhouette vertices apart).
     pub fn joint_vertex_count(&self) -> usize {
-        self.solver
-            .unknowns()
-            .iter()
-            .filter(|&&v| self.decomposition.vertex_class[v as usize] != VertexClass::Silhouette)
-            .count()
+        let key = vec![self.max_level(); self.shared.len()];
+        self.count_joint_vertices(&self.joint_area(&key).0)
     }
 
-    pub fn params(&self) -> &DeformParams {
-        &self.params
+    fn count_joint_vertices(&self, area: &[bool]) -> usize {
+        area.iter()
+            .zip(&self.decomposition.vertex_class)
+            .filter(|(&u, &c)| u && c != VertexClass::Silhouette)
+            .count()
     }
 
     /// Checks that posed joints fit the rig and stay within reach of the picture.
@@ -339,7 +441,7 @@ impl Deformer {
     /// Target edges (rest orientation, second vertex minus first): each rest edge squashed and
     /// stretched the way Stage 1 squashes and stretches its bones (evenly in a cap past a bone's
     /// end), so Stage 2 keeps Stage 1's area preservation instead of undoing it.
-    pub fn edge_targets(&self, frames: &[BoneFrame]) -> Vec<DVec2> {
+    fn edge_targets(&self, edge_rest: &[EdgeRest], frames: &[BoneFrame]) -> Vec<DVec2> {
         let scaled = |e: DVec2, b: u32, cap: bool| {
             let (r, p) = (&self.rest_frames[b as usize], &frames[b as usize]);
             let s = stretch(r, p);
@@ -352,7 +454,7 @@ impl Deformer {
             let (a, c) = (e.dot(r.dir), e.dot(r.dir.perp()));
             r.dir * (a * along) + r.dir.perp() * (c * across)
         };
-        self.edge_rest
+        edge_rest
             .iter()
             .map(|e| {
                 (scaled(e.vector, e.bones[0], e.in_cap[0])
@@ -362,22 +464,53 @@ impl Deformer {
             .collect()
     }
 
-    /// Stage 2 from Stage 1's result. The iterations start from whichever of the joint blend, the
-    /// rotation-field start and `warm` (a previous solution, all vertices) has the fewest crossed
-    /// triangles, then the lowest energy for this pose's targets.
+    /// Stage 2 from Stage 1's result, over joint areas sized for this pose: every joint's band
+    /// grows with its bend (none when it is straight: the paper's joint triangles only). If that
+    /// leaves a fold, the widest bands are tried too and the better result kept. The iterations
+    /// start from whichever of the joint blend, the rotation-field start and `warm` (a previous
+    /// solution, all vertices) has the fewest crossed triangles, then the lowest energy.
     pub fn stage2(
         &self,
         frames: &[BoneFrame],
         stage1: &[DVec2],
         warm: Option<&[DVec2]>,
     ) -> Stage2Result {
-        let targets = self.edge_targets(frames);
+        let key = self.band_key(frames);
+        let mut best = self.stage2_with(&key, frames, stage1, warm);
+        let widest = vec![self.max_level(); key.len()];
+        if key != widest && self.inverted_triangles(&best.positions) > 0 {
+            let wide = self.stage2_with(&widest, frames, stage1, warm);
+            let rank = |r: &Stage2Result| (self.inverted_triangles(&r.positions), r.energy);
+            if rank(&wide) < rank(&best) {
+                best = wide;
+            }
+        }
+        best
+    }
+
+    fn stage2_with(
+        &self,
+        key: &[u8],
+        frames: &[BoneFrame],
+        stage1: &[DVec2],
+        warm: Option<&[DVec2]>,
+    ) -> Stage2Result {
+        let Ok(setup) = self.setup(key) else {
+            // A system that cannot be factorised: Stage 1 stands (never worse than it).
+            return Stage2Result::unsolved(stage1);
+        };
+        let Setup {
+            blend,
+            solver,
+            edge_rest,
+        } = &*setup;
+        let targets = self.edge_targets(edge_rest, frames);
         let mut joints = vec![DVec2::ZERO; self.rig.joints.len()];
         for (f, &[i, j]) in frames.iter().zip(&self.rig.bones) {
             joints[i] = f.origin;
             joints[j] = f.origin + f.dir * f.length;
         }
-        let blended = self.blend.start(
+        let blended = blend.start(
             &self.rest,
             stage1,
             &self.rest_frames,
@@ -388,9 +521,9 @@ impl Deformer {
         let region = &self.decomposition.region;
         let turns = self.bone_turns(frames);
         let turn: Vec<f64> = region.iter().map(|&b| turns[b as usize]).collect();
-        let field = self.solver.field_start(stage1, &targets, &turn);
+        let field = solver.field_start(stage1, &targets, &turn);
         // The start with the fewest crossed triangles, then the lowest energy.
-        let rank = |x: &[DVec2]| (self.solver.inverted(x), self.solver.energy(x, &targets));
+        let rank = |x: &[DVec2]| (solver.inverted(x), solver.energy(x, &targets));
         let mut start = (rank(&blended), blended.as_slice());
         for candidate in [
             Some(field.as_slice()),
@@ -404,8 +537,14 @@ impl Deformer {
                 start = (r, candidate);
             }
         }
-        self.solver
-            .solve(stage1, &targets, Some(start.1), self.intended_area(frames))
+        let mut r = solver.solve(stage1, &targets, Some(start.1), self.intended_area(frames));
+        let mut area = vec![false; self.rest.len()];
+        for &v in solver.unknowns() {
+            area[v as usize] = true;
+        }
+        r.unknowns = solver.unknown_count();
+        r.joint_vertices = self.count_joint_vertices(&area);
+        r
     }
 
     /// The area Stage 1's needles give the character in a pose, folds aside: along its bones each

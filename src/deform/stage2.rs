@@ -76,6 +76,24 @@ pub struct Stage2Result {
     /// Energy of the Stage 1 positions and of the result (never higher).
     pub energy_stage1: f64,
     pub energy: f64,
+    /// The vertices this pose solved for, and those of them off the silhouette.
+    pub unknowns: usize,
+    pub joint_vertices: usize,
+}
+
+impl Stage2Result {
+    /// Stage 1 as it is, when there was nothing Stage 2 could solve.
+    pub fn unsolved(stage1: &[DVec2]) -> Self {
+        Stage2Result {
+            positions: stage1.to_vec(),
+            iterations: 0,
+            converged: true,
+            energy_stage1: f64::NAN,
+            energy: f64::NAN,
+            unknowns: 0,
+            joint_vertices: 0,
+        }
+    }
 }
 
 /// The factorised joint-area problem for one rig on one mesh.
@@ -483,6 +501,8 @@ impl JointSolver {
             converged: true,
             energy_stage1,
             energy: energy_stage1,
+            unknowns: 0,
+            joint_vertices: 0,
         };
         let Some(llt) = &self.llt else {
             return result;

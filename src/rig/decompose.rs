@@ -244,6 +244,7 @@ pub fn decompose(
             );
         }
     }
+    smooth_borders(&mut region, &dist, adjacency);
     // Vertices no growth reached (a separate piece of mesh): nearest bone in the plane.
     for v in 0..n {
         if region[v] == u32::MAX {
@@ -257,6 +258,44 @@ pub fn decompose(
         }
     }
     classify(region, triangles, boundary)
+}
+
+/// Passes of border smoothing after the growth.
+const SMOOTHING_PASSES: usize = 3;
+
+/// Region growing leaves saw-toothed borders between regions, one mesh edge deep, and every tooth
+/// makes joint triangles (§3.2) that Stage 2 must solve for. A few passes in which a vertex takes
+/// the region most of its neighbours have straighten them. A seed (distance 0, on its bone) keeps
+/// its bone, and labels only ever spread along mesh edges, so a leg still never takes vertices
+/// from the other leg across a gap.
+fn smooth_borders(region: &mut [u32], dist: &[f64], adjacency: &Adjacency) {
+    for _ in 0..SMOOTHING_PASSES {
+        let before = region.to_vec();
+        let mut changed = false;
+        for v in 0..region.len() {
+            let nbrs = adjacency.neighbours(v);
+            if dist[v] == 0.0 || before[v] == u32::MAX || nbrs.is_empty() {
+                continue;
+            }
+            let mut counts: Vec<(u32, usize)> = Vec::new();
+            for &u in nbrs {
+                let b = before[u as usize];
+                match counts.iter_mut().find(|c| c.0 == b) {
+                    Some(c) => c.1 += 1,
+                    None => counts.push((b, 1)),
+                }
+            }
+            if let Some(&(b, k)) = counts.iter().max_by_key(|c| c.1) {
+                if b != before[v] && b != u32::MAX && 2 * k > nbrs.len() {
+                    region[v] = b;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
 }
 
 /// §3.2's definitions, given the regions.

@@ -77,6 +77,7 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
     let precompute_ms = now_ms() - t0;
     let frames = d.pose_frames(&pose).map_err(js_err)?;
     let (mut stage1_ms, mut stage2_ms, mut iterations) = (Vec::new(), Vec::new(), 0);
+    let mut solved = (0, 0);
     for _ in 0..runs.clamp(1, 100) {
         let t0 = now_ms();
         let s1 = d.stage1(&frames);
@@ -85,11 +86,12 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
         stage1_ms.push(t1 - t0);
         stage2_ms.push(now_ms() - t1);
         iterations = r.iterations;
+        solved = (r.unknowns, r.joint_vertices);
     }
     let t = Timing {
         vertices: model.vertices.len(),
-        joint_vertices: d.joint_vertex_count(),
-        unknowns: d.unknown_count(),
+        joint_vertices: solved.1,
+        unknowns: solved.0,
         iterations,
         precompute_ms,
         stage1_ms,
