@@ -37,18 +37,25 @@ fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pos
             continue;
         };
         let stage1 = d.stage1(&frames);
+        // Solve once so the timed solves below reuse the pose's factorisation.
+        let _ = d1.stage2(&frames, &stage1, None);
         let r = d.stage2(&frames, &stage1, None);
         eprintln!(
-            "{name} {label}: {} unknowns, {} boundary vertices, {} iterations, {} inverted (Stage 1: {})",
-            d.joint_vertex_count(),
+            "{name} {label}: {} unknowns ({:.1}% of the mesh; {} off the silhouette), {} boundary vertices, {} iterations, {} inverted (Stage 1: {})",
+            r.unknowns,
+            100.0 * r.unknowns as f64 / model.vertices.len() as f64,
+            r.joint_vertices,
             model.stats.boundary_vertices,
             r.iterations,
             d.inverted_triangles(&r.positions),
             d.inverted_triangles(&stage1)
         );
+        // Decomposition, needles and the factorised system for this pose's joint areas.
         group.bench_function(
             BenchmarkId::new(format!("{name}/precompute"), &label),
-            |b| b.iter(|| make(DeformParams::default()).map(|d| d.joint_vertex_count())),
+            |b| {
+                b.iter(|| make(DeformParams::default()).and_then(|d| d.prepare(black_box(&frames))))
+            },
         );
         group.bench_function(BenchmarkId::new(format!("{name}/iteration"), &label), |b| {
             b.iter(|| d1.stage2(black_box(&frames), &stage1, None))

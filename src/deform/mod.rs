@@ -464,6 +464,12 @@ impl Deformer {
             .collect()
     }
 
+    /// Makes (and factorises) the Stage 2 setup a pose needs, ahead of solving it: the rest of the
+    /// paper's "precomputing time" once the pose's joint areas are known.
+    pub fn prepare(&self, frames: &[BoneFrame]) -> Result<(), DeformError> {
+        self.setup(&self.band_key(frames)).map(|_| ())
+    }
+
     /// Stage 2 from Stage 1's result, over joint areas sized for this pose: every joint's band
     /// grows with its bend (none when it is straight: the paper's joint triangles only). If that
     /// leaves a fold, the widest bands are tried too and the better result kept. The iterations
