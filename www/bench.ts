@@ -13,6 +13,7 @@ interface ModelTiming {
 interface DeformTiming {
   vertices: number;
   joint_vertices: number;
+  unknowns: number;
   iterations: number;
   precompute_ms: number;
   stage1_ms: number[];
@@ -52,6 +53,8 @@ async function run(): Promise<void> {
       shape: slender ? "slender" : "sample",
       vertices: t.vertices,
       joint_vertices: t.joint_vertices,
+      unknowns: t.unknowns,
+      unknown_share: Number((t.unknowns / t.vertices).toFixed(3)),
       iterations: t.iterations,
       precompute_ms: Number(t.precompute_ms.toFixed(2)),
       stage1_median_ms: median(t.stage1_ms),
