@@ -1,0 +1,471 @@
+//! §3.3.3 Stage 2, nonlinear deformation in the joint areas: the joint-area vertices are the
+//! unknowns, everything else stays where Stage 1 put it. The energy is
+//! `w1·Σ‖RSI Laplacian residual‖² + w2·Σ(|edge| − target)²`. The RSI Laplacian term is linear once
+//! its two coefficients come from the rest shape; the edge term is solved in constant-matrix
+//! Gauss–Newton form (edge vector minus target length times a unit direction), so the normal
+//! matrix depends only on the rig and the mesh. It is factorised once (faer sparse Cholesky) and
+//! every iteration is a right-hand side and two triangular solves.
+//!
+//! The unit direction of each edge comes from the rotation that best fits its triangles' current
+//! shape to their target shape (as in as-rigid-as-possible solvers) rather than from the edge
+//! alone: Stage 1 leaves crossed triangles on the inside of a bent joint, and an edge's own
+//! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
+//! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
+//! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
+//! also moved onto the linearised area constraint (with the same factor; its extra solve is
+//! redone only every few iterations), which keeps the area Stage 1 means to give the pose. If a fold is left
+//! anyway, the iterations are re-run without the area constraint and then with the folded
+//! neighbourhood relaxed; the best of Stage 1 and every settled state (fewest flipped triangles,
+//! then lowest energy) is returned.
+//!
+//! The parts: `system` (the rows, the normal matrix and its factorisation, the energy, fitted
+//! directions, one global solve), `area` (the area constraint), `safe_step` (steps that never
+//! fold, fold counting and untangling), `start` (the rotation-field start); this file holds the
+//! solver's data and the iteration that ties them together.
+
+mod area;
+mod safe_step;
+mod start;
+mod system;
+
+use area::{enclosed, AreaSolve};
+
+use super::{doubled_area, DeformError};
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use glam::DVec2;
+use std::collections::HashMap;
+
+/// Pulls every unknown weakly towards its Stage 1 position so the system is positive definite
+/// even for a joint area that touches no fixed vertex.
+const ANCHOR: f64 = 1e-6;
+/// How often a fold left by the iterations is relaxed and re-solved, and how many smoothing
+/// sweeps each relaxation makes.
+const UNTANGLE_ROUNDS: usize = 8;
+const UNTANGLE_SWEEPS: usize = 8;
+/// The iterations have settled when no vertex moves more than this (pixels) in one: far below
+/// what can be seen.
+const MIN_MOVE: f64 = 0.02;
+/// Iterations in a row without a real improvement after which they stop.
+const STALL: usize = 3;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage2Params {
+    /// Weight of the RSI Laplacian (silhouette shape) term; normalised with `w_edge` to sum to 1.
+    pub w_laplacian: f64,
+    /// Weight of the edge-length (local area) term.
+    pub w_edge: f64,
+    pub max_iterations: usize,
+    /// Stop when an iteration lowers the energy by less than this fraction.
+    pub tolerance: f64,
+    /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
+    pub untangle: bool,
+    /// Keep the area the silhouette encloses at its rest area (which the needles keep region by
+    /// region): squeezing the inside of a bend then bulges the joint instead of losing area.
+    pub keep_area: bool,
+}
+
+impl Default for Stage2Params {
+    fn default() -> Self {
+        Stage2Params {
+            w_laplacian: 0.5,
+            w_edge: 0.5,
+            max_iterations: 100,
+            tolerance: 1e-3,
+            untangle: true,
+            keep_area: true,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Stage2Result {
+    /// Positions of all vertices.
+    pub positions: Vec<DVec2>,
+    pub iterations: usize,
+    pub converged: bool,
+    /// Energy of the Stage 1 positions and of the result (never higher).
+    pub energy_stage1: f64,
+    pub energy: f64,
+    /// The vertices this pose solved for, and those of them off the silhouette.
+    pub unknowns: usize,
+    pub joint_vertices: usize,
+}
+
+impl Stage2Result {
+    /// Stage 1 as it is, when there was nothing Stage 2 could solve.
+    pub fn unsolved(stage1: &[DVec2]) -> Self {
+        Stage2Result {
+            positions: stage1.to_vec(),
+            iterations: 0,
+            converged: true,
+            energy_stage1: f64::NAN,
+            energy: f64::NAN,
+            unknowns: 0,
+            joint_vertices: 0,
+        }
+    }
+}
+
+/// The factorised joint-area problem for one rig on one mesh.
+pub struct JointSolver {
+    /// Unknown index of each vertex, or `u32::MAX` if the vertex is fixed.
+    unknown_of: Vec<u32>,
+    unknowns: Vec<u32>,
+    /// Edges with at least one unknown end: (i, j).
+    edges: Vec<(u32, u32)>,
+    /// Triangles with an unknown vertex, as their three edges: (edge, +1 if it runs a→b in the
+    /// triangle's order, −1 if reversed).
+    triangles: Vec<[(u32, f64); 3]>,
+    /// The same triangles by vertex, with the sign of their rest orientation.
+    tri_vertices: Vec<[u32; 3]>,
+    tri_sign: Vec<f64>,
+    /// The smallest (doubled) area a step may squeeze each of them to: 1% of its rest area.
+    tri_floor: Vec<f64>,
+    /// Neighbours of each unknown, in compressed rows indexed by unknown number.
+    nbr_start: Vec<u32>,
+    nbr_list: Vec<u32>,
+    /// The moving triangles around each unknown, the same way.
+    vtri_start: Vec<u32>,
+    vtri_list: Vec<u32>,
+    /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
+    contour_nbrs: HashMap<u32, (u32, u32)>,
+    /// The same as (unknown number, previous, next), in loop order.
+    contour: Vec<(u32, u32, u32)>,
+    /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
+    loops: Vec<Vec<u32>>,
+    loop_sign: f64,
+    /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
+    /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
+    lap_start: Vec<u32>,
+    lap_entries: Vec<(u32, u8, f64, u32)>,
+    /// The unknown number of each edge's ends (`u32::MAX` where fixed).
+    edge_unknowns: Vec<(u32, u32)>,
+    llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
+    /// The graph Laplacian over the unknowns (one scalar per vertex), for smooth rotation fields.
+    field_llt: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
+    w_lap: f64,
+    w_edge: f64,
+    params: Stage2Params,
+}
+
+/// What one solve aims at: the Stage 1 positions (where the fixed vertices stay), the target edge
+/// vectors, and the fixed vertices' share of the right-hand side.
+#[derive(Clone, Copy)]
+struct Goal<'a> {
+    stage1: &'a [DVec2],
+    targets: &'a [DVec2],
+    base: &'a [f64],
+    /// The area the silhouette is held at.
+    area: f64,
+}
+
+impl JointSolver {
+    /// The vertices solved for, by mesh index.
+    pub fn unknowns(&self) -> &[u32] {
+        &self.unknowns
+    }
+
+    pub fn unknown_count(&self) -> usize {
+        self.unknowns.len()
+    }
+
+    pub fn edges(&self) -> &[(u32, u32)] {
+        &self.edges
+    }
+
+    /// Solves from the Stage 1 positions `stage1` (all vertices) with one target edge vector per
+    /// `edges()` entry, in rest orientation (running from the edge's first to its second vertex).
+    /// `start` (all vertices; only the unknowns are read) is where the iterations begin, Stage 1
+    /// if `None`. The result is never worse than Stage 1.
+    /// `area` is what the silhouette should enclose (held when `keep_area` is set).
+    pub fn solve(
+        &self,
+        stage1: &[DVec2],
+        targets: &[DVec2],
+        start: Option<&[DVec2]>,
+        area: f64,
+    ) -> Stage2Result {
+        let energy_stage1 = self.energy(stage1, targets);
+        let mut result = Stage2Result {
+            positions: stage1.to_vec(),
+            iterations: 0,
+            converged: true,
+            energy_stage1,
+            energy: energy_stage1,
+            unknowns: 0,
+            joint_vertices: 0,
+        };
+        let Some(llt) = &self.llt else {
+            return result;
+        };
+        let mut x = stage1.to_vec();
+        if let Some(w) = start.filter(|w| w.len() == stage1.len()) {
+            for &v in &self.unknowns {
+                if w[v as usize].is_finite() {
+                    x[v as usize] = w[v as usize];
+                }
+            }
+        }
+        let base = self.base(stage1);
+        let goal = Goal {
+            stage1,
+            targets,
+            base: &base,
+            area,
+        };
+        // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
+        let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
+        let start = x.clone();
+        let mut keep_area = self.params.keep_area;
+        for round in 0..=UNTANGLE_ROUNDS {
+            let budget = self.params.max_iterations;
+            let (iterations, converged, energy) =
+                self.iterate(llt, &mut x, &goal, budget, keep_area);
+            result.iterations += iterations;
+            result.converged = converged;
+            let inverted = self.inverted(&x);
+            // Fewer inverted triangles always win, then lower energy: a fold-free result beats
+            // a folded Stage 1 even at a higher energy.
+            if energy.is_finite() && (inverted, energy) < (best.0, best.1) {
+                best = (inverted, energy, x.clone());
+            }
+            if inverted == 0 || round == UNTANGLE_ROUNDS || !self.params.untangle {
+                break;
+            }
+            if keep_area {
+                // Holding the area can hold a fold that the free iterations undo: try those
+                // from the same start first.
+                keep_area = false;
+                x.copy_from_slice(&start);
+            } else {
+                // A fold the iterations settled into: relax the vertices around the flipped
+                // triangles towards their neighbours, then iterate again.
+                self.untangle(&mut x);
+            }
+        }
+        result.energy = best.1;
+        result.positions = best.2;
+        result
+    }
+
+    /// Local–global iterations from `x` (updated in place); returns (iterations, converged, energy).
+    fn iterate(
+        &self,
+        llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
+        x: &mut [DVec2],
+        goal: &Goal,
+        max_iterations: usize,
+        keep_area: bool,
+    ) -> (usize, bool, f64) {
+        let Goal {
+            stage1,
+            targets,
+            base,
+            area: area_target,
+        } = *goal;
+        let n = 2 * self.unknowns.len();
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
+        let units: Vec<DVec2> = targets.iter().map(|t| t.normalize_or_zero()).collect();
+        let mut dirs = vec![DVec2::ZERO; targets.len()];
+        let mut energy = self.energy(x, targets);
+        let mut step = vec![DVec2::ZERO; x.len()];
+        let mut share = vec![1.0; x.len()];
+        // The steps that keep triangles upright, and the area they keep, do not always lower the
+        // energy, so the iterations stop once it has changed by less than the tolerance a few
+        // times in a row (or nothing moves any more).
+        let mut stalled = 0;
+        let mut grad = Mat::<f64>::zeros(n, 1);
+        let mut cache = AreaSolve::new(n);
+        let mut iterations = 0;
+        while iterations < max_iterations {
+            iterations += 1;
+            self.directions(x, targets, &units, stage1, &mut dirs);
+            if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
+                break;
+            }
+            if keep_area {
+                self.keep_area(llt, x, area_target, &mut rhs, &mut grad, &mut cache);
+            }
+            for (k, &v) in self.unknowns.iter().enumerate() {
+                step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
+            }
+            // Go only as far as keeps every upright triangle upright: a start without folds
+            // then never gains one.
+            let moved = self.safe_move(x, &mut step, &mut share);
+            let prev = energy;
+            energy = self.energy(x, targets);
+            if !energy.is_finite() {
+                break;
+            }
+            if (energy - prev).abs() <= self.params.tolerance * prev {
+                stalled += 1;
+            } else {
+                stalled = 0;
+            }
+            if stalled >= STALL || moved < MIN_MOVE {
+                return (iterations, true, energy);
+            }
+        }
+        (iterations, false, energy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An n×n grid of points 10 px apart, two triangles a cell, its outline as the one loop, and
+    /// every vertex right of the first column unknown (so the fixed column holds it in place).
+    /// Rest positions, triangles, outline loops and the unknown mask of a test mesh.
+    type Mesh = (Vec<DVec2>, Vec<[u32; 3]>, Vec<Vec<u32>>, Vec<bool>);
+
+    fn grid(n: u32) -> Mesh {
+        let id = |x: u32, y: u32| y * n + x;
+        let rest: Vec<DVec2> = (0..n * n)
+            .map(|i| DVec2::new(f64::from(i % n) * 10.0, f64::from(i / n) * 10.0))
+            .collect();
+        let mut tris = Vec::new();
+        for y in 0..n - 1 {
+            for x in 0..n - 1 {
+                tris.push([id(x, y), id(x + 1, y), id(x + 1, y + 1)]);
+                tris.push([id(x, y), id(x + 1, y + 1), id(x, y + 1)]);
+            }
+        }
+        let mut ring: Vec<u32> = (0..n).map(|x| id(x, 0)).collect();
+        ring.extend((1..n).map(|y| id(n - 1, y)));
+        ring.extend((0..n - 1).rev().map(|x| id(x, n - 1)));
+        ring.extend((1..n - 1).rev().map(|y| id(0, y)));
+        let unknown = (0..n * n).map(|i| i % n != 0).collect();
+        (rest, tris, vec![ring], unknown)
+    }
+
+    fn solver(n: u32) -> (JointSolver, Vec<DVec2>) {
+        let (rest, tris, loops, unknown) = grid(n);
+        let mut edges: Vec<(usize, usize)> = tris
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+            .map(|(a, b)| (a as usize, b as usize))
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let s = JointSolver::new(
+            &rest,
+            edges.into_iter(),
+            &tris,
+            &loops,
+            &unknown,
+            Stage2Params::default(),
+        )
+        .unwrap();
+        (s, rest)
+    }
+
+    #[test]
+    fn a_safe_step_never_flips_a_triangle() {
+        let (s, rest) = solver(4);
+        let mut x = rest.clone();
+        // Throw one inner vertex far past its neighbours and another the other way.
+        let mut step = vec![DVec2::ZERO; x.len()];
+        step[5] = DVec2::new(35.0, 12.0);
+        step[10] = DVec2::new(-30.0, -25.0);
+        let mut share = vec![1.0; x.len()];
+        assert!(s.inverted(&x) == 0);
+        let moved = s.safe_move(&mut x, &mut step, &mut share);
+        assert_eq!(s.inverted(&x), 0);
+        assert!(moved > 0.0 && moved < 35.0f64.hypot(12.0), "{moved}");
+        // And every moving triangle keeps at least a fiftieth of its area.
+        for k in 0..s.tri_vertices.len() {
+            assert!(s.upright(k, &x) >= 0.02 * s.upright(k, &rest) - 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_area_projection_meets_the_area_to_first_order() {
+        let (s, rest) = solver(5);
+        let Some(llt) = &s.llt else {
+            panic!("no factorisation")
+        };
+        let n = 2 * s.unknowns.len();
+        // A proposed solution that shrinks the grid about its centre by 10%.
+        let centre = DVec2::new(20.0, 20.0);
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        for (k, &v) in s.unknowns.iter().enumerate() {
+            let p = centre + (rest[v as usize] - centre) * 0.9;
+            rhs[(2 * k, 0)] = p.x;
+            rhs[(2 * k + 1, 0)] = p.y;
+        }
+        let area_of = |rhs: &Mat<f64>| {
+            let mut y = rest.clone();
+            for (k, &v) in s.unknowns.iter().enumerate() {
+                y[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]);
+            }
+            s.loop_sign * enclosed(&s.loops, &y)
+        };
+        let target = s.loop_sign * enclosed(&s.loops, &rest);
+        let before = (area_of(&rhs) - target).abs();
+        let (mut grad, mut cache) = (Mat::<f64>::zeros(n, 1), AreaSolve::new(n));
+        s.keep_area(llt, &rest, target, &mut rhs, &mut grad, &mut cache);
+        let after = (area_of(&rhs) - target).abs();
+        // The area is linear in each coordinate, so what is left is second order: tiny.
+        assert!(before > 50.0, "{before}");
+        assert!(after < 0.02 * before, "{after} of {before}");
+    }
+
+    #[test]
+    fn the_global_step_minimises_the_energy_it_is_built_from() {
+        let (s, rest) = solver(4);
+        let Some(llt) = &s.llt else {
+            panic!("no factorisation")
+        };
+        // Stage 1 somewhere else than rest, edge directions and lengths of no particular shape.
+        let stage1: Vec<DVec2> = rest
+            .iter()
+            .enumerate()
+            .map(|(i, p)| *p + DVec2::new((i as f64).sin() * 3.0, (i as f64 * 0.7).cos() * 2.0))
+            .collect();
+        let dirs: Vec<DVec2> = (0..s.edges.len())
+            .map(|k| DVec2::from_angle(k as f64 * 0.37))
+            .collect();
+        let lengths: Vec<f64> = (0..s.edges.len()).map(|k| 8.0 + (k % 5) as f64).collect();
+        let base = s.base(&stage1);
+        let n = 2 * s.unknowns.len();
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        assert!(s.global_step(llt, &base, &dirs, &lengths, &mut rhs));
+        // The quadratic the normal matrix comes from, written out densely from its definition.
+        let quadratic = |y: &[f64]| {
+            let mut x = stage1.clone();
+            for (k, &v) in s.unknowns.iter().enumerate() {
+                x[v as usize] = DVec2::new(y[2 * k], y[2 * k + 1]);
+            }
+            let mut e = 0.0;
+            for row in s.lap_rows() {
+                let r: f64 = row
+                    .iter()
+                    .map(|&(v, c, a, _)| a * x[v as usize][c as usize])
+                    .sum();
+                e += s.w_lap * r * r;
+            }
+            for (k, &(i, j)) in s.edges.iter().enumerate() {
+                let r = x[i as usize] - x[j as usize] + dirs[k] * lengths[k];
+                e += s.w_edge * r.length_squared();
+            }
+            for (k, &v) in s.unknowns.iter().enumerate() {
+                let d = DVec2::new(y[2 * k], y[2 * k + 1]) - stage1[v as usize];
+                e += ANCHOR * d.length_squared();
+            }
+            e
+        };
+        let y: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
+        let h = 1e-4;
+        for i in 0..n {
+            let (mut up, mut down) = (y.clone(), y.clone());
+            up[i] += h;
+            down[i] -= h;
+            let slope = (quadratic(&up) - quadratic(&down)) / (2.0 * h);
+            assert!(slope.abs() < 1e-5, "coordinate {i}: slope {slope}");
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! §3.3.3 Steps that never fold the mesh: each step is cut back vertex by vertex wherever a
+//! triangle would flip or be squeezed too far, folds are counted against the rest orientation, and
+//! a fold the iterations settle into is relaxed towards its neighbours and solved again.
+
+use super::*;
+
+impl JointSolver {
+    /// Moves the unknowns of `x` by `step`, each vertex as far as keeps every triangle that is
+    /// upright at `x` upright: the vertices of a triangle that would flip or nearly flip have
+    /// their share of the step halved until none does (all shares at 0 is the old, valid state).
+    /// Returns the longest move.
+    pub(super) fn safe_move(&self, x: &mut [DVec2], step: &mut [DVec2], share: &mut [f64]) -> f64 {
+        for &v in &self.unknowns {
+            share[v as usize] = 1.0;
+        }
+        let area = |t: &[u32; 3], p: &dyn Fn(u32) -> DVec2| {
+            let [a, b, c] = t.map(p);
+            (b - a).perp_dot(c - a)
+        };
+        // Checks triangle `k`; true if it would flip or nearly flip (shrinking to a fiftieth in
+        // one step is as far as a triangle may go).
+        let too_far = |k: usize, share: &[f64]| {
+            let (t, sign) = (&self.tri_vertices[k], self.tri_sign[k]);
+            let before = self.upright(k, x);
+            // Below 1% of its rest area a triangle may not shrink further at all, so that
+            // repeated squeezes cannot wear it down to nothing.
+            let least = (0.02 * before).max(before.min(self.tri_floor[k]));
+            before > 0.0
+                && area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign < least
+        };
+        let mut bad: Vec<usize> = (0..self.tri_vertices.len())
+            .filter(|&k| too_far(k, share))
+            .collect();
+        // Halving a dozen times, then zeroing: each round after that stops at least one more
+        // vertex, so the loop ends, at worst with every vertex back where it was.
+        let mut pass = 0;
+        while !bad.is_empty() {
+            pass += 1;
+            // Cut the shares of the offending triangles' vertices, then check again only the
+            // triangles around the vertices that changed.
+            let mut changed: Vec<u32> = Vec::new();
+            for &k in &bad {
+                for &v in &self.tri_vertices[k] {
+                    let s = &mut share[v as usize];
+                    if *s > 0.0 && self.unknown_of[v as usize] != u32::MAX {
+                        *s = if pass < 12 && *s > 1e-3 {
+                            *s * 0.5
+                        } else {
+                            0.0
+                        };
+                        changed.push(v);
+                    }
+                }
+            }
+            changed.sort_unstable();
+            changed.dedup();
+            let mut around: Vec<usize> = changed
+                .iter()
+                .flat_map(|&v| self.triangles_of(v).iter().map(|&k| k as usize))
+                .collect();
+            around.sort_unstable();
+            around.dedup();
+            bad = around.into_iter().filter(|&k| too_far(k, share)).collect();
+        }
+        let mut moved = 0.0f64;
+        for &v in &self.unknowns {
+            let d = step[v as usize] * share[v as usize];
+            moved = moved.max(d.length());
+            x[v as usize] += d;
+        }
+        moved
+    }
+
+    /// Twice the area of moving triangle `k` at `x`, positive while it keeps its rest orientation.
+    pub(super) fn upright(&self, k: usize, x: &[DVec2]) -> f64 {
+        doubled_area(&self.tri_vertices[k], x) * self.tri_sign[k]
+    }
+
+    /// Flipped triangles among those Stage 2 moves.
+    pub fn inverted(&self, x: &[DVec2]) -> usize {
+        (0..self.tri_vertices.len())
+            .filter(|&k| self.upright(k, x) <= 0.0)
+            .count()
+    }
+
+    pub(super) fn untangle(&self, x: &mut [DVec2]) {
+        let mut free: Vec<u32> = Vec::new();
+        for (k, t) in self.tri_vertices.iter().enumerate() {
+            if self.upright(k, x) <= 0.0 {
+                for &v in t {
+                    free.push(v);
+                    free.extend(self.neighbours(v));
+                }
+            }
+        }
+        // Two rings: a fold is wider than the triangles that show it.
+        let ring: Vec<u32> = free
+            .iter()
+            .flat_map(|&v| self.neighbours(v).iter().copied())
+            .collect();
+        free.extend(ring);
+        free.sort_unstable();
+        free.dedup();
+        free.retain(|&v| self.unknown_of[v as usize] != u32::MAX);
+        for _ in 0..UNTANGLE_SWEEPS {
+            for &v in &free {
+                // Silhouette vertices relax along the contour, the others within the mesh.
+                if let Some(&(p, q)) = self.contour_nbrs.get(&v) {
+                    x[v as usize] = (x[p as usize] + x[q as usize]) * 0.5;
+                    continue;
+                }
+                let nb = self.neighbours(v);
+                if !nb.is_empty() {
+                    x[v as usize] =
+                        nb.iter().map(|&u| x[u as usize]).sum::<DVec2>() / nb.len() as f64;
+                }
+            }
+        }
+    }
+}
