@@ -321,9 +321,10 @@ fn the_sample_bends_at_elbows_and_knees_without_inverted_triangles() {
     }
 }
 
-#[test]
-fn the_papers_own_joint_area_is_selectable_and_smaller_than_the_bands() {
-    use skelanim::sample::{character, pose, rig};
+/// The sample at the default density with its rig, deformed with the default joint areas and
+/// with the paper's own (joint triangles only).
+fn sample_two_ways() -> (Model, Rig, Deformer, Deformer) {
+    use skelanim::sample::{character, rig};
     let m = build_model(&character(512), &ModelParams::default()).unwrap();
     let r = rig(512).unwrap();
     let bands = Deformer::new(&m, &r, DeformParams::default()).unwrap();
@@ -336,6 +337,13 @@ fn the_papers_own_joint_area_is_selectable_and_smaller_than_the_bands() {
         },
     )
     .unwrap();
+    (m, r, bands, paper)
+}
+
+#[test]
+fn the_papers_own_joint_area_is_selectable_and_smaller_than_the_bands() {
+    use skelanim::sample::pose;
+    let (m, _, bands, paper) = sample_two_ways();
     // Joint triangles only: fewer unknowns than the bands, but some, and not the whole mesh.
     assert!(paper.unknown_count() > 0);
     assert!(paper.unknown_count() < bands.unknown_count());
@@ -392,19 +400,8 @@ fn absurd_deformation_settings_are_refused() {
 
 #[test]
 fn joint_areas_grow_only_where_joints_bend() {
-    use skelanim::sample::{character, pose, rig};
-    let m = build_model(&character(512), &ModelParams::default()).unwrap();
-    let r = rig(512).unwrap();
-    let d = Deformer::new(&m, &r, DeformParams::default()).unwrap();
-    let paper = Deformer::new(
-        &m,
-        &r,
-        DeformParams {
-            joint_area: 0.0,
-            ..DeformParams::default()
-        },
-    )
-    .unwrap();
+    use skelanim::sample::pose;
+    let (m, r, d, paper) = sample_two_ways();
     let solve = |p: &Pose| {
         let frames = d.pose_frames(p).unwrap();
         let s1 = d.stage1(&frames);
