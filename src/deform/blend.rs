@@ -9,6 +9,7 @@
 //! (1.2 half-widths for 135°) gives a guess without folds, which the iterations only refine.
 
 use super::stage1::carry;
+use crate::geom::ray_segment;
 use crate::rig::{BoneFrame, Rig};
 use glam::DVec2;
 
@@ -26,14 +27,7 @@ fn half_width(rest: &[DVec2], loops: &[Vec<u32>], centre: DVec2, dir: DVec2) -> 
         for l in loops {
             for k in 0..l.len() {
                 let (a, b) = (rest[l[k] as usize], rest[l[(k + 1) % l.len()] as usize]);
-                let e = b - a;
-                let denom = ray.perp_dot(e);
-                if denom.abs() < 1e-12 {
-                    continue;
-                }
-                let s = (a - centre).perp_dot(e) / denom;
-                let u = (a - centre).perp_dot(ray) / denom;
-                if s > 0.0 && (0.0..=1.0).contains(&u) {
+                if let Some(s) = ray_segment(centre, ray, a, b) {
                     best = best.min(s);
                 }
             }

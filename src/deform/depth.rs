@@ -2,6 +2,7 @@
 //! of different regions covering the same place), every region has a depth, clicking a region
 //! gives all of its vertices the chosen depth, and triangles are drawn back to front by depth.
 
+use crate::geom::in_triangle;
 use crate::rig::Rig;
 use glam::DVec2;
 use std::collections::HashMap;
@@ -178,9 +179,7 @@ pub fn pick(
     let order = draw_order(triangles, region, depth);
     let inside = order.iter().rev().find(|t| {
         let [a, b, c] = t.map(|v| positions[v as usize]);
-        let side = |u: DVec2, w: DVec2| (w - u).perp_dot(point - u);
-        let s = [side(a, b), side(b, c), side(c, a)];
-        s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
+        in_triangle(point, a, b, c)
     });
     if let Some(t) = inside {
         return Some(triangle_region(t, region));

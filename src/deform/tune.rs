@@ -5,6 +5,7 @@
 //! follows its outline). Point dragging moves the vertex nearest the pointer to where it is let go.
 
 use super::Deformer;
+use crate::geom::ray_segment;
 use crate::rig::{skeleton::to_dvec, BoneFrame, Tune};
 use glam::DVec2;
 
@@ -157,16 +158,7 @@ fn shorter_run(l: &[u32], a: u32, b: u32) -> Vec<u32> {
 fn ray_hit(origin: DVec2, dir: DVec2, near: f64, curve: &[DVec2]) -> Option<f64> {
     curve
         .windows(2)
-        .filter_map(|w| {
-            let (a, e) = (w[0], w[1] - w[0]);
-            let denom = dir.perp_dot(e);
-            if denom.abs() < 1e-12 {
-                return None;
-            }
-            let s = (a - origin).perp_dot(e) / denom;
-            let u = (a - origin).perp_dot(dir) / denom;
-            (s > 0.0 && (0.0..=1.0).contains(&u)).then_some(s)
-        })
+        .filter_map(|w| ray_segment(origin, dir, w[0], w[1]))
         .min_by(|a, b| (a - near).abs().total_cmp(&(b - near).abs()))
 }
 

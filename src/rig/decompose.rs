@@ -4,6 +4,7 @@
 //! vertices silhouette/interior/joint exactly as the paper defines them.
 
 use super::skeleton::BoneFrame;
+use crate::geom::in_triangle;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
@@ -78,13 +79,6 @@ impl Adjacency {
             .flat_map(move |a| self.neighbours(a).iter().map(move |&b| (a, b as usize)))
             .filter(|(a, b)| a < b)
     }
-}
-
-fn in_triangle(p: DVec2, a: DVec2, b: DVec2, c: DVec2) -> bool {
-    let d1 = (b - a).perp_dot(p - a);
-    let d2 = (c - b).perp_dot(p - b);
-    let d3 = (a - c).perp_dot(p - c);
-    (d1 >= 0.0 && d2 >= 0.0 && d3 >= 0.0) || (d1 <= 0.0 && d2 <= 0.0 && d3 <= 0.0)
 }
 
 /// Vertices of the triangles that the bone segment passes through (sampled finely along it).
