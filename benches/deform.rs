@@ -67,6 +67,15 @@ fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pos
             group.bench_function(BenchmarkId::new("stage1", &label), |b| {
                 b.iter(|| d.stage1(black_box(&frames)))
             });
+            // While dragging: the pose one step on from a solved one (95% of the way from rest),
+            // warm-started from that solution.
+            let before = rig.interpolate(&rig.joints, &pose.joints, 0.95);
+            if let Ok(prev) = d.pose_frames(&Pose::new(before)) {
+                let warm = d.stage2(&prev, &d.stage1(&prev), None).positions;
+                group.bench_function(BenchmarkId::new("joint/warm", &label), |b| {
+                    b.iter(|| d.stage2(black_box(&frames), &stage1, Some(&warm)))
+                });
+            }
         }
     }
 }
