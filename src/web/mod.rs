@@ -691,6 +691,11 @@ impl App {
             .preview(&joints, self.timings.live_stage2)
             .map_err(js_err)?;
         self.timings.preview_ms = now_ms() - t0;
+        // A live Stage 2 that turns out slow for this drag (a warm start can take longer than a
+        // cold one) goes back to Stage 1 previews until the next refinement is timed.
+        if self.timings.live_stage2 && self.timings.preview_ms > 2.0 * LIVE_STAGE2_MS {
+            self.timings.live_stage2 = false;
+        }
         self.preview = Some(joints);
         self.vertices_dirty = true;
         self.overlay_dirty = true;
