@@ -51,6 +51,8 @@ pub struct Shape {
     pub positions: Vec<DVec2>,
     pub refined: bool,
     pub stage2_iterations: usize,
+    /// The vertices Stage 2 solved for in this shape (0 when it did not run).
+    pub unknowns: usize,
     /// Triangles of different regions that overlap (after refinement only; §3.4).
     pub overlapping: Vec<u32>,
 }
@@ -109,6 +111,7 @@ pub struct Summary {
     pub overlaps: usize,
     pub stage2_iterations: usize,
     pub preserve_area: bool,
+    /// The vertices Stage 2 solved for in the shape on screen.
     pub unknowns: usize,
 }
 
@@ -298,18 +301,19 @@ impl Document {
         let pose = Pose::new(joints.to_vec());
         let frames = d.pose_frames(&pose)?;
         let stage1 = d.stage1(&frames);
-        let (positions, iterations) = if stage2 {
+        let (positions, iterations, unknowns) = if stage2 {
             let warm = (self.shape.positions.len() == stage1.len())
                 .then_some(self.shape.positions.as_slice());
             let r = d.stage2(&frames, &stage1, warm);
-            (r.positions, r.iterations)
+            (r.positions, r.iterations, r.unknowns)
         } else {
-            (stage1, 0)
+            (stage1, 0, 0)
         };
         self.shape = Shape {
             positions,
             refined: stage2,
             stage2_iterations: iterations,
+            unknowns,
             overlapping: Vec::new(),
         };
         Ok(())
@@ -405,13 +409,12 @@ impl Document {
 
     pub fn summary(&self) -> Summary {
         let rig = self.state.rig.as_ref();
-        let (area_ratio, inverted, unknowns) = match &self.deformer {
+        let (area_ratio, inverted) = match &self.deformer {
             Some(d) if d.rest().len() == self.shape.positions.len() => (
                 d.area(&self.shape.positions) / d.area(d.rest()).max(1e-12),
                 d.inverted_triangles(&self.shape.positions),
-                d.unknown_count(),
             ),
-            _ => (1.0, 0, 0),
+            _ => (1.0, 0),
         };
         Summary {
             revision: self.revision as u32,
@@ -428,7 +431,7 @@ impl Document {
             overlaps: self.shape.overlapping.len(),
             stage2_iterations: self.shape.stage2_iterations,
             preserve_area: self.state.deform.preserve_area,
-            unknowns,
+            unknowns: self.shape.unknowns,
         }
     }
 
@@ -515,6 +518,7 @@ impl Document {
                     positions: out.positions,
                     refined: true,
                     stage2_iterations: out.stage2.iterations,
+                    unknowns: out.stage2.unknowns,
                     overlapping,
                 }
             }

@@ -51,10 +51,9 @@ function freshCanvas(old: HTMLCanvasElement): HTMLCanvasElement {
 export interface EngineEvents {
   /** The handle panicked: show the banner; nothing more can be done without a reload. */
   broken(reason: string): void;
-  /** The renderer was replaced after a lost device. */
+  /** The renderer was replaced after a lost device (the pointer is read off the stage, so a
+   * replaced canvas needs nothing more). */
   recovered(backend: string, reason: string): void;
-  /** The canvas element was replaced (the input layer must listen to the new one). */
-  canvasReplaced(canvas: HTMLCanvasElement): void;
 }
 
 export class Engine {
@@ -106,7 +105,6 @@ export class Engine {
       try {
         if (backend === "webgl" && this.canvas.dataset.context === "webgpu") {
           this.canvas = freshCanvas(this.canvas);
-          this.events.canvasReplaced(this.canvas);
         }
         const vp = await Viewport.create(this.canvas, backend);
         this.canvas.dataset.context = backend;

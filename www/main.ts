@@ -200,7 +200,6 @@ async function main(): Promise<void> {
       engine?.resize(w2, h2, d2);
       redraw();
     },
-    canvasReplaced: () => undefined,
   });
   const e = engine;
   e.resize(w, h, dpr);

@@ -218,11 +218,7 @@ impl Deformer {
         let in_cap: Vec<bool> = rest
             .iter()
             .zip(&decomposition.region)
-            .map(|(p, &b)| {
-                let f = &rest_frames[b as usize];
-                let (along, _) = f.local(*p);
-                along < 0.0 || along > f.length
-            })
+            .map(|(p, &b)| rest_frames[b as usize].beyond_ends(*p))
             .collect();
         let triangle_area = model
             .triangles
@@ -345,11 +341,7 @@ impl Deformer {
                 let (i, j) = (i as usize, j as usize);
                 let bones = [region[i], region[j]];
                 let middle = (self.rest[i] + self.rest[j]) * 0.5;
-                let in_cap = bones.map(|b| {
-                    let f = &self.rest_frames[b as usize];
-                    let (along, _) = f.local(middle);
-                    along < 0.0 || along > f.length
-                });
+                let in_cap = bones.map(|b| self.rest_frames[b as usize].beyond_ends(middle));
                 EdgeRest {
                     vector: self.rest[j] - self.rest[i],
                     bones,

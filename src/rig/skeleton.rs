@@ -323,6 +323,12 @@ impl BoneFrame {
         (d.dot(self.dir), d.dot(self.dir.perp()))
     }
 
+    /// Whether `p` lies past either end of the bone (in a cap: a hand, the top of a head).
+    pub fn beyond_ends(&self, p: DVec2) -> bool {
+        let (along, _) = self.local(p);
+        along < 0.0 || along > self.length
+    }
+
     /// Distance from `p` to the bone segment.
     pub fn distance(&self, p: DVec2) -> f64 {
         let (a, _) = self.local(p);

@@ -15,4 +15,8 @@ area_ratio: number, inverted_triangles: number,
 /**
  * Triangles that overlap another part.
  */
-overlaps: number, stage2_iterations: number, preserve_area: boolean, unknowns: number, };
+overlaps: number, stage2_iterations: number, preserve_area: boolean, 
+/**
+ * The vertices Stage 2 solved for in the shape on screen.
+ */
+unknowns: number, };
