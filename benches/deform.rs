@@ -71,7 +71,8 @@ fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pos
             // warm-started from that solution.
             let before = rig.interpolate(&rig.joints, &pose.joints, 0.95);
             if let Ok(prev) = d.pose_frames(&Pose::new(before)) {
-                let warm = d.stage2(&prev, &d.stage1(&prev), None).positions;
+                let solved = d.stage2(&prev, &d.stage1(&prev), None).positions;
+                let warm = d.carried(&prev, &solved, &frames);
                 group.bench_function(BenchmarkId::new("joint/warm", &label), |b| {
                     b.iter(|| d.stage2(black_box(&frames), &stage1, Some(&warm)))
                 });

@@ -55,6 +55,9 @@ pub struct Shape {
     pub unknowns: usize,
     /// Triangles of different regions that overlap (after refinement only; §3.4).
     pub overlapping: Vec<u32>,
+    /// The joints the shape is posed at (empty for the rest mesh), to carry it onto the next
+    /// pose as a warm start.
+    pub joints: Vec<[f32; 2]>,
 }
 
 pub struct Document {
@@ -302,9 +305,13 @@ impl Document {
         let frames = d.pose_frames(&pose)?;
         let stage1 = d.stage1(&frames);
         let (positions, iterations, unknowns) = if stage2 {
-            let warm = (self.shape.positions.len() == stage1.len())
-                .then_some(self.shape.positions.as_slice());
-            let r = d.stage2(&frames, &stage1, warm);
+            let last = &self.shape;
+            let warm =
+                (last.positions.len() == stage1.len() && !last.joints.is_empty()).then(|| {
+                    let before = d.rig().pose_frames(&last.joints);
+                    d.carried(&before, &last.positions, &frames)
+                });
+            let r = d.stage2(&frames, &stage1, warm.as_deref());
             (r.positions, r.iterations, r.unknowns)
         } else {
             (stage1, 0, 0)
@@ -315,6 +322,7 @@ impl Document {
             stage2_iterations: iterations,
             unknowns,
             overlapping: Vec::new(),
+            joints: joints.to_vec(),
         };
         Ok(())
     }
@@ -520,6 +528,7 @@ impl Document {
                     stage2_iterations: out.stage2.iterations,
                     unknowns: out.stage2.unknowns,
                     overlapping,
+                    joints: pose.joints.clone(),
                 }
             }
             // The pose was checked on the way in; a failure here leaves the rest shape.

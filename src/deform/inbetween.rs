@@ -5,7 +5,7 @@
 //! At t = 0 and t = 1 the in-between is the key itself.
 
 use super::{DeformError, Deformer};
-use crate::rig::{Keys, RigError};
+use crate::rig::{BoneFrame, Keys, RigError};
 use glam::DVec2;
 
 /// Most frames one animation may have.
@@ -36,18 +36,7 @@ impl Deformer {
     ) -> Result<KeyShape, DeformError> {
         self.check_joints(joints)?;
         let frames = self.rig().pose_frames(joints);
-        let stage1 = self.stage1(&frames);
-        let region = &self.decomposition().region;
-        let offsets = positions
-            .iter()
-            .zip(&stage1)
-            .zip(region)
-            .map(|((p, s), &b)| {
-                let f = &frames[b as usize];
-                let d = *p - *s;
-                DVec2::new(d.dot(f.dir), d.dot(f.dir.perp()))
-            })
-            .collect();
+        let offsets = self.offsets(&frames, &positions);
         Ok(KeyShape {
             joints: joints.to_vec(),
             offsets,
@@ -74,8 +63,24 @@ impl Deformer {
         self.with_offsets(&frames, &offsets)
     }
 
+    /// Every vertex's displacement from Stage 1 at `frames`, as (along, across) in its bone's
+    /// frame.
+    fn offsets(&self, frames: &[BoneFrame], positions: &[DVec2]) -> Vec<DVec2> {
+        let region = &self.decomposition().region;
+        positions
+            .iter()
+            .zip(&self.stage1(frames))
+            .zip(region)
+            .map(|((p, s), &b)| {
+                let f = &frames[b as usize];
+                let d = *p - *s;
+                DVec2::new(d.dot(f.dir), d.dot(f.dir.perp()))
+            })
+            .collect()
+    }
+
     /// Stage 1 for `frames` plus per-vertex offsets given in the vertices' bone frames.
-    fn with_offsets(&self, frames: &[crate::rig::BoneFrame], offsets: &[DVec2]) -> Vec<DVec2> {
+    fn with_offsets(&self, frames: &[BoneFrame], offsets: &[DVec2]) -> Vec<DVec2> {
         let region = &self.decomposition().region;
         self.stage1(frames)
             .iter()
@@ -85,6 +90,19 @@ impl Deformer {
                 *s + f.dir * offsets[v].x + f.dir.perp() * offsets[v].y
             })
             .collect()
+    }
+
+    /// A warm start for a pose `frames` from the solution `positions` of a pose `before` (a
+    /// drag's previous frame): the old solution's displacements from its Stage 1, carried in their
+    /// bones' frames onto the new pose. Absolute positions would not do: a turn of the upper arm
+    /// moves the elbow's joint area with it, and the old positions would lie where it was.
+    pub fn carried(
+        &self,
+        before: &[BoneFrame],
+        positions: &[DVec2],
+        frames: &[BoneFrame],
+    ) -> Vec<DVec2> {
+        self.with_offsets(frames, &self.offsets(before, positions))
     }
 
     /// Every frame of an animation: one per frame number from the first key to the last, or,

@@ -31,36 +31,42 @@ impl JointSolver {
         let mut bad: Vec<usize> = (0..self.tri_vertices.len())
             .filter(|&k| too_far(k, share))
             .collect();
+        // The round that last cut each unknown and last listed each triangle, so each is handled
+        // once a round (cheaper than sorting and deduplicating the lists).
+        let mut cut_in = vec![0u32; self.unknowns.len()];
+        let mut listed_in = vec![0u32; self.tri_vertices.len()];
+        let mut around: Vec<usize> = Vec::new();
         // Halving a dozen times, then zeroing: each round after that stops at least one more
         // vertex, so the loop ends, at worst with every vertex back where it was.
-        let mut pass = 0;
+        let mut pass = 0u32;
         while !bad.is_empty() {
             pass += 1;
             // Cut the shares of the offending triangles' vertices, then check again only the
             // triangles around the vertices that changed.
-            let mut changed: Vec<u32> = Vec::new();
+            around.clear();
             for &k in &bad {
                 for &v in &self.tri_vertices[k] {
+                    let u = self.unknown_of[v as usize];
                     let s = &mut share[v as usize];
-                    if *s > 0.0 && self.unknown_of[v as usize] != u32::MAX {
-                        *s = if pass < 12 && *s > 1e-3 {
-                            *s * 0.5
-                        } else {
-                            0.0
-                        };
-                        changed.push(v);
+                    if u == u32::MAX || *s <= 0.0 || cut_in[u as usize] == pass {
+                        continue;
+                    }
+                    cut_in[u as usize] = pass;
+                    *s = if pass < 12 && *s > 1e-3 {
+                        *s * 0.5
+                    } else {
+                        0.0
+                    };
+                    for &t in self.triangles_of(v) {
+                        if listed_in[t as usize] != pass {
+                            listed_in[t as usize] = pass;
+                            around.push(t as usize);
+                        }
                     }
                 }
             }
-            changed.sort_unstable();
-            changed.dedup();
-            let mut around: Vec<usize> = changed
-                .iter()
-                .flat_map(|&v| self.triangles_of(v).iter().map(|&k| k as usize))
-                .collect();
-            around.sort_unstable();
-            around.dedup();
-            bad = around.into_iter().filter(|&k| too_far(k, share)).collect();
+            bad.clear();
+            bad.extend(around.iter().copied().filter(|&k| too_far(k, share)));
         }
         let mut moved = 0.0f64;
         for &v in &self.unknowns {
