@@ -270,16 +270,17 @@ impl JointSolver {
         let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
         let units: Vec<DVec2> = targets.iter().map(|t| t.normalize_or_zero()).collect();
         let mut dirs = vec![DVec2::ZERO; targets.len()];
-        let mut energy = self.energy(x, targets);
         let mut step = vec![DVec2::ZERO; x.len()];
         let mut share = vec![1.0; x.len()];
         // The steps that keep triangles upright, and the area they keep, do not always lower the
-        // energy, so the iterations stop once it has changed by less than the tolerance a few
-        // times in a row (or nothing moves any more).
+        // energy, so the iterations keep the lowest-energy state they pass through and stop once
+        // it has not improved by the tolerance for a few iterations (or nothing moves any more).
+        let mut best = (f64::INFINITY, Vec::with_capacity(self.unknowns.len()));
         let mut stalled = 0;
         let mut grad = Mat::<f64>::zeros(n, 1);
         let mut cache = AreaSolve::new(n);
         let mut iterations = 0;
+        let mut converged = false;
         while iterations < max_iterations {
             iterations += 1;
             self.directions(x, targets, &units, stage1, &mut dirs);
@@ -295,21 +296,31 @@ impl JointSolver {
             // Go only as far as keeps every upright triangle upright: a start without folds
             // then never gains one.
             let moved = self.safe_move(x, &mut step, &mut share);
-            let prev = energy;
-            energy = self.energy(x, targets);
+            let energy = self.energy(x, targets);
             if !energy.is_finite() {
                 break;
             }
-            if (energy - prev).abs() <= self.params.tolerance * prev {
-                stalled += 1;
-            } else {
+            if energy < best.0 * (1.0 - self.params.tolerance) {
                 stalled = 0;
+            } else {
+                stalled += 1;
+            }
+            if energy < best.0 {
+                best.0 = energy;
+                best.1.clear();
+                best.1.extend(self.unknowns.iter().map(|&v| x[v as usize]));
             }
             if stalled >= STALL || moved < MIN_MOVE {
-                return (iterations, true, energy);
+                converged = true;
+                break;
             }
         }
-        (iterations, false, energy)
+        if best.1.len() == self.unknowns.len() {
+            for (&v, &p) in self.unknowns.iter().zip(&best.1) {
+                x[v as usize] = p;
+            }
+        }
+        (iterations, converged, best.0)
     }
 }
 
