@@ -717,6 +717,25 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     assert_bad_input(&args, "increasing frame order");
     std::fs::write(&keys, r#"{"keys": [{"frame": 0, "joints": [[50,80]]}]}"#).unwrap();
     assert_bad_input(&args, "key 0");
+    // Frame numbers at the ends of i64 once passed; so did a count of in-betweens that wrapped
+    // round to a one-frame animation.
+    std::fs::write(
+        &keys,
+        format!(
+            r#"{{"keys": [{{"frame": -9223372036854775808, "joints": {still}}}, {{"frame": 9223372036854775807, "joints": {still}}}]}}"#
+        ),
+    )
+    .unwrap();
+    assert_bad_input(&args, "out of range");
+    std::fs::write(
+        &keys,
+        format!(
+            r#"{{"keys": [{{"frame": 0, "joints": {still}}}, {{"frame": 9999, "joints": {still}}}]}}"#
+        ),
+    )
+    .unwrap();
+    let many = [&args[..], &["--inbetweens", "18446744073709551615"]].concat();
+    assert_bad_input(&many, "--inbetweens");
 }
 
 #[test]

@@ -250,6 +250,7 @@ fn inbetweens_carry_fine_tuning_and_folded_limbs_overlap() {
                         radius: 0.0,
                     }],
                 },
+                ..Default::default()
             },
         ],
     };

@@ -9,15 +9,16 @@ import init, { App, Viewport, time_deform, time_model_build } from "../pkg/skela
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
+import type { Ease } from "./api/Ease";
 import type { Summary } from "./api/Summary";
 import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
-export type { MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOptions };
+export type { Ease, MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOptions };
 
 
 export type Backend = "webgpu" | "webgl";
-export type OpenedKind = "picture" | "rig" | "pose";
+export type OpenedKind = "picture" | "rig" | "pose" | "keys";
 
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
 export async function timing(): Promise<{ time_deform: typeof time_deform; time_model_build: typeof time_model_build }> {
@@ -317,5 +318,31 @@ export class Engine {
   }
   tuneCurve(curve: number[], commit: boolean): void {
     this.guard((app) => app.tune_curve(new Float32Array(curve), commit));
+  }
+
+  // the timeline
+  keysJson(): string {
+    return this.guard((app) => app.keys_json());
+  }
+  goTo(frame: number): void {
+    this.guard((app) => app.go_to(frame));
+  }
+  setKey(): void {
+    this.guard((app) => app.set_key());
+  }
+  deleteKey(frame: number): void {
+    this.guard((app) => app.delete_key(frame));
+  }
+  moveKey(from: number, to: number, copy: boolean): void {
+    this.guard((app) => app.move_key(from, to, copy));
+  }
+  setEase(frame: number, ease: Ease): void {
+    this.guard((app) => app.set_ease(frame, ease));
+  }
+  setTimeline(fps: number, length: number): void {
+    this.guard((app) => app.set_timeline(fps, length));
+  }
+  setOnion(count: number): void {
+    this.guard((app) => app.set_onion(count));
   }
 }

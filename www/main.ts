@@ -7,6 +7,7 @@ import { byId, errorText } from "./panels/dom";
 import { files } from "./panels/files";
 import { meshPanel } from "./panels/mesh";
 import { statusPanel } from "./panels/status";
+import { timelinePanel, type Playback } from "./panels/timeline";
 import { toolbar } from "./panels/toolbar";
 import { viewPanel } from "./panels/view";
 import { Input } from "./input";
@@ -114,6 +115,7 @@ function sizeCanvases(): [number, number, number] {
 }
 
 let input: Input | null = null;
+let playback: Playback | null = null;
 
 function keyboard(): void {
   window.addEventListener("keydown", (e) => {
@@ -158,6 +160,20 @@ function keyboard(): void {
     }
     if (k === "r") {
       resetPose();
+      return;
+    }
+    if (k === " ") {
+      e.preventDefault();
+      playback?.toggle();
+      return;
+    }
+    if (k === "," || k === ".") {
+      playback?.step(k === "," ? -1 : 1);
+      return;
+    }
+    if (k === "k") {
+      attempt(() => engine?.setKey());
+      changed();
       return;
     }
     if (k === "0") {
@@ -252,7 +268,9 @@ async function main(): Promise<void> {
             hint:
               kind === "rig"
                 ? `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`
-                : `Opened the pose from ${name}.`,
+                : kind === "keys"
+                  ? `Opened the keys from ${name}: press Play (Space) to see them move.`
+                  : `Opened the pose from ${name}.`,
           });
         }
       } else {
@@ -262,6 +280,7 @@ async function main(): Promise<void> {
     },
     rigJson: () => e.rigJson(),
     poseJson: () => e.poseJson(),
+    keysJson: () => e.keysJson(),
     fail: (err) => store.set({ message: errorText(err) }),
   });
   meshPanel(store, {
@@ -297,6 +316,22 @@ async function main(): Promise<void> {
       changed();
     },
   );
+  const timelineCall = (f: () => void) => {
+    attempt(f);
+    changed();
+  };
+  playback = timelinePanel(store, {
+    goTo: (f) => timelineCall(() => e.goTo(f)),
+    setKey: () => timelineCall(() => e.setKey()),
+    deleteKey: (f) => timelineCall(() => e.deleteKey(f)),
+    moveKey: (a, b, copy) => timelineCall(() => e.moveKey(a, b, copy)),
+    setEase: (f, ease) => timelineCall(() => e.setEase(f, ease)),
+    setTimeline: (fps, n) => timelineCall(() => e.setTimeline(fps, n)),
+    setOnion: (n) => {
+      attempt(() => e.setOnion(n));
+      redraw();
+    },
+  });
   attempt(() => e.setView(store.state.view));
   input = new Input(stage, store, () => engine, () => ctx, camera);
   keyboard();

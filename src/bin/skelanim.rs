@@ -480,6 +480,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     "--fps must be a positive number, got {fps}"
                 )));
             }
+            if let Some(n) = inbetweens.filter(|&n| n >= skelanim::rig::MAX_FRAMES) {
+                return Err(CliError::Input(format!(
+                    "--inbetweens must be below {}, got {n}",
+                    skelanim::rig::MAX_FRAMES
+                )));
+            }
             let keys: Keys = read_json(&keys)?;
             let (picture, rig, model) =
                 load_rigged(&image, &rig, density, |r, _| keys.validate(r))?;

@@ -8,8 +8,7 @@ use super::{DeformError, Deformer};
 use crate::rig::{BoneFrame, Keys, RigError};
 use glam::DVec2;
 
-/// Most frames one animation may have.
-pub const MAX_FRAMES: usize = 10_000;
+pub use crate::rig::MAX_FRAMES;
 
 /// One frame of an animation: every vertex's position and every region's depth.
 #[derive(Clone, Debug)]
@@ -120,18 +119,8 @@ impl Deformer {
             self.check_joints(&key.joints)
                 .map_err(|e| RigError::Key(k, Box::new(e)))?;
         }
-        let steps: Vec<usize> = keys
-            .keys
-            .windows(2)
-            .map(|w| match inbetweens {
-                Some(n) => n + 1,
-                None => (w[1].frame - w[0].frame).max(1) as usize,
-            })
-            .collect();
+        let steps = frame_steps(keys, inbetweens)?;
         let total = steps.iter().sum::<usize>() + 1;
-        if total > MAX_FRAMES {
-            return Err(DeformError::Rig(RigError::TooManyFrames(total, MAX_FRAMES)));
-        }
         let mut shapes: Vec<KeyShape> = Vec::with_capacity(keys.keys.len());
         let mut solved: Option<KeyShape> = None;
         for key in &keys.keys {
@@ -150,7 +139,11 @@ impl Deformer {
         for (k, &n) in steps.iter().enumerate() {
             for i in 0..n {
                 out.push(Frame {
-                    positions: self.inbetween(&shapes[k], &shapes[k + 1], i as f64 / n as f64),
+                    positions: self.inbetween(
+                        &shapes[k],
+                        &shapes[k + 1],
+                        keys.keys[k].ease.apply(i as f64 / n as f64),
+                    ),
                     depth: depths[k].clone(),
                 });
             }
@@ -163,4 +156,27 @@ impl Deformer {
         }
         Ok(out)
     }
+}
+
+/// How many frames each pair of keys spans: `inbetweens + 1`, or the difference of their frame
+/// numbers. Refused before any work when the whole would pass `MAX_FRAMES` (counted without
+/// overflow: a count near `usize::MAX` must not wrap round to a short animation).
+pub fn frame_steps(keys: &Keys, inbetweens: Option<usize>) -> Result<Vec<usize>, RigError> {
+    let steps: Vec<usize> =
+        keys.keys
+            .windows(2)
+            .map(|w| match inbetweens {
+                Some(n) => n.saturating_add(1),
+                None => usize::try_from(w[1].frame.saturating_sub(w[0].frame).max(1))
+                    .unwrap_or(usize::MAX),
+            })
+            .collect();
+    let total = steps
+        .iter()
+        .try_fold(1usize, |sum, &n| sum.checked_add(n))
+        .unwrap_or(usize::MAX);
+    if total > MAX_FRAMES {
+        return Err(RigError::TooManyFrames(total, MAX_FRAMES));
+    }
+    Ok(steps)
 }

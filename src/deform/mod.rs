@@ -9,6 +9,8 @@ pub mod stage1;
 pub mod stage2;
 pub mod tune;
 
+pub use inbetween::KeyShape;
+
 use crate::rig::decompose::{decompose, Adjacency};
 use crate::rig::{
     BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass, VertexClass,

@@ -121,6 +121,9 @@ pub const REST: ([u8; 3], f32) = ([60, 90, 200], 0.45);
 pub const NEEDLE: ([u8; 3], f32) = ([120, 40, 160], 0.55);
 pub const OVERLAP: ([u8; 3], f32) = ([240, 30, 30], 0.18);
 pub const OVERLAP_EDGE: ([u8; 3], f32) = ([220, 20, 20], 0.8);
+/// Onion skins of the frames before and after the current one (faded further by distance).
+pub const ONION_BEFORE: ([u8; 3], f32) = ([190, 50, 200], 0.7);
+pub const ONION_AFTER: ([u8; 3], f32) = ([30, 160, 80], 0.7);
 
 /// A colour per bone region: hues spread by the golden angle, so neighbours differ.
 pub fn region_colour(bone: u32, alpha: f32) -> [f32; 4] {
@@ -230,6 +233,7 @@ pub fn model_overlay(model: &Model, view: &ViewOptions, fit: &Fit, dpr: f32) -> 
         overlapping: &[],
         selected: None,
         posed: false,
+        onion: &[],
     };
     overlay(&scene, view, fit, dpr)
 }
@@ -250,6 +254,17 @@ pub struct Scene<'a> {
     pub selected: Option<usize>,
     /// The figure is posed: the rest skeleton is drawn faint under it.
     pub posed: bool,
+    /// Neighbouring frames, drawn as faint outlines (§3.5's in-betweens seen side by side).
+    pub onion: &'a [OnionSkin],
+}
+
+/// One onion skin: a frame's mesh, whether it comes before the current frame, and how strongly
+/// it is drawn (1 next to the current frame, fading further away).
+#[derive(Clone, Debug)]
+pub struct OnionSkin {
+    pub positions: Vec<[f32; 2]>,
+    pub before: bool,
+    pub strength: f32,
 }
 
 /// The overlay for the editor: regions, wireframe, overlaps, silhouette, curve skeleton and
@@ -290,6 +305,25 @@ pub fn overlay(scene: &Scene, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<Co
             o.triangle(v(t[0]), v(t[1]), v(t[2]), col(OVERLAP));
             let pts = [v(t[0]), v(t[1]), v(t[2])];
             o.polyline(&pts, true, dpr, col(OVERLAP_EDGE));
+        }
+    }
+    // Onion skins: frames before in red, after in green, as animation tools have them.
+    for skin in scene.onion {
+        let (rgb, alpha) = if skin.before {
+            ONION_BEFORE
+        } else {
+            ONION_AFTER
+        };
+        let c = premultiplied(rgb, alpha * skin.strength.clamp(0.0, 1.0));
+        for l in &model.boundary {
+            let Some(pts) = l
+                .iter()
+                .map(|&i| skin.positions.get(i as usize).copied())
+                .collect::<Option<Vec<[f32; 2]>>>()
+            else {
+                continue;
+            };
+            o.polyline(&pts, true, 2.0 * dpr, c);
         }
     }
     if view.silhouette {

@@ -4,13 +4,15 @@
 pub mod autorig;
 pub mod build;
 pub mod decompose;
+pub mod ease;
 pub mod edits;
 pub mod posing;
 pub mod skeleton;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};
+pub use ease::Ease;
 pub use edits::{Edits, Tune};
-pub use skeleton::{BoneFrame, Key, Keys, Pose, Rig};
+pub use skeleton::{BoneFrame, Key, Keys, Pose, Rig, MAX_FRAMES};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RigError {
@@ -40,6 +42,8 @@ pub enum RigError {
     KeyOrder(i64, i64),
     #[error("there are no keys")]
     NoKeys,
+    #[error("key frame {0} is out of range: frames run from 0 to {max}", max = MAX_FRAMES - 1)]
+    KeyFrame(i64),
     #[error("{0}")]
     BadEdit(String),
     #[error("joint {joint} at ({x}, {y}) is far outside the {width}×{height} picture")]

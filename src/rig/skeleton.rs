@@ -1,7 +1,7 @@
 //! §3.2 The animation skeleton: joints and bones in the rig.json shape, checked once at the
 //! boundary, and the per-bone frames (origin, direction, length) that Stage 1 moves vertices by.
 
-use super::{Edits, RigError};
+use super::{Ease, Edits, RigError};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +39,10 @@ pub struct Key {
     pub joints: Vec<[f32; 2]>,
     #[serde(flatten)]
     pub edits: Edits,
+    /// How the in-betweens from this key to the next are timed (linear if absent).
+    #[serde(default, skip_serializing_if = "Ease::is_linear")]
+    #[cfg_attr(test, ts(optional, as = "Option<Ease>"))]
+    pub ease: Ease,
 }
 
 /// Key poses at frame numbers (keys.json).
@@ -47,6 +51,9 @@ pub struct Key {
 pub struct Keys {
     pub keys: Vec<Key>,
 }
+
+/// Most frames one animation may have (and so the last frame a key may sit at, less one).
+pub const MAX_FRAMES: usize = 10_000;
 
 /// How far outside the picture a rest joint may be, as a share of the picture's larger side.
 const REST_MARGIN: f32 = 0.25;
@@ -286,6 +293,9 @@ impl Keys {
             rig.check_pose(&key.joints)
                 .and_then(|()| key.edits.validate(rig))
                 .map_err(|e| RigError::Key(k, Box::new(e)))?;
+            if !(0..MAX_FRAMES as i64).contains(&key.frame) {
+                return Err(RigError::KeyFrame(key.frame));
+            }
             if k > 0 && key.frame <= self.keys[k - 1].frame {
                 return Err(RigError::KeyOrder(key.frame, self.keys[k - 1].frame));
             }

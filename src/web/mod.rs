@@ -11,12 +11,15 @@ pub use timing::{time_deform, time_model_build};
 pub use viewport::Viewport;
 
 use crate::deform::depth;
-use crate::doc::{DocError, Document, Timings};
-use crate::render::scene::{overlay, textured, Scene, TexVertex};
+use crate::doc::{DocError, Document, Timeline, Timings};
+use crate::render::scene::{overlay, textured, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
-use crate::rig::{autorig, build, posing, Pose, Rig, Tune};
+use crate::rig::{autorig, build, posing, Ease, Keys, Pose, Rig, Tune};
 use crate::template::{MaskMode, ModelParams};
 use wasm_bindgen::prelude::*;
+
+/// Most onion skins each side of the current frame.
+const MAX_ONION: u32 = 5;
 
 /// Margin around the fitted picture, in CSS pixels.
 const MARGIN_CSS_PX: f32 = 12.0;
@@ -84,6 +87,10 @@ pub struct App {
     overlay_dirty: bool,
     vertex_data: Vec<TexVertex>,
     timings: Timings,
+    /// Onion skins drawn on each side of the current frame (0 is off), and the ones made for
+    /// the document revision and frame they were made at.
+    onion_count: u32,
+    onion: Option<(u64, i64, Vec<OnionSkin>)>,
 }
 
 #[wasm_bindgen]
@@ -113,6 +120,8 @@ impl App {
             overlay_dirty: true,
             vertex_data: Vec::new(),
             timings: Timings::default(),
+            onion_count: 0,
+            onion: None,
         })
     }
 
@@ -244,9 +253,12 @@ impl App {
             self.after_edit();
             Ok("rig".into())
         } else if value.get("keys").is_some() {
-            Err(JsError::new(
-                "this is a keys.json animation; the timeline that opens it is not built yet",
-            ))
+            let keys: Keys = serde_json::from_value(value)
+                .map_err(|e| JsError::new(&format!("not a keys file: {e}")))?;
+            self.doc.set_keys(keys).map_err(js_err)?;
+            self.mode = Mode::Pose;
+            self.after_edit();
+            Ok("keys".into())
         } else if value.get("joints").is_some() {
             let pose: Pose = serde_json::from_value(value)
                 .map_err(|e| JsError::new(&format!("not a pose file: {e}")))?;
@@ -261,6 +273,69 @@ impl App {
                 "this JSON is neither a rig (joints and bones) nor a pose (joints)",
             ))
         }
+    }
+
+    /// The keys as keys.json.
+    pub fn keys_json(&self) -> Result<String, JsError> {
+        serde_json::to_string(&self.doc.keys()).map_err(js_err)
+    }
+
+    // ---- §3.5 the timeline ----
+
+    /// Shows a frame: its key, or the in-between there (no undo step).
+    pub fn go_to(&mut self, frame: i32) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc.go_to(i64::from(frame)).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// Makes the pose on screen a key at the current frame.
+    pub fn set_key(&mut self) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc.set_key().map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    pub fn delete_key(&mut self, frame: i32) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc.delete_key(i64::from(frame)).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// Moves the key at `from` to `to` (copies it with `copy`), replacing any key there.
+    pub fn move_key(&mut self, from: i32, to: i32, copy: bool) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc
+            .move_key(i64::from(from), i64::from(to), copy)
+            .map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// How the in-betweens after the key at `frame` are timed.
+    pub fn set_ease(&mut self, frame: i32, ease: JsValue) -> Result<(), JsError> {
+        let ease: Ease = serde_wasm_bindgen::from_value(ease).map_err(js_err)?;
+        self.doc.set_ease(i64::from(frame), ease).map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    pub fn set_timeline(&mut self, fps: f32, length: u32) -> Result<(), JsError> {
+        self.doc
+            .set_timeline(Timeline { fps, length })
+            .map_err(js_err)?;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// Onion skins: the outlines of `count` frames each side of the current one (0 hides them).
+    pub fn set_onion(&mut self, count: u32) {
+        self.onion_count = count.min(MAX_ONION);
+        self.onion = None;
+        self.overlay_dirty = true;
     }
 
     /// The rig as rig.json.
@@ -720,9 +795,44 @@ impl App {
             .unwrap_or_default()
     }
 
+    /// The onion skins for the current frame, made again only when the document or the frame
+    /// changed: the frames `1..=count` before (`before`) and after, fainter further away.
+    fn onion_skins(&mut self) -> &[OnionSkin] {
+        let (revision, frame) = (self.doc.revision(), self.doc.frame());
+        let fresh = matches!(&self.onion, Some((r, f, _)) if *r == revision && *f == frame);
+        if !fresh {
+            let length = i64::from(self.doc.timeline().length);
+            let mut skins = Vec::new();
+            if self.doc.deformer().is_ok() && !self.doc.keys().keys.is_empty() {
+                for k in 1..=i64::from(self.onion_count) {
+                    for (f, before) in [(frame - k, true), (frame + k, false)] {
+                        if (0..length).contains(&f) {
+                            let shape = self.doc.shape_at(f);
+                            skins.push(OnionSkin {
+                                positions: shape
+                                    .positions
+                                    .iter()
+                                    .map(|p| [p.x as f32, p.y as f32])
+                                    .collect(),
+                                before,
+                                strength: 1.0 - (k - 1) as f32 / (self.onion_count as f32 + 1.0),
+                            });
+                        }
+                    }
+                }
+            }
+            self.onion = Some((revision, frame, skins));
+        }
+        self.onion.as_ref().map_or(&[], |o| o.2.as_slice())
+    }
+
     /// Builds and uploads what changed since the last frame.
     fn upload(&mut self, fit: &Fit) {
         let joints = self.shown_joints();
+        if self.overlay_dirty && self.onion_count > 0 {
+            self.onion_skins();
+        }
+        let onion = self.onion.as_ref().map_or(&[][..], |o| o.2.as_slice());
         let Some(g) = &mut self.gpu else {
             return;
         };
@@ -788,7 +898,8 @@ impl App {
                 region: deformer.map(|d| d.decomposition().region.as_slice()),
                 overlapping: if rest_mode { &[] } else { &shape.overlapping },
                 selected: self.selected,
-                posed: !rest_mode && (self.doc.pose().is_some() || self.preview.is_some()),
+                posed: !rest_mode && (!shape.joints.is_empty() || self.preview.is_some()),
+                onion: if rest_mode { &[] } else { onion },
             };
             let verts = overlay(&scene, &self.view, fit, self.dpr);
             g.renderer.set_overlay(&verts);

@@ -1,5 +1,5 @@
-// Files: one Open… (and drag and drop) for pictures, rig.json and pose.json, recognised by their
-// content; Save rig and Save pose download them in the formats the command line reads.
+// Files: one Open… (and drag and drop) for pictures, rig.json, pose.json and keys.json, recognised
+// by their content; Save rig, Save pose and Save keys download them in the command line's formats.
 import type { Store } from "../store";
 import { byId } from "./dom";
 
@@ -10,6 +10,7 @@ export interface FileActions {
   open(name: string, bytes: Uint8Array): void;
   rigJson(): string;
   poseJson(): string;
+  keysJson(): string;
   fail(e: unknown): void;
 }
 
@@ -58,8 +59,10 @@ export function files(store: Store, stage: HTMLElement, act: FileActions): void 
   };
   byId("save-rig").addEventListener("click", save("rig.json", act.rigJson));
   byId("save-pose").addEventListener("click", save("pose.json", act.poseJson));
+  byId("save-keys").addEventListener("click", save("keys.json", act.keysJson));
   store.subscribe((s) => {
     byId<HTMLButtonElement>("save-rig").disabled = (s.summary?.joints ?? 0) === 0;
     byId<HTMLButtonElement>("save-pose").disabled = !(s.summary?.rigged ?? false);
+    byId<HTMLButtonElement>("save-keys").disabled = (s.summary?.keys.length ?? 0) === 0;
   });
 }

@@ -5,13 +5,19 @@
 //! from scratch. A command that fails leaves the document as it was, so a bad file or gesture
 //! never costs the user's work.
 
-use crate::deform::{depth, DeformError, DeformParams, Deformer};
-use crate::rig::{posing, Pose, Rig, RigError, Tune};
+mod timeline;
+
+use timeline::Around;
+pub use timeline::Timeline;
+
+use crate::deform::{depth, DeformError, DeformParams, Deformer, KeyShape};
+use crate::rig::{posing, Key, Pose, Rig, RigError, Tune};
 use crate::sample;
 use crate::template::mask::decode_image;
 use crate::template::{build_model, Model, ModelParams, TemplateError};
 use glam::DVec2;
 use image::RgbaImage;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 #[derive(Debug, thiserror::Error)]
@@ -40,9 +46,11 @@ struct State {
     params: ModelParams,
     /// The rig as far as the user has built it: joints may still lack bones.
     rig: Option<Rig>,
-    /// `None` is the rest pose.
-    pose: Option<Pose>,
+    /// The key poses, in frame order (one frame each). The pose being edited is the key at the
+    /// current frame; a frame without one shows the in-between of the keys around it.
+    keys: Vec<Key>,
     deform: DeformParams,
+    timeline: Timeline,
 }
 
 /// The shape on screen: the posed mesh, whether Stage 2 has refined it, and its measures.
@@ -73,6 +81,10 @@ pub struct Document {
     undo: Vec<(&'static str, State)>,
     redo: Vec<(&'static str, State)>,
     revision: u64,
+    /// The frame on screen: where poses are edited and keys set. Not part of an undo step.
+    frame: i64,
+    /// Keys solved (both stages and their edits) under the current deformer, for in-betweens.
+    solved: RefCell<Vec<(Key, (usize, usize), KeyShape)>>,
 }
 
 /// Side of the built-in sample picture.
@@ -105,7 +117,17 @@ pub struct Summary {
     /// The rig can deform the character.
     pub rigged: bool,
     pub rig_problem: Option<String>,
+    /// There are keys (the character is posed somewhere on the timeline).
     pub posed: bool,
+    /// The frame on screen, whether a key sits there, the frames of every key and how the
+    /// segment after each is timed.
+    #[cfg_attr(test, ts(type = "number"))]
+    pub frame: i64,
+    pub keyed: bool,
+    #[cfg_attr(test, ts(type = "number[]"))]
+    pub keys: Vec<i64>,
+    pub eases: Vec<crate::rig::Ease>,
+    pub timeline: Timeline,
     pub refined: bool,
     /// Area of the shape over the rest area (1 is kept).
     pub area_ratio: f64,
@@ -127,8 +149,9 @@ impl Document {
                 picture: Arc::new(picture),
                 params,
                 rig: None,
-                pose: None,
+                keys: Vec::new(),
                 deform: DeformParams::default(),
+                timeline: Timeline::default(),
             },
             model,
             deformer: None,
@@ -138,6 +161,8 @@ impl Document {
             undo: Vec::new(),
             redo: Vec::new(),
             revision: 0,
+            frame: 0,
+            solved: RefCell::new(Vec::new()),
         })
     }
 
@@ -160,7 +185,7 @@ impl Document {
         let mut s = self.state.clone();
         s.picture = Arc::new(picture);
         s.rig = None;
-        s.pose = None;
+        s.keys.clear();
         self.command("Open picture", s)
     }
 
@@ -172,8 +197,9 @@ impl Document {
     }
 
     /// Sets the rig (`None` removes it). A rig still being built may have joints and no bones;
-    /// anything else wrong with it (bad indices, cycles, joints off the picture) is refused. The
-    /// pose goes back to rest: a pose belongs to the rig it was made for.
+    /// anything else wrong with it (bad indices, cycles, joints off the picture) is refused. Unless
+    /// the bones stay as they were, the keys go (undo brings them back): a pose belongs to the
+    /// skeleton it was made for.
     pub fn set_rig(&mut self, rig: Option<Rig>, label: &'static str) -> Result<(), DocError> {
         if let Some(r) = &rig {
             match r.validate() {
@@ -183,12 +209,21 @@ impl Document {
             r.check_fits(self.model.width, self.model.height)?;
         }
         let mut s = self.state.clone();
+        // Keys survive a change that keeps the bones (a rest joint moved); any other change
+        // makes them poses of another skeleton.
+        let same_bones = match (&s.rig, &rig) {
+            (Some(a), Some(b)) => a.bones == b.bones && a.joints.len() == b.joints.len(),
+            _ => false,
+        };
+        if !same_bones {
+            s.keys.clear();
+        }
         s.rig = rig;
-        s.pose = None;
         self.command(label, s)
     }
 
-    /// Sets the pose (joints and edits); `None` is the rest pose.
+    /// Sets the pose (joints and edits) at the current frame, making it a key there; `None`
+    /// removes the key (the frame then shows the in-between, or the rest pose without keys).
     pub fn set_pose(&mut self, pose: Option<Pose>, label: &'static str) -> Result<(), DocError> {
         if let Some(p) = &pose {
             let d = self.deformer()?;
@@ -196,7 +231,29 @@ impl Document {
             p.edits.validate(d.rig())?;
         }
         let mut s = self.state.clone();
-        s.pose = pose;
+        let at = s.keys.iter().position(|k| k.frame == self.frame);
+        match (pose, at) {
+            (Some(p), Some(i)) => {
+                s.keys[i].joints = p.joints;
+                s.keys[i].edits = p.edits;
+            }
+            (Some(p), None) => {
+                let i = s.keys.partition_point(|k| k.frame < self.frame);
+                s.keys.insert(
+                    i,
+                    Key {
+                        frame: self.frame,
+                        joints: p.joints,
+                        edits: p.edits,
+                        ..Default::default()
+                    },
+                );
+            }
+            (None, Some(i)) => {
+                s.keys.remove(i);
+            }
+            (None, None) => return Ok(()),
+        }
         self.command(label, s)
     }
 
@@ -381,32 +438,46 @@ impl Document {
         })
     }
 
-    /// The committed pose, if the character is posed.
-    pub fn pose(&self) -> Option<&Pose> {
-        self.state.pose.as_ref()
+    /// The pose of the key at the current frame, if there is one.
+    pub fn pose(&self) -> Option<Pose> {
+        self.key_here().map(|k| Pose {
+            joints: k.joints.clone(),
+            edits: k.edits.clone(),
+        })
     }
 
-    /// The committed pose, or the rest pose of the rig.
+    /// The pose at the current frame: its key's, else the in-between joints of the keys around
+    /// it (no edits of its own), else the rest pose of the rig.
     pub fn pose_or_rest(&self) -> Result<Pose, DocError> {
-        match (&self.state.pose, &self.state.rig) {
-            (Some(p), _) => Ok(p.clone()),
-            (None, Some(r)) => Ok(Pose::new(r.joints.clone())),
-            (None, None) => Err(DocError::NoRig("there is no rig".into())),
+        if let Some(p) = self.pose() {
+            return Ok(p);
         }
+        let Some(r) = &self.state.rig else {
+            return Err(DocError::NoRig("there is no rig".into()));
+        };
+        Ok(Pose::new(match self.around() {
+            Around::None => r.joints.clone(),
+            Around::Hold(k) => self.state.keys[k].joints.clone(),
+            Around::Between(a, b, t) => {
+                r.interpolate(&self.state.keys[a].joints, &self.state.keys[b].joints, t)
+            }
+        }))
     }
 
     pub fn shape(&self) -> &Shape {
         &self.shape
     }
 
-    /// The depth of every region for the committed pose (the automatic order by default).
+    /// The depth of every region at the current frame: its key's, or that of the key the
+    /// in-between starts from (the automatic order by default).
     pub fn depth(&self) -> Option<Vec<f32>> {
         let d = self.deformer.as_ref()?;
-        let edits = self
-            .state
-            .pose
-            .as_ref()
-            .map(|p| p.edits.clone())
+        let key = match self.around() {
+            Around::None => None,
+            Around::Hold(k) | Around::Between(k, _, _) => Some(k),
+        };
+        let edits = key
+            .map(|k| self.state.keys[k].edits.clone())
             .unwrap_or_default();
         Some(d.depth_for(&edits))
     }
@@ -432,7 +503,12 @@ impl Document {
             bones: rig.map_or(0, |r| r.bones.len()),
             rigged: self.deformer.is_some(),
             rig_problem: self.rig_problem.clone(),
-            posed: self.state.pose.is_some(),
+            posed: !self.state.keys.is_empty(),
+            frame: self.frame,
+            keyed: self.key_here().is_some(),
+            keys: self.state.keys.iter().map(|k| k.frame).collect(),
+            eases: self.state.keys.iter().map(|k| k.ease).collect(),
+            timeline: self.state.timeline,
             refined: self.shape.refined,
             area_ratio,
             inverted_triangles: inverted,
@@ -484,11 +560,12 @@ impl Document {
         } else {
             (self.deformer.take(), self.rig_problem.take())
         };
-        if let (Some(d), Some(p)) = (&deformer, &next.pose) {
-            if let Err(e) = d
-                .check_joints(&p.joints)
-                .and_then(|()| p.edits.validate(d.rig()))
-            {
+        if let Some(d) = &deformer {
+            if let Err(e) = next.keys.iter().enumerate().try_for_each(|(k, p)| {
+                d.check_joints(&p.joints)
+                    .and_then(|()| p.edits.validate(d.rig()))
+                    .map_err(|e| RigError::Key(k, Box::new(e)))
+            }) {
                 if !rebuild {
                     self.deformer = deformer;
                     self.rig_problem = problem;
@@ -499,41 +576,15 @@ impl Document {
         if let Some(m) = model {
             self.model = m;
         }
+        if rebuild {
+            self.solved.borrow_mut().clear();
+        }
         self.deformer = deformer;
         self.rig_problem = problem;
         self.state = next;
         self.committed = self.committed_shape();
         self.shape = self.committed.clone();
         Ok(())
-    }
-
-    /// Both stages and the edits for the committed pose (the rest mesh without one).
-    fn committed_shape(&self) -> Shape {
-        let (Some(d), Some(pose)) = (&self.deformer, &self.state.pose) else {
-            return rest_shape(&self.model);
-        };
-        match d.deform(pose) {
-            Ok(out) => {
-                let pairs = depth::overlapping_triangles(
-                    &out.positions,
-                    d.triangles(),
-                    &d.decomposition().region,
-                );
-                let mut overlapping: Vec<u32> = pairs.iter().flat_map(|&(s, t)| [s, t]).collect();
-                overlapping.sort_unstable();
-                overlapping.dedup();
-                Shape {
-                    positions: out.positions,
-                    refined: true,
-                    stage2_iterations: out.stage2.iterations,
-                    unknowns: out.stage2.unknowns,
-                    overlapping,
-                    joints: pose.joints.clone(),
-                }
-            }
-            // The pose was checked on the way in; a failure here leaves the rest shape.
-            Err(_) => rest_shape(&self.model),
-        }
     }
 }
 
