@@ -7,10 +7,10 @@
 
 mod timeline;
 
-use timeline::Around;
 pub use timeline::Timeline;
+use timeline::{Around, SolvedKey};
 
-use crate::deform::{depth, DeformError, DeformParams, Deformer, KeyShape};
+use crate::deform::{depth, DeformError, DeformParams, Deformer};
 use crate::rig::{posing, Key, Pose, Rig, RigError, Tune};
 use crate::sample;
 use crate::template::mask::decode_image;
@@ -84,7 +84,7 @@ pub struct Document {
     /// The frame on screen: where poses are edited and keys set. Not part of an undo step.
     frame: i64,
     /// Keys solved (both stages and their edits) under the current deformer, for in-betweens.
-    solved: RefCell<Vec<(Key, (usize, usize), KeyShape)>>,
+    solved: RefCell<Vec<SolvedKey>>,
 }
 
 /// Side of the built-in sample picture.

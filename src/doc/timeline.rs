@@ -49,6 +49,13 @@ impl Timeline {
     }
 }
 
+/// A key solved under the current deformer: its Stage 2 (iterations, unknowns) and its shape.
+pub(super) struct SolvedKey {
+    key: Key,
+    counts: (usize, usize),
+    shape: KeyShape,
+}
+
 /// Where the current frame lies among the keys.
 pub(super) enum Around {
     /// No keys at all.
@@ -227,9 +234,9 @@ impl Document {
     /// A key's final shape, solved once per deformer: (Stage 2 iterations, unknowns) and the
     /// key ready for in-betweening.
     fn solve_key(&self, d: &Deformer, key: &Key) -> Result<((usize, usize), KeyShape), DocError> {
-        let same = |k: &Key| k.joints == key.joints && k.edits == key.edits;
-        if let Some((_, counts, shape)) = self.solved.borrow().iter().find(|(k, ..)| same(k)) {
-            return Ok((*counts, shape.clone()));
+        let same = |k: &Key| same_pose(k, key);
+        if let Some(s) = self.solved.borrow().iter().find(|s| same(&s.key)) {
+            return Ok((s.counts, s.shape.clone()));
         }
         let out = d.deform(&Pose {
             joints: key.joints.clone(),
@@ -239,15 +246,19 @@ impl Document {
         let shape = d.key_shape(&key.joints, out.positions)?;
         let mut cache = self.solved.borrow_mut();
         // Keys no longer in the document go; a few stay for undo and for drags over a key.
-        cache.retain(|(k, ..)| {
-            self.state
-                .keys
-                .iter()
-                .any(|s| s.joints == k.joints && s.edits == k.edits)
+        cache.retain(|s| self.state.keys.iter().any(|k| same_pose(k, &s.key)));
+        cache.push(SolvedKey {
+            key: key.clone(),
+            counts,
+            shape: shape.clone(),
         });
-        cache.push((key.clone(), counts, shape.clone()));
         Ok((counts, shape))
     }
+}
+
+/// Two keys with the same joints and edits have the same solved shape (timing aside).
+fn same_pose(a: &Key, b: &Key) -> bool {
+    a.joints == b.joints && a.edits == b.edits
 }
 
 /// Triangles of different regions that overlap (§3.4), each once.
