@@ -795,9 +795,9 @@ impl App {
             .unwrap_or_default()
     }
 
-    /// The onion skins for the current frame, made again only when the document or the frame
-    /// changed: the frames `1..=count` before (`before`) and after, fainter further away.
-    fn onion_skins(&mut self) -> &[OnionSkin] {
+    /// Makes the onion skins for the current frame again if the document or the frame changed:
+    /// the frames `1..=count` before and after, fainter further away.
+    fn refresh_onion(&mut self) {
         let (revision, frame) = (self.doc.revision(), self.doc.frame());
         let fresh = matches!(&self.onion, Some((r, f, _)) if *r == revision && *f == frame);
         if !fresh {
@@ -823,14 +823,13 @@ impl App {
             }
             self.onion = Some((revision, frame, skins));
         }
-        self.onion.as_ref().map_or(&[], |o| o.2.as_slice())
     }
 
     /// Builds and uploads what changed since the last frame.
     fn upload(&mut self, fit: &Fit) {
         let joints = self.shown_joints();
         if self.overlay_dirty && self.onion_count > 0 {
-            self.onion_skins();
+            self.refresh_onion();
         }
         let onion = self.onion.as_ref().map_or(&[][..], |o| o.2.as_slice());
         let Some(g) = &mut self.gpu else {

@@ -49,6 +49,7 @@ export function toolbar(store: Store, act: ToolbarActions): void {
       const b = buttons.get(id);
       if (b) b.disabled = !rigged;
     }
-    byId<HTMLButtonElement>("reset-pose").disabled = !(sum?.posed ?? false);
+    // Reset pose removes the key at this frame: nothing to reset elsewhere.
+    byId<HTMLButtonElement>("reset-pose").disabled = !(sum?.keyed ?? false);
   });
 }
