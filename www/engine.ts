@@ -18,7 +18,7 @@ export type { Ease, MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOpt
 
 
 export type Backend = "webgpu" | "webgl";
-export type OpenedKind = "picture" | "rig" | "pose" | "keys";
+export type OpenedKind = "picture" | "rig" | "pose" | "keys" | "project";
 
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
 export async function timing(): Promise<{ time_deform: typeof time_deform; time_model_build: typeof time_model_build }> {
@@ -344,5 +344,22 @@ export class Engine {
   }
   setOnion(count: number): void {
     this.guard((app) => app.set_onion(count));
+  }
+
+  // the project
+  projectFile(): string {
+    return this.guard((app) => app.project_file());
+  }
+  projectState(): string {
+    return this.guard((app) => app.project_state());
+  }
+  pictureFile(): Uint8Array | undefined {
+    return this.guard((app) => app.picture_file());
+  }
+  pictureSerial(): number {
+    return this.guard((app) => app.picture_serial());
+  }
+  restore(state: string, picture: Uint8Array | null): void {
+    this.guard((app) => app.restore(state, picture ?? undefined));
   }
 }

@@ -1,6 +1,7 @@
 // The page: starts the engine (WebGPU, else WebGL2), builds the panels and tools, and keeps them
 // in step with the document: every edit ends in `changed()`, which reads the document's summary
 // into the store and asks for a frame. Keyboard shortcuts for every tool and for undo live here.
+import { Autosave, loadSaved } from "./autosave";
 import { Engine, EngineBroken } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
 import { byId, errorText } from "./panels/dom";
@@ -82,6 +83,7 @@ function changed(): void {
     if (!(e instanceof EngineBroken)) store.set({ message: errorText(e) });
   }
   document.body.dataset.revision = String(store.state.summary?.revision ?? 0);
+  autosave?.schedule();
   redraw();
 }
 
@@ -116,6 +118,7 @@ function sizeCanvases(): [number, number, number] {
 
 let input: Input | null = null;
 let playback: Playback | null = null;
+let autosave: Autosave | null = null;
 
 function keyboard(): void {
   window.addEventListener("keydown", (e) => {
@@ -256,7 +259,13 @@ async function main(): Promise<void> {
       let kind = "";
       if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
         store.set({ message: null });
-        if (kind === "picture") {
+        if (kind === "project") {
+          store.set({ label: name, zoom: 1, pan: [0, 0] });
+          camera();
+          pick("pose");
+          changed();
+          store.set({ hint: `Opened the project ${name}: the picture, its rig and its keys.` });
+        } else if (kind === "picture") {
           store.set({ label: name, zoom: 1, pan: [0, 0] });
           camera();
           pick("joint");
@@ -281,6 +290,7 @@ async function main(): Promise<void> {
     rigJson: () => e.rigJson(),
     poseJson: () => e.poseJson(),
     keysJson: () => e.keysJson(),
+    projectFile: () => e.projectFile(),
     fail: (err) => store.set({ message: errorText(err) }),
   });
   meshPanel(store, {
@@ -333,6 +343,18 @@ async function main(): Promise<void> {
     },
   });
   attempt(() => e.setView(store.state.view));
+  // The last session comes back as it was; if it cannot, the sample stays and the saved copy is
+  // left alone until the next change is saved over it.
+  try {
+    const saved = await loadSaved();
+    if (saved && attempt(() => e.restore(saved.state, saved.picture), "Could not restore your last session: ")) {
+      store.set({ label: saved.label || "Restored work", message: null });
+      document.body.dataset.restored = "1";
+    }
+  } catch (err) {
+    console.warn(`no saved work to restore: ${errorText(err)}`);
+  }
+  autosave = new Autosave(e, () => store.state.label, (m) => store.set({ message: m }));
   input = new Input(stage, store, () => engine, () => ctx, camera);
   keyboard();
   new ResizeObserver(() => {
@@ -345,7 +367,7 @@ async function main(): Promise<void> {
   if (new URLSearchParams(location.search).has("test")) {
     // The browser tests' window into the page: where joints are on screen, and a way to make
     // the handle panic. Pointer input still goes through the real events.
-    Object.assign(window, { skelanim: { engine: e, store } });
+    Object.assign(window, { skelanim: { engine: e, store, autosave } });
   }
   document.body.dataset.ready = "1";
 }

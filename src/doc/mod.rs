@@ -5,8 +5,10 @@
 //! from scratch. A command that fails leaves the document as it was, so a bad file or gesture
 //! never costs the user's work.
 
+mod project;
 mod timeline;
 
+pub use project::{Project, FORMAT as PROJECT_FORMAT, VERSION as PROJECT_VERSION};
 pub use timeline::Timeline;
 use timeline::{Around, SolvedKey};
 
@@ -43,6 +45,9 @@ const UNDO_LIMIT: usize = 200;
 #[derive(Clone, Debug, PartialEq)]
 struct State {
     picture: Arc<RgbaImage>,
+    /// The bytes the picture was opened from, kept for saving the project (`None` for the
+    /// built-in sample, which is drawn again instead).
+    source: Option<Arc<[u8]>>,
     params: ModelParams,
     /// The rig as far as the user has built it: joints may still lack bones.
     rig: Option<Rig>,
@@ -83,6 +88,8 @@ pub struct Document {
     revision: u64,
     /// The frame on screen: where poses are edited and keys set. Not part of an undo step.
     frame: i64,
+    /// Counts the pictures entered, so a saver can tell when the picture's bytes changed.
+    picture_serial: u64,
     /// Keys solved (both stages and their edits) under the current deformer, for in-betweens.
     solved: RefCell<Vec<SolvedKey>>,
 }
@@ -147,6 +154,7 @@ impl Document {
         Ok(Document {
             state: State {
                 picture: Arc::new(picture),
+                source: None,
                 params,
                 rig: None,
                 keys: Vec::new(),
@@ -162,6 +170,7 @@ impl Document {
             redo: Vec::new(),
             revision: 0,
             frame: 0,
+            picture_serial: 0,
             solved: RefCell::new(Vec::new()),
         })
     }
@@ -184,6 +193,7 @@ impl Document {
         let picture = decode_image(bytes)?;
         let mut s = self.state.clone();
         s.picture = Arc::new(picture);
+        s.source = Some(bytes.into());
         s.rig = None;
         s.keys.clear();
         self.command("Open picture", s)
@@ -486,6 +496,11 @@ impl Document {
         self.revision
     }
 
+    /// Changes whenever another picture comes in (opened, or brought back by undo).
+    pub fn picture_serial(&self) -> u64 {
+        self.picture_serial
+    }
+
     pub fn summary(&self) -> Summary {
         let rig = self.state.rig.as_ref();
         let (area_ratio, inverted) = match &self.deformer {
@@ -578,6 +593,9 @@ impl Document {
         }
         if rebuild {
             self.solved.borrow_mut().clear();
+        }
+        if !Arc::ptr_eq(&next.picture, &self.state.picture) {
+            self.picture_serial += 1;
         }
         self.deformer = deformer;
         self.rig_problem = problem;

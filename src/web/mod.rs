@@ -11,7 +11,7 @@ pub use timing::{time_deform, time_model_build};
 pub use viewport::Viewport;
 
 use crate::deform::depth;
-use crate::doc::{DocError, Document, Timeline, Timings};
+use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
 use crate::render::scene::{overlay, textured, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
 use crate::rig::{autorig, build, posing, Ease, Keys, Pose, Rig, Tune};
@@ -241,8 +241,26 @@ impl App {
             self.after_edit();
             return Ok("picture".into());
         }
+        let head = &bytes[..bytes.len().min(200)];
+        if head
+            .windows(PROJECT_FORMAT.len())
+            .any(|w| w == PROJECT_FORMAT.as_bytes())
+        {
+            // A project, even a truncated one, is read as one: its message says what is wrong.
+            Project::parse(bytes).map_err(js_err)?;
+        }
         let value: serde_json::Value = serde_json::from_slice(bytes)
             .map_err(|e| JsError::new(&format!("not valid JSON: {e}")))?;
+        if Project::is_project(&value) || value.get("format").is_some() {
+            let project = Project::parse(bytes).map_err(js_err)?;
+            self.cancel_gesture();
+            self.new_deformer();
+            self.doc.open_project(project, None).map_err(js_err)?;
+            self.picture_dirty = true;
+            self.mode = Mode::Pose;
+            self.after_edit();
+            return Ok("project".into());
+        }
         if value.get("bones").is_some() {
             let rig: Rig = serde_json::from_value(value)
                 .map_err(|e| JsError::new(&format!("not a rig file: {e}")))?;
@@ -273,6 +291,43 @@ impl App {
                 "this JSON is neither a rig (joints and bones) nor a pose (joints)",
             ))
         }
+    }
+
+    // ---- the project: a file, and the page's autosave ----
+
+    /// The whole document as one project file, the picture embedded.
+    pub fn project_file(&self) -> Result<String, JsError> {
+        serde_json::to_string(&self.doc.project(true)).map_err(js_err)
+    }
+
+    /// The document without its picture, for the autosave (which stores the picture apart,
+    /// once per `picture_serial`).
+    pub fn project_state(&self) -> Result<String, JsError> {
+        serde_json::to_string(&self.doc.project(false)).map_err(js_err)
+    }
+
+    /// The bytes the picture was opened from (none for the built-in sample).
+    pub fn picture_file(&self) -> Option<Vec<u8>> {
+        self.doc.picture_source().map(<[u8]>::to_vec)
+    }
+
+    pub fn picture_serial(&self) -> u32 {
+        self.doc.picture_serial() as u32
+    }
+
+    /// Replaces the document with an autosaved one (on reload). On failure the document stays.
+    pub fn restore(&mut self, state: &str, picture: Option<Vec<u8>>) -> Result<(), JsError> {
+        let project = Project::parse(state.as_bytes()).map_err(js_err)?;
+        let t0 = now_ms();
+        let mut doc = Document::restore(project, picture.as_deref()).map_err(js_err)?;
+        doc.model_mut().stats.build_ms = now_ms() - t0;
+        self.cancel_gesture();
+        self.new_deformer();
+        self.doc = doc;
+        self.picture_dirty = true;
+        self.mode = Mode::Pose;
+        self.after_edit();
+        Ok(())
     }
 
     /// The keys as keys.json.

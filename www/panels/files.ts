@@ -1,5 +1,6 @@
-// Files: one Open… (and drag and drop) for pictures, rig.json, pose.json and keys.json, recognised
-// by their content; Save rig, Save pose and Save keys download them in the command line's formats.
+// Files: one Open… (and drag and drop) for pictures, projects, rig.json, pose.json and keys.json,
+// recognised by their content; Save project downloads the whole document with its picture, and
+// Save rig, Save pose and Save keys download the parts in the command line's formats.
 import type { Store } from "../store";
 import { byId } from "./dom";
 
@@ -11,6 +12,7 @@ export interface FileActions {
   rigJson(): string;
   poseJson(): string;
   keysJson(): string;
+  projectFile(): string;
   fail(e: unknown): void;
 }
 
@@ -60,6 +62,7 @@ export function files(store: Store, stage: HTMLElement, act: FileActions): void 
   byId("save-rig").addEventListener("click", save("rig.json", act.rigJson));
   byId("save-pose").addEventListener("click", save("pose.json", act.poseJson));
   byId("save-keys").addEventListener("click", save("keys.json", act.keysJson));
+  byId("save-project").addEventListener("click", save("character.skelanim.json", act.projectFile));
   store.subscribe((s) => {
     byId<HTMLButtonElement>("save-rig").disabled = (s.summary?.joints ?? 0) === 0;
     byId<HTMLButtonElement>("save-pose").disabled = !(s.summary?.rigged ?? false);

@@ -1,0 +1,241 @@
+//! §3 The whole document as one file: the picture (the bytes it was opened from, base64), the
+//! mesh settings, the rig, the §3.5 keys and timeline, and the deformation settings, under a
+//! format name and a version so that a file from a newer skelanim, or one that is not a project
+//! at all, is told apart from a broken one. The page also keeps the document in IndexedDB in
+//! this form (the picture stored apart, once per picture).
+
+use super::{DocError, Document, State, Timeline};
+use crate::deform::DeformParams;
+use crate::rig::{Key, Rig};
+use crate::sample;
+use crate::template::mask::decode_image;
+use crate::template::ModelParams;
+use base64::Engine as _;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// What a project file says it is.
+pub const FORMAT: &str = "skelanim-project";
+/// The newest version this build writes and reads.
+pub const VERSION: u32 = 1;
+
+/// A saved document. `picture` is absent for the built-in sample (and in the page's autosave,
+/// which stores the picture's bytes apart).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Project {
+    pub format: String,
+    pub version: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub picture: Option<String>,
+    /// The picture is the built-in sample (drawn again on opening rather than stored).
+    #[serde(default)]
+    pub sample: bool,
+    #[serde(default)]
+    pub params: ModelParams,
+    #[serde(default)]
+    pub rig: Option<Rig>,
+    #[serde(default)]
+    pub keys: Vec<Key>,
+    #[serde(default)]
+    pub deform: DeformParams,
+    #[serde(default)]
+    pub timeline: Timeline,
+    #[serde(default)]
+    pub frame: i64,
+}
+
+impl Project {
+    /// Reads a project from JSON, telling "not a project", "from a newer version" and "broken"
+    /// apart in its message.
+    pub fn parse(bytes: &[u8]) -> Result<Project, DocError> {
+        let value: serde_json::Value = serde_json::from_slice(bytes)
+            .map_err(|e| DocError::Json(format!("the project file is broken: {e}")))?;
+        if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT) {
+            return Err(DocError::Json("this is not a skelanim project".into()));
+        }
+        match value.get("version").and_then(|v| v.as_u64()) {
+            Some(v) if v > u64::from(VERSION) => {
+                return Err(DocError::Json(format!(
+                    "this project was saved by a newer skelanim (format version {v}); this one reads up to version {VERSION}"
+                )))
+            }
+            Some(_) => {}
+            None => return Err(DocError::Json("the project file has no version".into())),
+        }
+        serde_json::from_value(value)
+            .map_err(|e| DocError::Json(format!("the project file is broken: {e}")))
+    }
+
+    pub fn is_project(value: &serde_json::Value) -> bool {
+        value.get("format").and_then(|f| f.as_str()) == Some(FORMAT)
+    }
+}
+
+impl Document {
+    /// The document as a project; with `embed`, the picture's bytes go into the file.
+    pub fn project(&self, embed: bool) -> Project {
+        let s = &self.state;
+        Project {
+            format: FORMAT.into(),
+            version: VERSION,
+            picture: match (&s.source, embed) {
+                (Some(bytes), true) => {
+                    Some(base64::engine::general_purpose::STANDARD.encode(bytes.as_ref()))
+                }
+                _ => None,
+            },
+            sample: s.source.is_none(),
+            params: s.params,
+            rig: s.rig.clone(),
+            keys: s.keys.clone(),
+            deform: s.deform,
+            timeline: s.timeline,
+            frame: self.frame,
+        }
+    }
+
+    /// The bytes the picture was opened from (`None` for the built-in sample).
+    pub fn picture_source(&self) -> Option<&[u8]> {
+        self.state.source.as_deref()
+    }
+
+    /// Opens a project as one undo step. Its picture comes from the file, else from `picture`
+    /// (the page's autosave keeps it apart), else the sample if the project says so. Everything
+    /// is checked before anything changes: a bad project leaves the document as it was.
+    pub fn open_project(
+        &mut self,
+        project: Project,
+        picture: Option<&[u8]>,
+    ) -> Result<(), DocError> {
+        let bytes: Option<Arc<[u8]>> = match (&project.picture, picture) {
+            (Some(b64), _) => Some(
+                base64::engine::general_purpose::STANDARD
+                    .decode(b64)
+                    .map_err(|e| DocError::Json(format!("the project's picture is broken: {e}")))?
+                    .into(),
+            ),
+            (None, Some(b)) => Some(b.into()),
+            (None, None) if project.sample => None,
+            (None, None) => {
+                return Err(DocError::Json(
+                    "the project has no picture (its file bytes are missing)".into(),
+                ))
+            }
+        };
+        let image = match &bytes {
+            Some(b) => decode_image(b)?,
+            None => sample::character(super::SAMPLE_SIZE),
+        };
+        project.timeline.validate()?;
+        let state = State {
+            picture: Arc::new(image),
+            source: bytes,
+            params: project.params,
+            rig: project.rig,
+            keys: project.keys,
+            deform: project.deform,
+            timeline: project.timeline,
+        };
+        if let Some(r) = &state.rig {
+            r.validate().or_else(|e| match e {
+                crate::rig::RigError::NoBones => Ok(()),
+                e => Err(e),
+            })?;
+            crate::rig::Keys {
+                keys: state.keys.clone(),
+            }
+            .validate(r)
+            .or_else(|e| match e {
+                crate::rig::RigError::NoKeys => Ok(()),
+                e => Err(e),
+            })?;
+        } else if !state.keys.is_empty() {
+            return Err(DocError::Json("the project has keys but no rig".into()));
+        }
+        if let Some(last) = state.keys.last() {
+            if last.frame >= i64::from(state.timeline.length) {
+                return Err(DocError::Json(format!(
+                    "a key sits at frame {}, past the timeline's {} frames",
+                    last.frame, state.timeline.length
+                )));
+            }
+        }
+        let frame = self.frame;
+        self.frame = project.frame.clamp(0, i64::from(state.timeline.length) - 1);
+        let r = self.command("Open a project", state);
+        if r.is_err() {
+            self.frame = frame;
+        }
+        r
+    }
+
+    /// A document restored from a project with its undo history empty (the page's autosave on
+    /// reload).
+    pub fn restore(project: Project, picture: Option<&[u8]>) -> Result<Document, DocError> {
+        let mut d = Document::sample(ModelParams::default())?;
+        d.open_project(project, picture)?;
+        d.undo.clear();
+        d.revision = 0;
+        Ok(d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::posing;
+
+    fn png(img: &image::RgbaImage) -> Vec<u8> {
+        let mut out = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+            .unwrap();
+        out
+    }
+
+    #[test]
+    fn a_project_saves_and_opens_back_the_same_document() {
+        let mut d = Document::from_picture(sample::character(256), ModelParams::default()).unwrap();
+        d.open(&png(&sample::character(300))).unwrap();
+        d.set_rig(Some(sample::rig(300).unwrap()), "Rig").unwrap();
+        let rig = d.rig().cloned().unwrap();
+        d.go_to(5).unwrap();
+        let raised = posing::drag_joint(&rig, &rig.joints, 5, [60.0, 150.0], false).unwrap();
+        d.set_joints(raised, "Move a joint").unwrap();
+        let text = serde_json::to_vec(&d.project(true)).unwrap();
+        let back = Document::restore(Project::parse(&text).unwrap(), None).unwrap();
+        assert_eq!(back.state, d.state);
+        assert_eq!(back.frame(), 5);
+        assert_eq!(back.shape().positions, d.shape().positions);
+        assert!(back.summary().undo.is_none());
+        // The autosave's form: the picture apart.
+        let bare = serde_json::to_vec(&d.project(false)).unwrap();
+        let source = d.picture_source().unwrap().to_vec();
+        let back = Document::restore(Project::parse(&bare).unwrap(), Some(&source)).unwrap();
+        assert_eq!(back.keys(), d.keys());
+        assert!(Document::restore(Project::parse(&bare).unwrap(), None).is_err());
+        // The sample needs no picture at all.
+        let s = Document::sample(ModelParams::default()).unwrap();
+        let text = serde_json::to_vec(&s.project(true)).unwrap();
+        assert!(Document::restore(Project::parse(&text).unwrap(), None).is_ok());
+    }
+
+    #[test]
+    fn newer_broken_and_foreign_files_are_told_apart_and_change_nothing() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        let good = serde_json::to_string(&d.project(true)).unwrap();
+        let newer = good.replace("\"version\":1", "\"version\":7");
+        let message = |bytes: &[u8]| match Project::parse(bytes) {
+            Err(e) => e.to_string(),
+            Ok(_) => String::new(),
+        };
+        assert!(message(newer.as_bytes()).contains("newer skelanim"));
+        assert!(message(&good.as_bytes()[..good.len() / 2]).contains("broken"));
+        assert!(message(br#"{"joints": []}"#).contains("not a skelanim project"));
+        let wrong_rig = good.replace("\"bones\":[[0,1]", "\"bones\":[[0,99]");
+        assert_ne!(wrong_rig, good);
+        let before = d.state.clone();
+        let p = Project::parse(wrong_rig.as_bytes()).unwrap();
+        assert!(d.open_project(p, None).is_err());
+        assert_eq!(d.state, before);
+    }
+}
