@@ -5,6 +5,7 @@
 
 pub mod deform;
 pub mod doc;
+pub mod export;
 pub mod geom;
 pub mod render;
 pub mod rig;

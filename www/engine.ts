@@ -362,4 +362,21 @@ export class Engine {
   restore(state: string, picture: Uint8Array | null): void {
     this.guard((app) => app.restore(state, picture ?? undefined));
   }
+
+  // export
+  exportBegin(kind: "gif" | "sheet", width: number, height: number, background: [number, number, number] | null): void {
+    this.guard((app) => app.export_begin(kind, width, height, background ? new Uint8Array(background) : undefined));
+  }
+  exportStep(): number {
+    return this.guard((app) => app.export_step());
+  }
+  exportFile(): Uint8Array | undefined {
+    return this.guard((app) => app.export_file());
+  }
+  exportAtlas(): string | undefined {
+    return this.guard((app) => app.export_atlas());
+  }
+  exportEnd(): void {
+    this.guard((app) => app.export_end());
+  }
 }

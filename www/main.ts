@@ -5,6 +5,7 @@ import { Autosave, loadSaved } from "./autosave";
 import { Engine, EngineBroken } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
 import { byId, errorText } from "./panels/dom";
+import { exportPanel } from "./panels/export";
 import { files } from "./panels/files";
 import { meshPanel } from "./panels/mesh";
 import { statusPanel } from "./panels/status";
@@ -342,6 +343,7 @@ async function main(): Promise<void> {
       redraw();
     },
   });
+  exportPanel(store, () => engine);
   attempt(() => e.setView(store.state.view));
   // The last session comes back as it was; if it cannot, the sample stays and the saved copy is
   // left alone until the next change is saved over it.

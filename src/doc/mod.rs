@@ -481,8 +481,13 @@ impl Document {
     /// The depth of every region at the current frame: its key's, or that of the key the
     /// in-between starts from (the automatic order by default).
     pub fn depth(&self) -> Option<Vec<f32>> {
+        self.depth_at(self.frame)
+    }
+
+    /// The depth of every region at any frame (as `depth` is for the current one).
+    pub fn depth_at(&self, frame: i64) -> Option<Vec<f32>> {
         let d = self.deformer.as_ref()?;
-        let key = match self.around() {
+        let key = match timeline::around(&self.state.keys, frame) {
             Around::None => None,
             Around::Hold(k) | Around::Between(k, _, _) => Some(k),
         };

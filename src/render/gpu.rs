@@ -73,6 +73,9 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     format: wgpu::TextureFormat,
+    /// What the target is cleared to (premultiplied): the view's grey, or an export's colour
+    /// or transparency.
+    clear: wgpu::Color,
     mesh_pipeline: wgpu::RenderPipeline,
     flat_pipeline: wgpu::RenderPipeline,
     texture_layout: wgpu::BindGroupLayout,
@@ -236,6 +239,7 @@ impl Renderer {
             device,
             queue,
             format,
+            clear: CLEAR,
             mesh_pipeline,
             flat_pipeline,
             texture_layout,
@@ -253,6 +257,20 @@ impl Renderer {
             overlay_count: 0,
             converted: Vec::new(),
         }
+    }
+
+    /// The background frames are drawn on: an opaque colour, or transparent with `None`.
+    pub fn set_background(&mut self, rgb: Option<[u8; 3]>) {
+        let c = |v: u8| f64::from(v) / 255.0;
+        self.clear = match rgb {
+            Some([r, g, b]) => wgpu::Color {
+                r: c(r),
+                g: c(g),
+                b: c(b),
+                a: 1.0,
+            },
+            None => wgpu::Color::TRANSPARENT,
+        };
     }
 
     pub fn device(&self) -> &wgpu::Device {
@@ -432,7 +450,7 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(CLEAR),
+                        load: wgpu::LoadOp::Clear(self.clear),
                         store: wgpu::StoreOp::Store,
                     },
                 })],

@@ -6,6 +6,7 @@
 pub mod gpu;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod offscreen;
+pub mod readback;
 pub mod scene;
 
 pub use gpu::{RenderError, Renderer};

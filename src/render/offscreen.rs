@@ -2,12 +2,10 @@
 //! texture that is copied back to memory. A software adapter such as llvmpipe is enough.
 
 use super::gpu::{RenderError, Renderer};
+use super::readback::{Readback, FORMAT};
 use super::scene::{model_overlay, textured, Fit, ViewOptions};
 use crate::template::Model;
 use image::RgbaImage;
-
-/// Target format: plain (non-sRGB) bytes, so the texture's bytes come back out unchanged.
-const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// Opens the default native adapter and device.
 pub fn native_renderer() -> Result<Renderer, RenderError> {
@@ -54,83 +52,7 @@ pub fn render_to_image(
     textured: bool,
     backdrop: bool,
 ) -> Result<RgbaImage, RenderError> {
-    let device = renderer.device();
-    let [w, h] = fit.target;
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("offscreen"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    renderer.render(&view, fit, textured, backdrop);
-
-    // Rows of a texture-to-buffer copy must be 256-byte aligned.
-    let row = 4 * w;
-    let padded =
-        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: u64::from(padded) * u64::from(h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("readback"),
-    });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture: &texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    renderer.queue().submit(Some(encoder.finish()));
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| RenderError::Readback(e.to_string()))?
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mapped = slice
-        .get_mapped_range()
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mut out = Vec::with_capacity((row * h) as usize);
-    for y in 0..h as usize {
-        let start = y * padded as usize;
-        out.extend_from_slice(&mapped[start..start + row as usize]);
-    }
-    drop(mapped);
-    buffer.unmap();
-    RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("wrong buffer size".into()))
+    let mut target = Readback::new(renderer, fit.target)?;
+    target.render(renderer, fit, textured, backdrop);
+    target.finish(renderer)
 }

@@ -4,6 +4,7 @@
 //! of the core, and every fallible call returns a `JsError` whose message the page shows as it is.
 //! A lost GPU device costs only the viewport: the page makes a new one and attaches it.
 
+mod export;
 mod timing;
 mod viewport;
 
@@ -91,6 +92,8 @@ pub struct App {
     /// the document revision and frame they were made at.
     onion_count: u32,
     onion: Option<(u64, i64, Vec<OnionSkin>)>,
+    /// An export on its way.
+    export: Option<export::Export>,
 }
 
 #[wasm_bindgen]
@@ -122,6 +125,7 @@ impl App {
             timings: Timings::default(),
             onion_count: 0,
             onion: None,
+            export: None,
         })
     }
 
@@ -291,6 +295,82 @@ impl App {
                 "this JSON is neither a rig (joints and bones) nor a pose (joints)",
             ))
         }
+    }
+
+    // ---- §3.5 export ----
+
+    /// Starts exporting every frame of the timeline as `kind` ("gif" or "sheet") at
+    /// `width`×`height` over `background` (an RGB triple; none for transparency). Then call
+    /// `export_step` until it returns 1 and take `export_file`.
+    pub fn export_begin(
+        &mut self,
+        kind: &str,
+        width: u32,
+        height: u32,
+        background: Option<Vec<u8>>,
+    ) -> Result<(), JsError> {
+        let kind = match kind {
+            "gif" => export::Kind::Gif,
+            "sheet" => export::Kind::Sheet,
+            other => return Err(JsError::new(&format!("unknown export {other}"))),
+        };
+        let background = match background.as_deref() {
+            None => None,
+            Some(&[r, g, b]) => Some([r, g, b]),
+            Some(_) => {
+                return Err(JsError::new(
+                    "a background is three bytes: red, green, blue",
+                ))
+            }
+        };
+        let Some(g) = &self.gpu else {
+            return Err(JsError::new(
+                "the renderer is restarting; try again in a moment",
+            ));
+        };
+        let device = g.renderer.device().clone();
+        let queue = g.renderer.queue().clone();
+        self.export = None;
+        self.export = Some(
+            export::Export::new(&self.doc, device, queue, kind, [width, height], background)
+                .map_err(js_err)?,
+        );
+        Ok(())
+    }
+
+    /// One piece of the export's work; how far it is, 0 to 1.
+    pub fn export_step(&mut self) -> Result<f64, JsError> {
+        let Some(e) = &mut self.export else {
+            return Err(JsError::new("no export is running"));
+        };
+        match e.step(&self.doc) {
+            Ok(p) => Ok(p),
+            Err(err) => {
+                self.export = None;
+                Err(js_err(err))
+            }
+        }
+    }
+
+    /// The exported file once `export_step` has reached 1.
+    pub fn export_file(&self) -> Option<Vec<u8>> {
+        self.export
+            .as_ref()
+            .and_then(|e| e.result())
+            .map(|(b, _)| b.to_vec())
+    }
+
+    /// A sprite sheet's atlas (TexturePacker hash JSON).
+    pub fn export_atlas(&self) -> Option<String> {
+        self.export
+            .as_ref()
+            .and_then(|e| e.result())
+            .and_then(|(_, a)| a.map(str::to_string))
+    }
+
+    /// Drops the export (finished or cancelled).
+    pub fn export_end(&mut self) {
+        self.export = None;
     }
 
     // ---- the project: a file, and the page's autosave ----

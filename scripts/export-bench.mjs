@@ -1,0 +1,88 @@
+// Times the page's exports in headless Chromium as a user runs them: the built-in sample with two
+// keys, a 48-frame timeline, 512×512 frames over transparency, Export GIF and Export sprite sheet
+// clicked and timed from the click to the download (the page's own figure, data-export-ms), and
+// the longest gap between animation frames while each runs (how long the page froze at most).
+// Also the autosave of a 1024² picture: the longest frame gap while it saves.
+// Usage: node scripts/export-bench.mjs [URL] (the page served by `vite preview`).
+import { chromium } from "playwright-core";
+import { execSync } from "node:child_process";
+import { PNG } from "pngjs";
+
+const executablePath = process.env.CHROMIUM_PATH ?? execSync("command -v chromium", { encoding: "utf8" }).trim();
+const url = process.argv[2] ?? "http://127.0.0.1:4173/?test";
+const common = ["--no-sandbox", "--disable-quic", "--no-first-run", "--enable-unsafe-swiftshader"];
+const backends = {
+  webgpu: [...common, "--enable-unsafe-webgpu", "--enable-features=Vulkan", "--use-angle=swiftshader", "--use-vulkan=swiftshader"],
+  webgl: common,
+};
+
+/** Watches animation frames in the page; returns the longest gap seen since the last call. */
+const watchFrames = () => {
+  window.__gap = 0;
+  let prev = performance.now();
+  const tick = (now) => {
+    window.__gap = Math.max(window.__gap, now - prev);
+    prev = now;
+    requestAnimationFrame(tick);
+  };
+  requestAnimationFrame(tick);
+};
+
+async function key(page, frame, to) {
+  await page.locator(`#frames [data-frame="${frame}"]`).click();
+  const rev = Number(await page.locator("body").getAttribute("data-revision"));
+  const [hx, hy] = await page.evaluate(() => window.skelanim.engine.toCss(window.skelanim.engine.joints()[8]));
+  const [tx, ty] = await page.evaluate((p) => window.skelanim.engine.toCss(p), to);
+  const box = await page.locator("#view").boundingBox();
+  await page.mouse.move(box.x + hx, box.y + hy);
+  await page.mouse.down();
+  await page.mouse.move(box.x + tx, box.y + ty, { steps: 8 });
+  await page.mouse.up();
+  await page.waitForFunction((r) => Number(document.body.dataset.revision) > r, rev);
+}
+
+async function exportOnce(page, button) {
+  await page.evaluate(() => { window.__gap = 0; delete document.body.dataset.exportMs; });
+  await page.getByRole("button", { name: button }).click();
+  await page.waitForFunction(() => document.body.dataset.exportMs !== undefined, null, { timeout: 120_000 });
+  return page.evaluate(() => ({ ms: Number(document.body.dataset.exportMs), gap: window.__gap }));
+}
+
+const browser = await chromium.launch({ executablePath, headless: true, args: backends[process.env.BACKEND ?? "webgpu"] });
+try {
+  const page = await browser.newPage({ viewport: { width: 1200, height: 800 }, acceptDownloads: true });
+  await page.goto(url);
+  await page.waitForSelector("body[data-ready='1']", { timeout: 60_000 });
+  await page.evaluate(watchFrames);
+  await page.locator("#length").fill("48");
+  await page.locator("#length").press("Enter");
+  await key(page, 0, [470, 140]);
+  await key(page, 24, [470, 420]);
+  await page.locator("#export-width").fill("512");
+  await page.locator("#export-height").fill("512");
+  const backend = await page.locator("#renderer").textContent();
+  for (const button of ["Export GIF", "Export sprite sheet"]) {
+    const r = await exportOnce(page, button);
+    console.log(`${backend}: ${button}, 48 frames at 512×512: ${r.ms} ms, longest frame gap ${r.gap.toFixed(0)} ms`);
+  }
+  // Autosave of a 1024² picture: open it, then watch the frames while the save runs.
+  const big = new PNG({ width: 1024, height: 1024 });
+  for (let i = 0; i < big.data.length; i += 4) {
+    const x = (i / 4) % 1024, y = Math.floor(i / 4 / 1024);
+    const inside = Math.hypot(x - 512, y - 512) < 380;
+    big.data[i] = inside ? (x * 7) & 255 : 255;
+    big.data[i + 1] = inside ? (y * 5) & 255 : 255;
+    big.data[i + 2] = inside ? 90 : 255;
+    big.data[i + 3] = 255;
+  }
+  await page.locator("#open-file").setInputFiles({ name: "big.png", mimeType: "image/png", buffer: PNG.sync.write(big) });
+  await page.waitForFunction(() => document.body.dataset.saved !== undefined && window.skelanim.store.state.label === "big.png", null, { timeout: 60_000 });
+  await page.evaluate(() => { window.__gap = 0; });
+  const rev = await page.evaluate(() => window.skelanim.store.state.summary.revision);
+  await page.waitForFunction((r) => document.body.dataset.saved?.startsWith(`${r}:`), rev, { timeout: 30_000 });
+  const gap = await page.evaluate(() => window.__gap);
+  const saveMs = await page.evaluate(() => window.skelanim.autosave.lastSaveMs);
+  console.log(`${backend}: autosave of a 1024² picture: ${saveMs.toFixed(1)} ms to prepare, longest frame gap ${gap.toFixed(0)} ms`);
+} finally {
+  await browser.close();
+}
