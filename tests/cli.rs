@@ -736,6 +736,93 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     .unwrap();
     let many = [&args[..], &["--inbetweens", "18446744073709551615"]].concat();
     assert_bad_input(&many, "--inbetweens");
+    let none = [
+        "animate",
+        img.to_str().unwrap(),
+        "--rig",
+        &rig,
+        "--keys",
+        &keys,
+    ];
+    assert_bad_input(&none, "say what to write");
+    let colour = [&args[..], &["--background", "teal"]].concat();
+    assert_bad_input(&colour, "--background");
+}
+
+#[test]
+fn animate_reads_a_project_and_writes_a_sheet_with_its_atlas_and_png_frames() {
+    use skelanim::doc::Document;
+    use skelanim::rig::posing;
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    // The page's project: the sample with its right hand raised at frame 4, on a 6-frame timeline.
+    let mut doc = Document::sample(skelanim::ModelParams::default()).unwrap();
+    let rig = doc.rig().cloned().unwrap();
+    doc.set_key().unwrap();
+    doc.set_timeline(skelanim::doc::Timeline {
+        fps: 10.0,
+        length: 6,
+    })
+    .unwrap();
+    doc.go_to(4).unwrap();
+    let raised = posing::drag_joint(&rig, &rig.joints, 8, [470.0, 140.0], false).unwrap();
+    doc.set_joints(raised, "Move a joint").unwrap();
+    std::fs::write(
+        p("walk.skelanim.json"),
+        serde_json::to_vec(&doc.project(true)).unwrap(),
+    )
+    .unwrap();
+    let o = skelanim(&[
+        "animate",
+        &p("walk.skelanim.json"),
+        "--sheet",
+        &p("sheet.png"),
+        "--frames",
+        &p("frames"),
+        "--gif",
+        &p("walk.gif"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sheet = image::open(p("sheet.png")).unwrap().to_rgba8();
+    let atlas: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(p("sheet.json")).unwrap()).unwrap();
+    assert_eq!(atlas["meta"]["size"]["w"], sheet.width());
+    assert_eq!(atlas["meta"]["size"]["h"], sheet.height());
+    assert_eq!(atlas["meta"]["image"], "sheet.png");
+    assert_eq!(atlas["frames"].as_object().unwrap().len(), 6);
+    assert_eq!(atlas["frames"]["frame_0000.png"]["duration"], 100);
+    let first = image::open(p("frames/frame_0000.png")).unwrap().to_rgba8();
+    let raised = image::open(p("frames/frame_0004.png")).unwrap().to_rgba8();
+    // Transparent around the character, and the arm has moved by frame 4.
+    assert_eq!(first.get_pixel(0, 0)[3], 0);
+    let moved = first
+        .pixels()
+        .zip(raised.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(moved > 500, "{moved}");
+    assert!(std::path::Path::new(&p("frames/frame_0005.png")).exists());
+    // A project needs no --rig or --keys, and refuses them.
+    assert_bad_input(
+        &[
+            "animate",
+            &p("walk.skelanim.json"),
+            "--rig",
+            &p("x.json"),
+            "--gif",
+            &p("x.gif"),
+        ],
+        "own rig",
+    );
+    std::fs::write(
+        p("future.skelanim.json"),
+        br#"{"format":"skelanim-project","version":9}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &["animate", &p("future.skelanim.json"), "--gif", &p("x.gif")],
+        "newer skelanim",
+    );
 }
 
 #[test]

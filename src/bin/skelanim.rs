@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use serde::Serialize;
 use skelanim::deform::inbetween::Frame;
 use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
+use skelanim::doc::{Document, Project};
 use skelanim::render::offscreen::{native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
@@ -77,24 +78,36 @@ enum Command {
         #[arg(long, default_value_t = 512)]
         size: u32,
     },
-    /// Animate through key poses (with in-betweens) into a looping GIF.
+    /// Animate through key poses (with in-betweens) into a looping GIF, a sprite sheet with its
+    /// atlas, or PNG frames. INPUT is a picture (with --rig and --keys) or a project file saved
+    /// by the page (its picture, rig, keys and timeline inside).
     Animate {
-        image: PathBuf,
+        input: PathBuf,
         #[arg(long)]
-        rig: PathBuf,
+        rig: Option<PathBuf>,
         /// keys.json: {"keys": [{"frame": 0, "joints": [[x,y],...]}, ...]}
         #[arg(long)]
-        keys: PathBuf,
+        keys: Option<PathBuf>,
         /// Frames between consecutive keys (default: one frame per frame number).
         #[arg(long)]
         inbetweens: Option<usize>,
-        /// Frames per second.
-        #[arg(long, default_value_t = 12.0)]
-        fps: f32,
+        /// Frames per second (default: the project's, else 12).
+        #[arg(long)]
+        fps: Option<f32>,
         #[arg(long, default_value_t = ModelParams::default().density)]
         density: f32,
+        /// Background: "transparent" (default) or a colour as RRGGBB.
+        #[arg(long, default_value = "transparent")]
+        background: String,
+        /// Write a looping GIF (one palette for the whole animation).
         #[arg(long)]
-        gif: PathBuf,
+        gif: Option<PathBuf>,
+        /// Write a sprite sheet PNG and its atlas (the same name with .json).
+        #[arg(long)]
+        sheet: Option<PathBuf>,
+        /// Write every frame as frame_0000.png, … into this directory.
+        #[arg(long)]
+        frames: Option<PathBuf>,
     },
 }
 
@@ -211,49 +224,87 @@ fn write_png(
 /// Largest side of an animation frame.
 const GIF_MAX_SIDE: u32 = 800;
 
-fn write_gif(
-    path: &Path,
+fn parse_background(s: &str) -> Result<Option<[u8; 3]>, CliError> {
+    if s == "transparent" {
+        return Ok(None);
+    }
+    let hex = s.trim_start_matches('#');
+    let bad = || {
+        CliError::Input(format!(
+            "--background must be \"transparent\" or RRGGBB, got {s:?}"
+        ))
+    };
+    if hex.len() != 6 || !hex.is_ascii() {
+        return Err(bad());
+    }
+    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
+    Ok(Some([byte(0)?, byte(2)?, byte(4)?]))
+}
+
+/// Renders the frames and writes each output asked for.
+struct Outputs {
+    gif: Option<PathBuf>,
+    sheet: Option<PathBuf>,
+    frames: Option<PathBuf>,
+}
+
+fn write_animation(
+    out: &Outputs,
     model: &Model,
     picture: &image::RgbaImage,
-    region: &[u32],
-    frames: &[Frame],
+    frames: &[(Vec<[f32; 2]>, Vec<[u32; 3]>)],
     fps: f32,
+    background: Option<[u8; 3]>,
 ) -> Result<(), CliError> {
-    use image::codecs::gif::{GifEncoder, Repeat};
+    use skelanim::export::{frame_ms, gif, sheet};
     let scale = (GIF_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
     let size = [
         ((model.width as f32 * scale).round() as u32).max(1),
         ((model.height as f32 * scale).round() as u32).max(1),
     ];
-    let fit = skelanim::render::Fit::contain([model.width, model.height], size, 0.0);
     let mut renderer = native_renderer()?;
-    renderer.set_image(picture);
-    renderer.set_overlay(&[]);
-    let file = std::fs::File::create(path)
-        .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))?;
-    let mut encoder = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
-    let gif_err =
-        |e: image::ImageError| CliError::Other(format!("cannot write {}: {e}", path.display()));
-    encoder.set_repeat(Repeat::Infinite).map_err(gif_err)?;
-    let delay = image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).clamp(1, 100));
-    let image_size = [model.width, model.height];
-    for frame in frames {
-        let v: Vec<[f32; 2]> = frame
-            .positions
-            .iter()
-            .map(|p| [p.x as f32, p.y as f32])
-            .collect();
-        renderer.set_mesh(
-            &skelanim::render::scene::textured(&v, &model.vertices, image_size),
-            &depth::draw_order(&model.triangles, region, &frame.depth),
-            image_size,
-        );
-        let pixels = skelanim::render::offscreen::render_to_image(&renderer, &fit, true, false)?;
-        encoder
-            .encode_frame(image::Frame::from_parts(pixels, 0, 0, delay))
-            .map_err(gif_err)?;
+    let images = skelanim::render::offscreen::render_frames(
+        &mut renderer,
+        model,
+        picture,
+        frames,
+        size,
+        background,
+    )?;
+    let encode = |e: skelanim::export::ExportError| CliError::Other(e.to_string());
+    let ms = frame_ms(fps);
+    if let Some(path) = &out.gif {
+        write_output(
+            path,
+            &gif::encode(&images, ms, background.is_none()).map_err(encode)?,
+        )?;
+    }
+    if let Some(path) = &out.sheet {
+        let name = path
+            .file_name()
+            .map_or("sheet.png".into(), |n| n.to_string_lossy().into_owned());
+        let (img, atlas) = sheet::sprite_sheet(&images, &name, ms).map_err(encode)?;
+        save_png(path, &img)?;
+        write_output(&path.with_extension("json"), atlas.as_bytes())?;
+    }
+    if let Some(dir) = &out.frames {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Other(format!("cannot make {}: {e}", dir.display())))?;
+        for (k, img) in images.iter().enumerate() {
+            save_png(&dir.join(sheet::frame_name(k as u32)), img)?;
+        }
     }
     Ok(())
+}
+
+fn save_png(path: &Path, img: &image::RgbaImage) -> Result<(), CliError> {
+    img.save(path)
+        .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))
+}
+
+/// Vertex positions as the renderer takes them.
+fn to_f32(positions: &[glam::DVec2]) -> Vec<[f32; 2]> {
+    positions.iter().map(|p| [p.x as f32, p.y as f32]).collect()
 }
 
 fn ms(t: Instant) -> f64 {
@@ -467,17 +518,20 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
         }
         Command::Animate {
-            image,
+            input,
             rig,
             keys,
             inbetweens,
             fps,
             density,
+            background,
             gif,
+            sheet,
+            frames,
         } => {
-            if !(fps.is_finite() && fps > 0.0) {
+            if let Some(f) = fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
                 return Err(CliError::Input(format!(
-                    "--fps must be a positive number, got {fps}"
+                    "--fps must be a positive number, got {f}"
                 )));
             }
             if let Some(n) = inbetweens.filter(|&n| n >= skelanim::rig::MAX_FRAMES) {
@@ -486,23 +540,88 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     skelanim::rig::MAX_FRAMES
                 )));
             }
+            let background = parse_background(&background)?;
+            let out = Outputs { gif, sheet, frames };
+            if out.gif.is_none() && out.sheet.is_none() && out.frames.is_none() {
+                return Err(CliError::Input(
+                    "say what to write: --gif OUT.gif, --sheet OUT.png or --frames DIR".into(),
+                ));
+            }
+            let bytes = read_input(&input)?;
+            let t = Instant::now();
+            if bytes.first() == Some(&b'{') {
+                // A project: its own picture, rig, keys and timeline, every timeline frame.
+                if rig.is_some() || keys.is_some() || inbetweens.is_some() {
+                    return Err(CliError::Input(
+                        "a project has its own rig and keys: leave out --rig, --keys and --inbetweens".into(),
+                    ));
+                }
+                let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
+                let doc =
+                    Document::restore(project, None).map_err(|e| CliError::Input(e.to_string()))?;
+                let d = doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
+                if doc.keys().keys.is_empty() {
+                    return Err(CliError::Input("the project has no keys to animate".into()));
+                }
+                let region = &d.decomposition().region;
+                let timeline = doc.timeline();
+                let mut list = Vec::new();
+                for f in 0..i64::from(timeline.length) {
+                    let shape = doc.shape_at(f);
+                    let depth = doc.depth_at(f).unwrap_or_default();
+                    list.push((
+                        to_f32(&shape.positions),
+                        depth::draw_order(&doc.model().triangles, region, &depth),
+                    ));
+                }
+                let solve_ms = ms(t);
+                let fps = fps.unwrap_or(timeline.fps);
+                write_animation(&out, doc.model(), doc.picture(), &list, fps, background)?;
+                println!(
+                    "{} frames from {} keys, {:.1} ms to deform",
+                    list.len(),
+                    doc.keys().keys.len(),
+                    solve_ms
+                );
+                return Ok(());
+            }
+            let (Some(rig), Some(keys)) = (rig, keys) else {
+                return Err(CliError::Input(
+                    "a picture needs --rig RIG and --keys KEYS (or give a project file)".into(),
+                ));
+            };
             let keys: Keys = read_json(&keys)?;
             let (picture, rig, model) =
-                load_rigged(&image, &rig, density, |r, _| keys.validate(r))?;
-            let t = Instant::now();
+                load_rigged(&input, &rig, density, |r, _| keys.validate(r))?;
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
-            let frames = deformer.animate(&keys, inbetweens)?;
+            let animation = deformer.animate(&keys, inbetweens)?;
             let solve_ms = ms(t);
-            let inverted = frames
+            let inverted = animation
                 .iter()
                 .map(|f| deformer.inverted_triangles(&f.positions))
                 .max()
                 .unwrap_or(0);
             let region = &deformer.decomposition().region;
-            write_gif(&gif, &model, &picture, region, &frames, fps)?;
+            let list: Vec<_> = animation
+                .iter()
+                .map(|f: &Frame| {
+                    (
+                        to_f32(&f.positions),
+                        depth::draw_order(&model.triangles, region, &f.depth),
+                    )
+                })
+                .collect();
+            write_animation(
+                &out,
+                &model,
+                &picture,
+                &list,
+                fps.unwrap_or(12.0),
+                background,
+            )?;
             println!(
                 "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
-                frames.len(),
+                animation.len(),
                 keys.keys.len(),
                 solve_ms,
                 inverted

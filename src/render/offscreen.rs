@@ -56,3 +56,33 @@ pub fn render_to_image(
     target.render(renderer, fit, textured, backdrop);
     target.finish(renderer)
 }
+
+/// Draws animation frames (each the posed vertex positions and the triangles in draw order) over
+/// `background` (transparent with `None`) at `size`, as the page's export does, and returns them
+/// with straight alpha.
+pub fn render_frames(
+    renderer: &mut Renderer,
+    model: &Model,
+    picture: &RgbaImage,
+    frames: &[(Vec<[f32; 2]>, Vec<[u32; 3]>)],
+    size: [u32; 2],
+    background: Option<[u8; 3]>,
+) -> Result<Vec<RgbaImage>, RenderError> {
+    let fit = Fit::contain([model.width, model.height], size, 0.0);
+    let image = [model.width, model.height];
+    renderer.set_image(picture);
+    renderer.set_overlay(&[]);
+    renderer.set_background(background);
+    let mut target = Readback::new(renderer, size)?;
+    let mut out = Vec::with_capacity(frames.len());
+    for (positions, order) in frames {
+        renderer.set_mesh(&textured(positions, &model.vertices, image), order, image);
+        target.render(renderer, &fit, true, false);
+        let mut img = target.finish(renderer)?;
+        if background.is_none() {
+            crate::export::unpremultiply(&mut img);
+        }
+        out.push(img);
+    }
+    Ok(out)
+}
