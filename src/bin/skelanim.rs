@@ -6,7 +6,7 @@ use serde::Serialize;
 use skelanim::deform::inbetween::Frame;
 use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
 use skelanim::doc::{Document, Project};
-use skelanim::render::offscreen::{native_renderer, render_model};
+use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
@@ -252,7 +252,7 @@ fn write_animation(
     out: &Outputs,
     model: &Model,
     picture: &image::RgbaImage,
-    frames: &[(Vec<[f32; 2]>, Vec<[u32; 3]>)],
+    frames: &[PosedFrame],
     fps: f32,
     background: Option<[u8; 3]>,
 ) -> Result<(), CliError> {
@@ -569,10 +569,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 for f in 0..i64::from(timeline.length) {
                     let shape = doc.shape_at(f);
                     let depth = doc.depth_at(f).unwrap_or_default();
-                    list.push((
-                        to_f32(&shape.positions),
-                        depth::draw_order(&doc.model().triangles, region, &depth),
-                    ));
+                    list.push(PosedFrame {
+                        positions: to_f32(&shape.positions),
+                        order: depth::draw_order(&doc.model().triangles, region, &depth),
+                    });
                 }
                 let solve_ms = ms(t);
                 let fps = fps.unwrap_or(timeline.fps);
@@ -604,11 +604,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let region = &deformer.decomposition().region;
             let list: Vec<_> = animation
                 .iter()
-                .map(|f: &Frame| {
-                    (
-                        to_f32(&f.positions),
-                        depth::draw_order(&model.triangles, region, &f.depth),
-                    )
+                .map(|f: &Frame| PosedFrame {
+                    positions: to_f32(&f.positions),
+                    order: depth::draw_order(&model.triangles, region, &f.depth),
                 })
                 .collect();
             write_animation(

@@ -57,14 +57,20 @@ pub fn render_to_image(
     target.finish(renderer)
 }
 
-/// Draws animation frames (each the posed vertex positions and the triangles in draw order) over
+/// One frame to draw: the posed vertex positions and the triangles in draw order (back first).
+pub struct PosedFrame {
+    pub positions: Vec<[f32; 2]>,
+    pub order: Vec<[u32; 3]>,
+}
+
+/// Draws animation frames over
 /// `background` (transparent with `None`) at `size`, as the page's export does, and returns them
 /// with straight alpha.
 pub fn render_frames(
     renderer: &mut Renderer,
     model: &Model,
     picture: &RgbaImage,
-    frames: &[(Vec<[f32; 2]>, Vec<[u32; 3]>)],
+    frames: &[PosedFrame],
     size: [u32; 2],
     background: Option<[u8; 3]>,
 ) -> Result<Vec<RgbaImage>, RenderError> {
@@ -75,8 +81,12 @@ pub fn render_frames(
     renderer.set_background(background);
     let mut target = Readback::new(renderer, size)?;
     let mut out = Vec::with_capacity(frames.len());
-    for (positions, order) in frames {
-        renderer.set_mesh(&textured(positions, &model.vertices, image), order, image);
+    for f in frames {
+        renderer.set_mesh(
+            &textured(&f.positions, &model.vertices, image),
+            &f.order,
+            image,
+        );
         target.render(renderer, &fit, true, false);
         let mut img = target.finish(renderer)?;
         if background.is_none() {
