@@ -364,7 +364,7 @@ export class Engine {
   }
 
   // export
-  exportBegin(kind: "gif" | "sheet", width: number, height: number, background: [number, number, number] | null): void {
+  exportBegin(kind: "gif" | "sheet" | "frames", width: number, height: number, background: [number, number, number] | null): void {
     this.guard((app) => app.export_begin(kind, width, height, background ? new Uint8Array(background) : undefined));
   }
   exportStep(): number {

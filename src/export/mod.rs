@@ -2,6 +2,7 @@
 //! written as a looping GIF with one palette for the whole animation, or as a sprite sheet with
 //! an atlas that game engines read. Pure pixels in, bytes out: no GPU and no web types here.
 
+pub mod frames_zip;
 pub mod gif;
 pub mod png_rows;
 pub mod sheet;

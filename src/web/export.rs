@@ -5,6 +5,7 @@
 
 use crate::deform::depth;
 use crate::doc::Document;
+use crate::export::frames_zip::FramesZip;
 use crate::export::png_rows::PngRows;
 use crate::export::{check_size, frame_ms, gif, sheet, unpremultiply, ExportError};
 use crate::render::readback::{Readback, FORMAT};
@@ -25,6 +26,8 @@ pub enum Failure {
 pub enum Kind {
     Gif,
     Sheet,
+    /// PNG frames in a zip.
+    Frames,
 }
 
 enum Stage {
@@ -32,6 +35,8 @@ enum Stage {
     Encoding(Box<gif::GifWriter>, usize),
     /// The sheet's PNG being written, band by band, and its atlas.
     Sheet(Box<PngRows>, String),
+    /// The zip of PNG frames being filled, and the next frame to add.
+    Zipping(Box<FramesZip>, usize),
     Done(Vec<u8>, Option<String>),
 }
 
@@ -115,6 +120,7 @@ impl Export {
                                 0,
                             )
                         }
+                        Kind::Frames => Stage::Zipping(Box::default(), 0),
                         Kind::Sheet => {
                             let (img, atlas) =
                                 sheet::sprite_sheet(&self.images, "sheet.png", self.frame_ms)?;
@@ -134,6 +140,17 @@ impl Export {
                     std::mem::replace(&mut self.stage, Stage::Rendering)
                 {
                     self.stage = Stage::Done(writer.finish()?, None);
+                }
+            }
+            Stage::Zipping(zip, next) => {
+                if let Some(img) = self.images.get(*next) {
+                    zip.add(img)?;
+                    *next += 1;
+                    return Ok(self.progress());
+                }
+                if let Stage::Zipping(zip, _) = std::mem::replace(&mut self.stage, Stage::Rendering)
+                {
+                    self.stage = Stage::Done(zip.finish()?, None);
                 }
             }
             Stage::Sheet(rows, atlas) => {
@@ -161,7 +178,7 @@ impl Export {
         match &self.stage {
             Stage::Rendering => 0.7 * self.images.len() as f64 / n,
             // Short of 1 until the file is finished.
-            Stage::Encoding(_, k) => 0.7 + 0.29 * *k as f64 / n,
+            Stage::Encoding(_, k) | Stage::Zipping(_, k) => 0.7 + 0.29 * *k as f64 / n,
             Stage::Sheet(rows, _) => 0.7 + 0.29 * rows.progress(),
             Stage::Done(..) => 1.0,
         }

@@ -299,7 +299,7 @@ impl App {
 
     // ---- §3.5 export ----
 
-    /// Starts exporting every frame of the timeline as `kind` ("gif" or "sheet") at
+    /// Starts exporting every frame of the timeline as `kind` ("gif", "sheet" or "frames") at
     /// `width`×`height` over `background` (an RGB triple; none for transparency). Then call
     /// `export_step` until it returns 1 and take `export_file`.
     pub fn export_begin(
@@ -312,6 +312,7 @@ impl App {
         let kind = match kind {
             "gif" => export::Kind::Gif,
             "sheet" => export::Kind::Sheet,
+            "frames" => export::Kind::Frames,
             other => return Err(JsError::new(&format!("unknown export {other}"))),
         };
         let background = match background.as_deref() {

@@ -88,3 +88,32 @@ test("Export sprite sheet downloads a sheet and an atlas that describes it; a ze
   await expect(page.locator("#message")).toContainText("Your work is kept");
   await expect(page.locator("#frames .frame.key")).toHaveCount(2);
 });
+
+/** The entries of a zip, read from its local file headers: name, compression method, data. */
+function zipEntries(zip: Buffer): { name: string; method: number; data: Buffer }[] {
+  const out = [];
+  let at = 0;
+  while (zip.readUInt32LE(at) === 0x04034b50) {
+    const method = zip.readUInt16LE(at + 8);
+    const size = zip.readUInt32LE(at + 18);
+    const nameLength = zip.readUInt16LE(at + 26);
+    const extra = zip.readUInt16LE(at + 28);
+    const name = zip.subarray(at + 30, at + 30 + nameLength).toString();
+    const start = at + 30 + nameLength + extra;
+    out.push({ name, method, data: zip.subarray(start, start + size) });
+    at = start + size;
+  }
+  return out;
+}
+
+test("Export PNG frames downloads a zip of stored PNGs, one per timeline frame", async ({ page }) => {
+  await twoKeys(page);
+  const files = await downloads(page, "Export PNG frames", 1);
+  const entries = zipEntries(files.get("frames.zip") ?? Buffer.alloc(0));
+  expect(entries.map((e) => e.name)).toEqual([0, 1, 2, 3, 4, 5, 6].map((k) => `frame_000${k}.png`));
+  for (const e of entries) {
+    expect(e.method).toBe(0);
+    const png = PNG.sync.read(e.data);
+    expect([png.width, png.height]).toEqual([160, 160]);
+  }
+});

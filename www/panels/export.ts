@@ -1,6 +1,7 @@
-// Export (§3.5): the timeline as a looping GIF or a sprite sheet with its atlas, at a chosen size
-// over transparency or a colour. The work is done a frame at a time between animation frames, so
-// the page keeps drawing; a progress bar shows how far it is and Cancel stops it.
+// Export (§3.5): the timeline as a looping GIF, a sprite sheet with its atlas or PNG frames in a
+// zip, at a chosen size over transparency or a colour. The work is done a frame at a time between
+// animation frames, so the page keeps drawing; a progress bar shows how far it is and Cancel
+// stops it.
 import type { Engine } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText } from "./dom";
@@ -27,7 +28,7 @@ export function exportPanel(store: Store, engine: () => Engine | null): void {
   const colour = byId<HTMLInputElement>("export-colour");
   const progress = byId<HTMLElement>("export-progress");
   const bar = byId<HTMLProgressElement>("export-bar");
-  const buttons = [byId<HTMLButtonElement>("export-gif"), byId<HTMLButtonElement>("export-sheet")];
+  const buttons = [byId<HTMLButtonElement>("export-gif"), byId<HTMLButtonElement>("export-sheet"), byId<HTMLButtonElement>("export-frames")];
   let cancelled = false;
   let running = false;
 
@@ -37,7 +38,7 @@ export function exportPanel(store: Store, engine: () => Engine | null): void {
     return [0, 2, 4].map((i) => parseInt(hex.slice(i, i + 2), 16) || 0) as [number, number, number];
   };
 
-  const run = async (kind: "gif" | "sheet") => {
+  const run = async (kind: "gif" | "sheet" | "frames") => {
     const e = engine();
     if (!e || running) return;
     running = true;
@@ -65,13 +66,16 @@ export function exportPanel(store: Store, engine: () => Engine | null): void {
       if (!file) throw new Error("the export produced no file");
       if (kind === "gif") {
         save("animation.gif", file, "image/gif");
+      } else if (kind === "frames") {
+        save("frames.zip", file, "application/zip");
       } else {
         save("sheet.png", file, "image/png");
         save("sheet.json", e.exportAtlas() ?? "{}", "application/json");
       }
       const ms = performance.now() - t0;
       document.body.dataset.exportMs = ms.toFixed(0);
-      store.set({ message: null, hint: `Exported ${kind === "gif" ? "the GIF" : "the sprite sheet and its atlas"} in ${(ms / 1000).toFixed(1)} s.` });
+      const what = { gif: "the GIF", sheet: "the sprite sheet and its atlas", frames: "the PNG frames" }[kind];
+      store.set({ message: null, hint: `Exported ${what} in ${(ms / 1000).toFixed(1)} s.` });
     } catch (err) {
       store.set({ message: `Could not export: ${errorText(err)}. Your work is kept.` });
     } finally {
@@ -87,6 +91,7 @@ export function exportPanel(store: Store, engine: () => Engine | null): void {
   };
   buttons[0].addEventListener("click", () => void run("gif"));
   buttons[1].addEventListener("click", () => void run("sheet"));
+  buttons[2].addEventListener("click", () => void run("frames"));
   byId("export-cancel").addEventListener("click", () => (cancelled = true));
   transparent.addEventListener("change", () => (colour.disabled = transparent.checked));
   colour.disabled = transparent.checked;
