@@ -364,7 +364,7 @@ export class Engine {
   }
 
   // export
-  exportBegin(kind: "gif" | "sheet" | "frames", width: number, height: number, background: [number, number, number] | null): void {
+  exportBegin(kind: "gif" | "sheet" | "frames" | "pixels", width: number, height: number, background: [number, number, number] | null): void {
     this.guard((app) => app.export_begin(kind, width, height, background ? new Uint8Array(background) : undefined));
   }
   exportStep(): number {
@@ -375,6 +375,11 @@ export class Engine {
   }
   exportAtlas(): string | undefined {
     return this.guard((app) => app.export_atlas());
+  }
+  exportFrame(k: number): Uint8Array {
+    const f = this.guard((app) => app.export_frame(k));
+    if (!f) throw new Error(`frame ${k} was not rendered`);
+    return f;
   }
   exportEnd(): void {
     this.guard((app) => app.export_end());

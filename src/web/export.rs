@@ -28,6 +28,8 @@ pub enum Kind {
     Sheet,
     /// PNG frames in a zip.
     Frames,
+    /// The frames themselves, for the page's video encoder.
+    Pixels,
 }
 
 enum Stage {
@@ -121,6 +123,7 @@ impl Export {
                             )
                         }
                         Kind::Frames => Stage::Zipping(Box::default(), 0),
+                        Kind::Pixels => Stage::Done(Vec::new(), None),
                         Kind::Sheet => {
                             let (img, atlas) =
                                 sheet::sprite_sheet(&self.images, "sheet.png", self.frame_ms)?;
@@ -171,6 +174,13 @@ impl Export {
             Stage::Done(bytes, atlas) => Some((bytes, atlas.as_deref())),
             _ => None,
         }
+    }
+
+    /// Frame `k` as rendered (straight alpha), once rendering is over.
+    pub fn frame(&self, k: usize) -> Option<&RgbaImage> {
+        matches!(self.stage, Stage::Done(..))
+            .then(|| self.images.get(k))
+            .flatten()
     }
 
     fn progress(&self) -> f64 {

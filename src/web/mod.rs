@@ -313,6 +313,7 @@ impl App {
             "gif" => export::Kind::Gif,
             "sheet" => export::Kind::Sheet,
             "frames" => export::Kind::Frames,
+            "pixels" => export::Kind::Pixels,
             other => return Err(JsError::new(&format!("unknown export {other}"))),
         };
         let background = match background.as_deref() {
@@ -367,6 +368,14 @@ impl App {
             .as_ref()
             .and_then(|e| e.result())
             .and_then(|(_, a)| a.map(str::to_string))
+    }
+
+    /// Frame `k` of a finished "pixels" export, as RGBA bytes.
+    pub fn export_frame(&self, k: u32) -> Option<Vec<u8>> {
+        self.export
+            .as_ref()
+            .and_then(|e| e.frame(k as usize))
+            .map(|img| img.as_raw().clone())
     }
 
     /// Drops the export (finished or cancelled).

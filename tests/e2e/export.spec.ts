@@ -117,3 +117,21 @@ test("Export PNG frames downloads a zip of stored PNGs, one per timeline frame",
     expect([png.width, png.height]).toEqual([160, 160]);
   }
 });
+
+test("Export video downloads a WebM with VP8 or VP9 frames, or the button says the browser cannot", async ({ page }) => {
+  await twoKeys(page);
+  const button = page.locator("#export-video");
+  await expect(button).toHaveAttribute("title", /WebCodecs|MediaRecorder|neither/);
+  if (await button.isDisabled()) {
+    await expect(button).toContainText("not in this browser");
+    return;
+  }
+  const files = await downloads(page, "Export video", 1);
+  const webm = files.get("animation.webm") ?? Buffer.alloc(0);
+  // An EBML header whose document type is webm, and a VP8 or VP9 video track.
+  expect([...webm.subarray(0, 4)]).toEqual([0x1a, 0x45, 0xdf, 0xa3]);
+  expect(webm.includes(Buffer.from("webm"))).toBe(true);
+  expect(webm.includes(Buffer.from("V_VP9")) || webm.includes(Buffer.from("V_VP8"))).toBe(true);
+  expect(webm.length).toBeGreaterThan(2000);
+  await expect(page.locator("#hint")).toContainText("Exported the video");
+});
