@@ -2,7 +2,8 @@
 // keys, a 48-frame timeline, 512×512 frames over transparency, Export GIF and Export sprite sheet
 // clicked and timed from the click to the download (the page's own figure, data-export-ms), and
 // the longest gap between animation frames while each runs (how long the page froze at most).
-// Also the autosave of a 1024² picture: the longest frame gap while it saves.
+// Also playback at 24 fps (the frames a second really shown), and the autosave of a 1024² picture
+// (the longest frame gap while it saves).
 // Usage: node scripts/export-bench.mjs [URL] (the page served by `vite preview`).
 import { chromium } from "playwright-core";
 import { execSync } from "node:child_process";
@@ -61,6 +62,24 @@ try {
   await page.locator("#export-width").fill("512");
   await page.locator("#export-height").fill("512");
   const backend = await page.locator("#renderer").textContent();
+  // Playback at 24 fps: how many frames a second the page really shows over 3 seconds.
+  await page.locator("#fps").fill("24");
+  await page.locator("#fps").press("Enter");
+  await page.locator("#play").click();
+  const shown = await page.evaluate(async () => {
+    const seen = [];
+    const t0 = performance.now();
+    let last = -1;
+    while (performance.now() - t0 < 3000) {
+      await new Promise((ok) => requestAnimationFrame(ok));
+      const f = Number(window.skelanim.store.state.summary.frame);
+      if (f !== last) seen.push(performance.now());
+      last = f;
+    }
+    return seen.length / ((seen[seen.length - 1] - seen[0]) / 1000);
+  });
+  await page.locator("#play").click();
+  console.log(`${backend}: playback at 24 fps on the sample shows ${shown.toFixed(1)} frames a second`);
   for (const button of ["Export GIF", "Export sprite sheet"]) {
     const r = await exportOnce(page, button);
     console.log(`${backend}: ${button}, 48 frames at 512×512: ${r.ms} ms, longest frame gap ${r.gap.toFixed(0)} ms`);

@@ -67,18 +67,24 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
     play.setAttribute("aria-pressed", "false");
     document.body.dataset.playing = "0";
   };
-  // Frames advance on the clock, not on every animation frame: a slow frame is skipped over
-  // rather than slowing the animation down.
+  // Frames follow the clock, not the animation frames: after a slow frame playback skips ahead
+  // to where the clock says it should be, so the animation keeps its speed.
+  let steps = 0;
   const tick = (now: number) => {
     const s = summary();
     if (!s) return stop();
-    const interval = 1000 / (s.timeline.fps || 12);
-    if (now - last >= interval) {
-      last = now - ((now - last) % interval);
-      const next = nextFrame(frame(), dir, s.timeline.length, loop.value as LoopMode);
-      if (!next) return stop();
-      dir = next[1];
-      act.goTo(next[0]);
+    const due = Math.floor((now - last) / (1000 / (s.timeline.fps || 12)));
+    if (due > steps) {
+      let f = frame();
+      for (; steps < due; steps++) {
+        const next = nextFrame(f, dir, s.timeline.length, loop.value as LoopMode);
+        if (!next) {
+          act.goTo(f);
+          return stop();
+        }
+        [f, dir] = next;
+      }
+      act.goTo(f);
     }
     timer = requestAnimationFrame(tick);
   };
@@ -90,6 +96,7 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
         return;
       }
       dir = 1;
+      steps = 0;
       last = performance.now();
       play.textContent = "❚❚ Pause";
       play.setAttribute("aria-pressed", "true");
