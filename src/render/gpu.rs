@@ -92,6 +92,9 @@ pub struct Renderer {
     backdrop: wgpu::Buffer,
     overlay: GrowBuffer,
     overlay_count: u32,
+    /// Flat triangles drawn behind the character (onion skins), after the backdrop.
+    underlay: GrowBuffer,
+    underlay_count: u32,
     /// Overlay colours converted for an sRGB target, reused between frames.
     converted: Vec<ColorVertex>,
 }
@@ -255,6 +258,8 @@ impl Renderer {
             backdrop,
             overlay: GrowBuffer::new("overlay", wgpu::BufferUsages::VERTEX),
             overlay_count: 0,
+            underlay: GrowBuffer::new("underlay", wgpu::BufferUsages::VERTEX),
+            underlay_count: 0,
             converted: Vec::new(),
         }
     }
@@ -403,27 +408,30 @@ impl Renderer {
     /// Overlay triangles; colours are premultiplied sRGB and converted here if the target is linear.
     pub fn set_overlay(&mut self, vertices: &[ColorVertex]) {
         self.overlay_count = vertices.len() as u32;
-        if vertices.is_empty() {
-            return;
-        }
-        if self.format.is_srgb() {
-            self.converted.clear();
-            self.converted.extend(vertices.iter().map(|v| ColorVertex {
-                pos: v.pos,
-                colour: to_linear(v.colour),
-            }));
-            self.overlay.write(
-                &self.device,
-                &self.queue,
-                bytemuck::cast_slice(&self.converted),
-            );
-        } else {
-            self.overlay
-                .write(&self.device, &self.queue, bytemuck::cast_slice(vertices));
-        }
+        write_flat(
+            &self.device,
+            &self.queue,
+            &mut self.overlay,
+            &mut self.converted,
+            self.format.is_srgb(),
+            vertices,
+        );
     }
 
-    /// Draws backdrop (optional), textured mesh (optional) and overlay into `view`.
+    /// Flat triangles drawn under the character (and over the backdrop).
+    pub fn set_underlay(&mut self, vertices: &[ColorVertex]) {
+        self.underlay_count = vertices.len() as u32;
+        write_flat(
+            &self.device,
+            &self.queue,
+            &mut self.underlay,
+            &mut self.converted,
+            self.format.is_srgb(),
+            vertices,
+        );
+    }
+
+    /// Draws backdrop (optional), underlay, textured mesh (optional) and overlay into `view`.
     pub fn render(&self, view: &wgpu::TextureView, fit: &Fit, textured: bool, backdrop: bool) {
         let xform = fit.clip_xform();
         let u = |opacity: f32| Uniforms {
@@ -467,6 +475,14 @@ impl Renderer {
                     pass.set_vertex_buffer(0, self.backdrop.slice(..));
                     pass.draw(0..6, 0..1);
                 }
+                if let (Some(vb), n @ 1..) = (&self.underlay.buffer, self.underlay_count) {
+                    pass.set_pipeline(&self.flat_pipeline);
+                    pass.set_bind_group(0, &self.mesh_group, &[]);
+                    pass.set_vertex_buffer(0, vb.slice(..));
+                    pass.draw(0..n, 0..1);
+                    pass.set_pipeline(&self.mesh_pipeline);
+                    pass.set_bind_group(1, tex, &[]);
+                }
                 if let (true, Some(vb), Some(ib)) =
                     (textured, &self.vertices.buffer, &self.indices.buffer)
                 {
@@ -504,4 +520,29 @@ fn to_linear(c: [f32; 4]) -> [f32; 4] {
         }
     };
     [dec(c[0]) * a, dec(c[1]) * a, dec(c[2]) * a, a]
+}
+
+/// Uploads flat vertices into `buffer`, converting their colours for an sRGB target (whose
+/// blending works in linear light) through the `scratch` list.
+fn write_flat(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &mut GrowBuffer,
+    scratch: &mut Vec<ColorVertex>,
+    srgb: bool,
+    vertices: &[ColorVertex],
+) {
+    if vertices.is_empty() {
+        return;
+    }
+    if srgb {
+        scratch.clear();
+        scratch.extend(vertices.iter().map(|v| ColorVertex {
+            pos: v.pos,
+            colour: to_linear(v.colour),
+        }));
+        buffer.write(device, queue, bytemuck::cast_slice(scratch));
+    } else {
+        buffer.write(device, queue, bytemuck::cast_slice(vertices));
+    }
 }

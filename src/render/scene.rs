@@ -124,6 +124,8 @@ pub const OVERLAP_EDGE: ([u8; 3], f32) = ([220, 20, 20], 0.8);
 /// Onion skins of the frames before and after the current one (faded further by distance).
 pub const ONION_BEFORE: ([u8; 3], f32) = ([190, 50, 200], 0.7);
 pub const ONION_AFTER: ([u8; 3], f32) = ([30, 160, 80], 0.7);
+/// An onion skin's fill, as a share of its outline's opacity.
+const ONION_FILL: f32 = 0.35;
 
 /// A colour per bone region: hues spread by the golden angle, so neighbours differ.
 pub fn region_colour(bone: u32, alpha: f32) -> [f32; 4] {
@@ -254,7 +256,7 @@ pub struct Scene<'a> {
     pub selected: Option<usize>,
     /// The figure is posed: the rest skeleton is drawn faint under it.
     pub posed: bool,
-    /// Neighbouring frames, drawn as faint outlines (§3.5's in-betweens seen side by side).
+    /// Neighbouring frames, drawn faintly behind the character (§3.5's in-betweens side by side).
     pub onion: &'a [OnionSkin],
 }
 
@@ -265,6 +267,34 @@ pub struct OnionSkin {
     pub positions: Vec<[f32; 2]>,
     pub before: bool,
     pub strength: f32,
+}
+
+/// What is drawn behind the character: the onion skins, each frame's shape filled faintly with
+/// its outline a little stronger, before (purple) and after (green) as animation tools have them.
+pub fn underlay(scene: &Scene, fit: &Fit, dpr: f32) -> Vec<ColorVertex> {
+    let mut o = Overlay::new(fit);
+    for skin in scene.onion {
+        if skin.positions.len() != scene.model.vertices.len() {
+            continue;
+        }
+        let (rgb, alpha) = if skin.before {
+            ONION_BEFORE
+        } else {
+            ONION_AFTER
+        };
+        let strength = skin.strength.clamp(0.0, 1.0);
+        let v = |i: u32| skin.positions[i as usize];
+        let fill = premultiplied(rgb, ONION_FILL * alpha * strength);
+        for t in &scene.model.triangles {
+            o.triangle(v(t[0]), v(t[1]), v(t[2]), fill);
+        }
+        let edge = premultiplied(rgb, alpha * strength);
+        for l in &scene.model.boundary {
+            let pts: Vec<[f32; 2]> = l.iter().map(|&i| v(i)).collect();
+            o.polyline(&pts, true, 1.5 * dpr, edge);
+        }
+    }
+    o.vertices
 }
 
 /// The overlay for the editor: regions, wireframe, overlaps, silhouette, curve skeleton and
@@ -305,25 +335,6 @@ pub fn overlay(scene: &Scene, view: &ViewOptions, fit: &Fit, dpr: f32) -> Vec<Co
             o.triangle(v(t[0]), v(t[1]), v(t[2]), col(OVERLAP));
             let pts = [v(t[0]), v(t[1]), v(t[2])];
             o.polyline(&pts, true, dpr, col(OVERLAP_EDGE));
-        }
-    }
-    // Onion skins: frames before in red, after in green, as animation tools have them.
-    for skin in scene.onion {
-        let (rgb, alpha) = if skin.before {
-            ONION_BEFORE
-        } else {
-            ONION_AFTER
-        };
-        let c = premultiplied(rgb, alpha * skin.strength.clamp(0.0, 1.0));
-        for l in &model.boundary {
-            let Some(pts) = l
-                .iter()
-                .map(|&i| skin.positions.get(i as usize).copied())
-                .collect::<Option<Vec<[f32; 2]>>>()
-            else {
-                continue;
-            };
-            o.polyline(&pts, true, 2.0 * dpr, c);
         }
     }
     if view.silhouette {

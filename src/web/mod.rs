@@ -13,7 +13,7 @@ pub use viewport::Viewport;
 
 use crate::deform::depth;
 use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
-use crate::render::scene::{overlay, textured, OnionSkin, Scene, TexVertex};
+use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
 use crate::rig::{autorig, build, posing, Ease, Keys, Pose, Rig, Tune};
 use crate::template::{MaskMode, ModelParams};
@@ -1047,6 +1047,7 @@ impl App {
             };
             let verts = overlay(&scene, &self.view, fit, self.dpr);
             g.renderer.set_overlay(&verts);
+            g.renderer.set_underlay(&underlay(&scene, fit, self.dpr));
         }
     }
 }
