@@ -74,10 +74,14 @@ export function exportPanel(store: Store, engine: () => Engine | null): void {
           store.set({ message: "Export cancelled." });
           return;
         }
-        // A few steps at a time, then the page gets its turn.
+        // A few steps at a time, then the page gets its turn — at once when a step only waited
+        // for the GPU, since a browser hands back mapped buffers between tasks.
         const slice = performance.now();
-        do p = e.exportStep();
-        while (p < 1 && performance.now() - slice < 30);
+        let before;
+        do {
+          before = p;
+          p = e.exportStep();
+        } while (p < 1 && p !== before && performance.now() - slice < 30);
         bar.value = p * share;
         await yieldToPage();
       }
