@@ -42,6 +42,17 @@ test("two posed frames become keys, a frame between shows an in-between, and Spa
   await expect(cell(page, 4)).toHaveClass(/between/);
   await expect.poll(async () => Math.min(difference(first, await pixels(page)), difference(second, await pixels(page)))).toBeGreaterThan(0.002);
 
+  // Dragging along the strip scrubs through the frames.
+  const c1 = await cell(page, 1).boundingBox();
+  const c7 = await cell(page, 7).boundingBox();
+  if (!c1 || !c7) throw new Error("no frame cells");
+  await page.mouse.move(c1.x + c1.width / 2, c1.y + c1.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(c7.x + c7.width / 2, c7.y + c7.height / 2, { steps: 6 });
+  await expect(page.locator("#frame-readout")).toContainText("Frame 7 ");
+  await page.mouse.up();
+  await cell(page, 4).click();
+
   // Space plays (the frame moves on by itself) and pauses.
   await page.locator("#stage").click({ position: { x: 5, y: 5 } });
   await page.keyboard.press("Space");

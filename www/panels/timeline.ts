@@ -140,16 +140,29 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
     const f = el instanceof HTMLElement ? el.dataset.frame : undefined;
     return f === undefined ? null : Number(f);
   };
+  // Pressing elsewhere on the strip scrubs: the frame under the pointer is shown as it moves.
+  let scrubbing = false;
   strip.addEventListener("pointerdown", (e) => {
     const f = cellAt(e.clientX, e.clientY);
     if (f === null) return;
     stop();
     const keys = (summary()?.keys ?? []).map(Number);
     dragFrom = keys.includes(f) ? f : null;
-    if (dragFrom !== null) strip.setPointerCapture(e.pointerId);
+    scrubbing = dragFrom === null;
+    strip.setPointerCapture(e.pointerId);
     act.goTo(f);
   });
+  strip.addEventListener("pointermove", (e) => {
+    if (!scrubbing) return;
+    const f = cellAt(e.clientX, e.clientY);
+    if (f !== null && f !== frame()) act.goTo(f);
+  });
+  strip.addEventListener("pointercancel", () => {
+    scrubbing = false;
+    dragFrom = null;
+  });
   strip.addEventListener("pointerup", (e) => {
+    scrubbing = false;
     const from = dragFrom;
     dragFrom = null;
     if (from === null) return;
