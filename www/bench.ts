@@ -18,6 +18,7 @@ interface DeformTiming {
   precompute_ms: number;
   stage1_ms: number[];
   stage2_ms: number[];
+  warm_ms: number[];
 }
 
 function median(xs: number[]): number {
@@ -59,6 +60,7 @@ async function run(): Promise<void> {
       precompute_ms: Number(t.precompute_ms.toFixed(2)),
       stage1_median_ms: median(t.stage1_ms),
       stage2_median_ms: median(t.stage2_ms),
+      warm_median_ms: median(t.warm_ms),
     });
   }
   out.textContent = JSON.stringify({ model, deform }, null, 2);

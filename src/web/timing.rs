@@ -56,6 +56,9 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
         precompute_ms: f64,
         stage1_ms: Vec<f64>,
         stage2_ms: Vec<f64>,
+        /// Stage 2 while dragging: warm-started from the pose one step before (95% of the way
+        /// from rest), carried onto this one, as the page does.
+        warm_ms: Vec<f64>,
     }
     let size = size.clamp(64, 4096);
     let (picture, rig, pose) = if slender {
@@ -88,6 +91,18 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
         iterations = r.iterations;
         solved = (r.unknowns, r.joint_vertices);
     }
+    let mut warm_ms = Vec::new();
+    let before = rig.interpolate(&rig.joints, &pose.joints, 0.95);
+    if let Ok(prev) = d.pose_frames(&crate::rig::Pose::new(before)) {
+        let solved = d.stage2(&prev, &d.stage1(&prev), None).positions;
+        for _ in 0..runs.clamp(1, 100) {
+            let t0 = now_ms();
+            let s1 = d.stage1(&frames);
+            let warm = d.carried(&prev, &solved, &frames);
+            let _ = d.stage2(&frames, &s1, Some(&warm));
+            warm_ms.push(now_ms() - t0);
+        }
+    }
     let t = Timing {
         vertices: model.vertices.len(),
         joint_vertices: solved.1,
@@ -96,6 +111,7 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
         precompute_ms,
         stage1_ms,
         stage2_ms,
+        warm_ms,
     };
     serde_wasm_bindgen::to_value(&t).map_err(js_err)
 }
