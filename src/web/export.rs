@@ -13,6 +13,9 @@ use crate::render::scene::textured;
 use crate::render::{Fit, RenderError, Renderer};
 use image::RgbaImage;
 
+/// Most bytes of frames an export may hold at once.
+const MAX_EXPORT_BYTES: u64 = 768_000_000;
+
 #[derive(Debug, thiserror::Error)]
 pub enum Failure {
     #[error(transparent)]
@@ -68,6 +71,19 @@ impl Export {
         background: Option<[u8; 3]>,
     ) -> Result<Export, Failure> {
         check_size(size[0], size[1])?;
+        // Every frame is kept until the end (one palette, one sheet): refuse what would not fit
+        // in the page's memory rather than run out halfway.
+        let frames = u64::from(doc.timeline().length);
+        let bytes = frames * u64::from(size[0]) * u64::from(size[1]) * 4;
+        if bytes > MAX_EXPORT_BYTES {
+            return Err(Failure::Export(ExportError::BadSize(format!(
+                "{frames} frames at {}×{} would need {:.1} GB; choose a smaller size or fewer frames (up to {} MB)",
+                size[0],
+                size[1],
+                bytes as f64 / 1e9,
+                MAX_EXPORT_BYTES / 1_000_000
+            ))));
+        }
         let mut renderer = Renderer::new(device, queue, FORMAT);
         let target = Readback::new(&renderer, size)?;
         let m = doc.model();
