@@ -3,6 +3,7 @@
 //! with wgpu for both the browser and the command line, and `web` is the only module that knows
 //! about the browser.
 
+pub mod capture;
 pub mod deform;
 pub mod doc;
 pub mod export;

@@ -1,0 +1,178 @@
+//! §4.1 The input sequence: every frame of an animated GIF composed onto the full canvas (the
+//! decoder applies offsets and every disposal method), with its delay, or a list of still images
+//! of one size. Limits on the frame count and the total pixels are checked while decoding, so a
+//! huge file stops early with a message instead of exhausting memory.
+
+use super::CaptureError;
+use crate::template::mask::{check_size, decode_image};
+use image::{AnimationDecoder, RgbaImage};
+use std::io::Cursor;
+
+/// Most frames a sequence may have.
+pub const MAX_FRAMES: usize = 2000;
+/// Most pixels over all frames (about 1.6 GB of RGBA at most).
+pub const MAX_TOTAL_PIXELS: u64 = 400_000_000;
+/// Browsers show delays under 2 centiseconds as 10; so does this.
+const MIN_DELAY_MS: u32 = 20;
+const SHORT_DELAY_MS: u32 = 100;
+
+/// A decoded sequence: frames of one size and each one's delay (ms).
+#[derive(Clone, Debug)]
+pub struct Frames {
+    pub images: Vec<RgbaImage>,
+    pub delays_ms: Vec<u32>,
+}
+
+impl Frames {
+    pub fn size(&self) -> (u32, u32) {
+        self.images.first().map_or((0, 0), |f| f.dimensions())
+    }
+}
+
+fn err(e: impl std::fmt::Display) -> CaptureError {
+    CaptureError::Frames(e.to_string())
+}
+
+/// Decodes an animated GIF (a still picture of another format is one frame).
+pub fn decode(bytes: &[u8]) -> Result<Frames, CaptureError> {
+    let is_gif = bytes.starts_with(b"GIF87a") || bytes.starts_with(b"GIF89a");
+    if !is_gif {
+        let img = decode_image(bytes).map_err(err)?;
+        return Ok(Frames {
+            images: vec![img],
+            delays_ms: vec![SHORT_DELAY_MS],
+        });
+    }
+    let decoder = image::codecs::gif::GifDecoder::new(Cursor::new(bytes)).map_err(err)?;
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    check_size(w, h).map_err(err)?;
+    let per_frame = u64::from(w) * u64::from(h);
+    let mut images = Vec::new();
+    let mut delays_ms = Vec::new();
+    for frame in decoder.into_frames() {
+        let frame = frame.map_err(err)?;
+        if images.len() >= MAX_FRAMES || (images.len() as u64 + 1) * per_frame > MAX_TOTAL_PIXELS {
+            return Err(CaptureError::Frames(format!(
+                "the sequence is too long: at most {MAX_FRAMES} frames and {} megapixels in all",
+                MAX_TOTAL_PIXELS / 1_000_000
+            )));
+        }
+        let (n, d) = frame.delay().numer_denom_ms();
+        let ms = n.checked_div(d).unwrap_or(0);
+        delays_ms.push(if ms < MIN_DELAY_MS {
+            SHORT_DELAY_MS
+        } else {
+            ms
+        });
+        images.push(frame.into_buffer());
+    }
+    if images.is_empty() {
+        return Err(CaptureError::Frames("the GIF has no frames".into()));
+    }
+    Ok(Frames { images, delays_ms })
+}
+
+/// A sequence from still images (in the order given), all of one size.
+pub fn from_images(files: &[Vec<u8>]) -> Result<Frames, CaptureError> {
+    if files.is_empty() {
+        return Err(CaptureError::Frames(
+            "there are no images in the sequence".into(),
+        ));
+    }
+    if files.len() > MAX_FRAMES {
+        return Err(CaptureError::Frames(format!(
+            "the sequence is too long: at most {MAX_FRAMES} frames"
+        )));
+    }
+    let mut images: Vec<RgbaImage> = Vec::with_capacity(files.len());
+    let mut total = 0u64;
+    for (k, bytes) in files.iter().enumerate() {
+        let img =
+            decode_image(bytes).map_err(|e| CaptureError::Frames(format!("image {k}: {e}")))?;
+        if let Some(first) = images.first() {
+            if img.dimensions() != first.dimensions() {
+                return Err(CaptureError::Frames(format!(
+                    "image {k} is {}×{}, the first is {}×{}: a sequence has one size",
+                    img.width(),
+                    img.height(),
+                    first.width(),
+                    first.height()
+                )));
+            }
+        }
+        total += u64::from(img.width()) * u64::from(img.height());
+        if total > MAX_TOTAL_PIXELS {
+            return Err(CaptureError::Frames(format!(
+                "the sequence is too large: at most {} megapixels in all",
+                MAX_TOTAL_PIXELS / 1_000_000
+            )));
+        }
+        images.push(img);
+    }
+    let delays_ms = vec![SHORT_DELAY_MS; images.len()];
+    Ok(Frames { images, delays_ms })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A GIF whose later frames are small patches at offsets, with "keep" and "background"
+    /// disposal, so only a composing decoder gets the full frames right.
+    fn patched_gif() -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let palette = [255u8, 255, 255, 200, 20, 20, 20, 20, 200, 0, 0, 0];
+            let mut e = gif::Encoder::new(&mut out, 20, 10, &palette).unwrap();
+            let full = gif::Frame {
+                width: 20,
+                height: 10,
+                buffer: std::borrow::Cow::Owned(vec![0; 200]),
+                delay: 1,
+                ..gif::Frame::default()
+            };
+            e.write_frame(&full).unwrap();
+            // A red 4×4 patch at (2, 3), kept.
+            let red = gif::Frame {
+                left: 2,
+                top: 3,
+                width: 4,
+                height: 4,
+                buffer: std::borrow::Cow::Owned(vec![1; 16]),
+                delay: 5,
+                dispose: gif::DisposalMethod::Background,
+                ..gif::Frame::default()
+            };
+            e.write_frame(&red).unwrap();
+            // A blue patch at (12, 3); the red one was disposed to the background.
+            let blue = gif::Frame {
+                left: 12,
+                top: 3,
+                width: 4,
+                height: 4,
+                buffer: std::borrow::Cow::Owned(vec![2; 16]),
+                delay: 5,
+                dispose: gif::DisposalMethod::Keep,
+                ..gif::Frame::default()
+            };
+            e.write_frame(&blue).unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn gif_frames_are_composed_with_offsets_and_disposal_and_short_delays_raised() {
+        let f = decode(&patched_gif()).unwrap();
+        assert_eq!(f.images.len(), 3);
+        assert_eq!(f.size(), (20, 10));
+        assert_eq!(f.delays_ms, vec![SHORT_DELAY_MS, 50, 50]);
+        let px = |k: usize, x: u32, y: u32| f.images[k].get_pixel(x, y).0;
+        assert_eq!(px(1, 3, 4)[..3], [200, 20, 20]);
+        assert_eq!(px(1, 13, 4)[..3], [255, 255, 255]);
+        assert_eq!(px(2, 13, 4)[..3], [20, 20, 200]);
+        // The red patch is gone after its disposal.
+        assert_ne!(px(2, 3, 4)[..3], [200, 20, 20]);
+        assert!(decode(b"GIF89a broken").is_err());
+        assert!(from_images(&[]).is_err());
+    }
+}

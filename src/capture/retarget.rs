@@ -1,0 +1,216 @@
+//! §4.2 Retargeting (formulas 7–8, the second pair so numbered): every bone of the tracked
+//! skeleton passes on its length ratio `l_t / l_{t−1}` and angle increment `α_t − α_{t−1}` from
+//! frame to frame, and the target rig's bone takes them on from its rest pose:
+//! `l'_t = l'_{t−1}·Δl`, `α'_t = α'_{t−1} + Δα`. The root joint follows the source root's
+//! displacement, scaled by the ratio of the two skeletons' sizes. The target must have the same
+//! bones (the same joint pairs); otherwise it is refused.
+
+use super::{CaptureError, Track};
+use crate::rig::{Key, Keys, Rig};
+use glam::DVec2;
+
+fn wrap(a: f64) -> f64 {
+    DVec2::from_angle(a).to_angle()
+}
+
+fn vec(p: [f32; 2]) -> DVec2 {
+    DVec2::new(f64::from(p[0]), f64::from(p[1]))
+}
+
+/// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`.
+pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
+    let Some(first) = track.frames.first() else {
+        return Err(CaptureError::Retarget("the track has no frames".into()));
+    };
+    let n = first.joints.len();
+    if track
+        .frames
+        .iter()
+        .any(|f| f.joints.len() != n || f.joints.iter().flatten().any(|v| !v.is_finite()))
+    {
+        return Err(CaptureError::Retarget(
+            "every tracked frame needs one finite position per joint".into(),
+        ));
+    }
+    // Every tracked bone must be a bone of the target (either way round): the bone vectors are
+    // read off the joints, so the direction a rig stores a bone in does not matter.
+    let same = |a: &[usize; 2], b: &[usize; 2]| a == b || (a[0] == b[1] && a[1] == b[0]);
+    let matched: Option<()> = bones
+        .iter()
+        .all(|b| target.bones.iter().any(|t| same(t, b)))
+        .then_some(());
+    let topology_differs = target.joints.len() != n || target.bones.len() != bones.len();
+    let (Some(_), false) = (matched, topology_differs) else {
+        return Err(CaptureError::Retarget(format!(
+            "the target rig ({} joints, {} bones) does not have the tracked skeleton's bones ({n} joints, {} bones)",
+            target.joints.len(),
+            target.bones.len(),
+            bones.len()
+        )));
+    };
+    if bones.is_empty() {
+        return Err(CaptureError::Retarget(
+            "the tracked skeleton has no bones".into(),
+        ));
+    }
+    let bone = |f: &[[f32; 2]], [a, b]: [usize; 2]| vec(f[b]) - vec(f[a]);
+    let size = |f: &[[f32; 2]]| bones.iter().map(|&b| bone(f, b).length()).sum::<f64>();
+    let source_size = size(&first.joints);
+    let target_size = size(&target.joints);
+    if source_size < 1e-6 || target_size < 1e-6 {
+        return Err(CaptureError::Retarget("a skeleton has no length".into()));
+    }
+    let scale = target_size / source_size;
+    // Formula 8's state: each bone's target length and angle, from the target at rest.
+    let mut length: Vec<f64> = bones
+        .iter()
+        .map(|&b| bone(&target.joints, b).length())
+        .collect();
+    let mut angle: Vec<f64> = bones
+        .iter()
+        .map(|&b| bone(&target.joints, b).to_angle())
+        .collect();
+    // Joints placed parents first from the first bone's first joint (a tree of the bones).
+    let order = placement(n, bones);
+    let root = bones[0][0];
+    let mut keys = Vec::with_capacity(track.frames.len());
+    let mut prev = &first.joints;
+    for (t, f) in track.frames.iter().enumerate() {
+        if t > 0 {
+            for (m, &b) in bones.iter().enumerate() {
+                // Formula 7: the source bone's length ratio and angle increment.
+                let (now, before) = (bone(&f.joints, b), bone(prev, b));
+                let ratio = if before.length() > 1e-9 {
+                    now.length() / before.length()
+                } else {
+                    1.0
+                };
+                length[m] *= ratio;
+                angle[m] += wrap(now.to_angle() - before.to_angle());
+            }
+            prev = &f.joints;
+        }
+        let mut joints: Vec<Option<DVec2>> = vec![None; n];
+        joints[root] = Some(
+            vec(target.joints[root]) + (vec(f.joints[root]) - vec(first.joints[root])) * scale,
+        );
+        for &(m, from_first) in &order {
+            let [a, b] = bones[m];
+            let d = DVec2::from_angle(angle[m]) * length[m];
+            if from_first {
+                joints[b] = joints[a].map(|p| p + d);
+            } else {
+                joints[a] = joints[b].map(|p| p - d);
+            }
+        }
+        // Joints in other trees than the root's keep the target's rest positions, moved along.
+        let joints = joints
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let p = p.unwrap_or_else(|| vec(target.joints[j]));
+                [p.x as f32, p.y as f32]
+            })
+            .collect();
+        keys.push(Key {
+            frame: t as i64,
+            joints,
+            ..Default::default()
+        });
+    }
+    Ok(Keys { keys })
+}
+
+/// The bones in an order that places each from a joint already placed: (bone, true if it goes
+/// from its first joint to its second).
+fn placement(n: usize, bones: &[[usize; 2]]) -> Vec<(usize, bool)> {
+    let mut placed = vec![false; n];
+    placed[bones[0][0]] = true;
+    let mut used = vec![false; bones.len()];
+    let mut out = Vec::with_capacity(bones.len());
+    loop {
+        let mut progress = false;
+        for (m, &[a, b]) in bones.iter().enumerate() {
+            if used[m] {
+                continue;
+            }
+            if placed[a] && !placed[b] {
+                placed[b] = true;
+                out.push((m, true));
+            } else if placed[b] && !placed[a] {
+                placed[a] = true;
+                out.push((m, false));
+            } else {
+                continue;
+            }
+            used[m] = true;
+            progress = true;
+        }
+        if !progress {
+            return out;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::TrackedFrame;
+
+    fn frame(j: &[[f32; 2]]) -> TrackedFrame {
+        TrackedFrame {
+            joints: j.to_vec(),
+            confidence: vec![1.0; j.len()],
+        }
+    }
+
+    #[test]
+    fn every_bone_takes_on_the_length_ratio_and_angle_increment_of_formulas_7_and_8() {
+        // A source arm that stretches its forearm and turns both bones over three frames.
+        let track = Track {
+            frames: vec![
+                frame(&[[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]]),
+                frame(&[[1.0, 0.0], [11.0, 0.0], [11.0, 15.0]]),
+                frame(&[[2.0, 1.0], [2.0, 11.0], [-10.0, 11.0]]),
+            ],
+        };
+        let bones = [[0usize, 1], [1, 2]];
+        // The target: twice the size, the second bone stored the other way round.
+        let target = Rig {
+            joints: vec![[100.0, 100.0], [100.0, 120.0], [130.0, 120.0]],
+            bones: vec![[0, 1], [2, 1]],
+        };
+        let keys = retarget(&track, &bones, &target).unwrap();
+        assert_eq!(keys.keys.len(), 3);
+        assert_eq!(keys.keys[0].joints, target.joints);
+        let v = |p: [f32; 2]| DVec2::new(f64::from(p[0]), f64::from(p[1]));
+        let b = |f: &[[f32; 2]], [a, c]: [usize; 2]| v(f[c]) - v(f[a]);
+        for t in 1..3 {
+            for &bone in &bones {
+                let (s1, s0) = (
+                    b(&track.frames[t].joints, bone),
+                    b(&track.frames[t - 1].joints, bone),
+                );
+                let (g1, g0) = (
+                    b(&keys.keys[t].joints, bone),
+                    b(&keys.keys[t - 1].joints, bone),
+                );
+                assert!((g1.length() / g0.length() - s1.length() / s0.length()).abs() < 1e-5);
+                let turn = |x: DVec2, y: DVec2| wrap(x.to_angle() - y.to_angle());
+                assert!((turn(g1, g0) - turn(s1, s0)).abs() < 1e-5, "frame {t}");
+            }
+        }
+        // The root moves by the source root's displacement times the size ratio (50/20 here).
+        let root = v(keys.keys[2].joints[0]) - v(target.joints[0]);
+        assert!(
+            (root - DVec2::new(2.0, 1.0) * 2.5).length() < 1e-4,
+            "{root:?}"
+        );
+        // Another topology is refused.
+        let other = Rig {
+            joints: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]],
+            bones: vec![[0, 1], [0, 2]],
+        };
+        assert!(retarget(&track, &bones, &other).is_err());
+    }
+}

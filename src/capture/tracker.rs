@@ -1,0 +1,434 @@
+//! §4.1 Joint tracking (formulas 5–7). Each joint's rectangle is a colour template; in every frame
+//! the joint is sought within radius r of where constant acceleration puts it, at the lowest cost
+//! `w_a·D_c + w_b·D_g` (`w_a = 1/255²` on the mean squared RGB difference, `w_b = 1/r²` on the
+//! squared distance from the prediction).
+//!
+//! `Mode::Paper` is exactly that, matching against the previous frame. `Mode::Robust` (the
+//! default) keeps the same cost but adds what the paper lacks where limbs cross and turn: joints
+//! are tracked parents first and predicted from their parent's new position and their bone's
+//! recent motion, the template mixes the first frame's with the last match (no drift, but it
+//! follows a turning limb), a match whose colour cost says the joint is hidden falls back on the
+//! prediction, the best offset is refined to sub-pixel precision, and every joint gets a
+//! confidence per frame.
+
+use super::{CaptureError, Init, Track, TrackedFrame};
+use glam::Vec2;
+use image::RgbaImage;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Paper,
+    Robust,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct TrackParams {
+    /// Search radius r, pixels.
+    pub radius: u32,
+    pub mode: Mode,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        TrackParams {
+            radius: 16,
+            mode: Mode::Robust,
+        }
+    }
+}
+
+/// Largest search radius accepted.
+pub const MAX_RADIUS: u32 = 200;
+/// In robust mode, the share of the first frame's template in the one matched.
+const FIRST_WEIGHT: f32 = 0.5;
+/// A colour cost (`w_a·D_c`) above this means the joint is hidden: the prediction stands.
+const HIDDEN_COST: f32 = 0.08;
+/// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
+const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
+
+/// A template: the RGB values of a rectangle, row by row, and its half sizes.
+#[derive(Clone)]
+struct Template {
+    half: (i32, i32),
+    rgb: Vec<[f32; 3]>,
+}
+
+fn sample(img: &RgbaImage, x: i32, y: i32) -> [f32; 3] {
+    let x = x.clamp(0, img.width() as i32 - 1) as u32;
+    let y = y.clamp(0, img.height() as i32 - 1) as u32;
+    let p = img.get_pixel(x, y).0;
+    [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])]
+}
+
+impl Template {
+    fn cut(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> Template {
+        let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
+        for dy in -half.1..=half.1 {
+            for dx in -half.0..=half.0 {
+                rgb.push(sample(img, centre.0 + dx, centre.1 + dy));
+            }
+        }
+        Template { half, rgb }
+    }
+
+    fn mix(&self, other: &Template, w: f32) -> Template {
+        let rgb = self
+            .rgb
+            .iter()
+            .zip(&other.rgb)
+            .map(|(a, b)| [0, 1, 2].map(|c| w * a[c] + (1.0 - w) * b[c]))
+            .collect();
+        Template {
+            half: self.half,
+            rgb,
+        }
+    }
+
+    /// D_c: the mean over the rectangle of the squared colour difference, the three channels
+    /// weighted equally (w_r = w_g = w_b = 1/3).
+    fn distance(&self, img: &RgbaImage, centre: (i32, i32)) -> f32 {
+        let (hw, hh) = self.half;
+        let inside = centre.0 - hw >= 0
+            && centre.1 - hh >= 0
+            && centre.0 + hw < img.width() as i32
+            && centre.1 + hh < img.height() as i32;
+        let mut sum = 0.0f32;
+        let mut k = 0;
+        let row = img.width() as usize * 4;
+        let raw = img.as_raw();
+        for dy in -hh..=hh {
+            for dx in -hw..=hw {
+                let p = if inside {
+                    let i = (centre.1 + dy) as usize * row + (centre.0 + dx) as usize * 4;
+                    [
+                        f32::from(raw[i]),
+                        f32::from(raw[i + 1]),
+                        f32::from(raw[i + 2]),
+                    ]
+                } else {
+                    sample(img, centre.0 + dx, centre.1 + dy)
+                };
+                let t = self.rgb[k];
+                let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
+                sum += a * a + b * b + c * c;
+                k += 1;
+            }
+        }
+        sum / (3.0 * k as f32)
+    }
+}
+
+/// Formula 7 with T = 1: the last position plus its velocity plus half its acceleration.
+fn constant_acceleration(history: &[Vec2]) -> Vec2 {
+    match history {
+        [.., a, b, c] => {
+            let (v1, v0) = (*c - *b, *b - *a);
+            *c + v1 + (v1 - v0) * 0.5
+        }
+        [.., b, c] => *c + (*c - *b),
+        [.., c] => *c,
+        [] => Vec2::ZERO,
+    }
+}
+
+/// The parent of every joint in the bones' tree (roots have none) and an order with parents
+/// first.
+fn tree(n: usize, bones: &[[usize; 2]]) -> (Vec<Option<usize>>, Vec<usize>) {
+    let mut parent = vec![None; n];
+    let mut seen = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for root in 0..n {
+        if seen[root] {
+            continue;
+        }
+        seen[root] = true;
+        let mut stack = vec![root];
+        while let Some(j) = stack.pop() {
+            order.push(j);
+            for &[a, b] in bones {
+                let other = if a == j {
+                    b
+                } else if b == j {
+                    a
+                } else {
+                    continue;
+                };
+                if !seen[other] {
+                    seen[other] = true;
+                    parent[other] = Some(j);
+                    stack.push(other);
+                }
+            }
+        }
+    }
+    (parent, order)
+}
+
+/// Tracks every joint of `init` through `frames` (the first frame is where the rectangles are).
+pub fn track(
+    frames: &[RgbaImage],
+    init: &Init,
+    params: TrackParams,
+) -> Result<Track, CaptureError> {
+    let Some(first) = frames.first() else {
+        return Err(CaptureError::Track("there are no frames to track".into()));
+    };
+    if !(1..=MAX_RADIUS).contains(&params.radius) {
+        return Err(CaptureError::Track(format!(
+            "the search radius must be 1 to {MAX_RADIUS} pixels, got {}",
+            params.radius
+        )));
+    }
+    let (w, h) = first.dimensions();
+    if frames.iter().any(|f| f.dimensions() != (w, h)) {
+        return Err(CaptureError::Track(
+            "the frames are not all one size".into(),
+        ));
+    }
+    init.validate(w, h)?;
+    let n = init.rects.len();
+    let r = params.radius as i32;
+    let (w_a, w_b) = (1.0 / (255.0f32 * 255.0), 1.0 / (r * r) as f32);
+    let half: Vec<(i32, i32)> = init
+        .rects
+        .iter()
+        .map(|q| {
+            (
+                ((q.w - 1.0) / 2.0).floor() as i32,
+                ((q.h - 1.0) / 2.0).floor() as i32,
+            )
+        })
+        .collect();
+    let start: Vec<Vec2> = init.rects.iter().map(|q| Vec2::new(q.x, q.y)).collect();
+    let round = |p: Vec2| (p.x.round() as i32, p.y.round() as i32);
+    let originals: Vec<Template> = (0..n)
+        .map(|j| Template::cut(first, round(start[j]), half[j]))
+        .collect();
+    let mut current = originals.clone();
+    let (parent, order) = tree(n, &init.bones);
+    let mut history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
+    let mut out = vec![TrackedFrame {
+        joints: start.iter().map(|p| [p.x, p.y]).collect(),
+        confidence: vec![1.0; n],
+    }];
+    for img in &frames[1..] {
+        let mut now = vec![Vec2::ZERO; n];
+        let mut confidence = vec![0.0f32; n];
+        for &j in &order {
+            let own = constant_acceleration(&history[j]);
+            let predicted = match (params.mode, parent[j]) {
+                (Mode::Robust, Some(p)) => {
+                    // The joint moves with its parent, plus its bone's own recent motion.
+                    let rel: Vec<Vec2> = history[j]
+                        .iter()
+                        .zip(&history[p])
+                        .map(|(a, b)| *a - *b)
+                        .collect();
+                    now[p] + constant_acceleration(&rel)
+                }
+                _ => own,
+            };
+            let template = match params.mode {
+                Mode::Paper => current[j].clone(),
+                Mode::Robust => originals[j].mix(&current[j], FIRST_WEIGHT),
+            };
+            let centre = round(predicted);
+            let mut best = (f32::INFINITY, 0.0f32, centre);
+            // The cost at every offset of the search disc (infinite outside it).
+            let side = (2 * r + 1) as usize;
+            let mut costs = vec![f32::INFINITY; side * side];
+            let slot = |dx: i32, dy: i32| ((dy + r) as usize) * side + (dx + r) as usize;
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    if dx * dx + dy * dy > r * r {
+                        continue;
+                    }
+                    let c = (centre.0 + dx, centre.1 + dy);
+                    let colour = w_a * template.distance(img, c);
+                    let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
+                    let cost = colour + w_b * off.length_squared();
+                    costs[slot(dx, dy)] = cost;
+                    if cost < best.0 {
+                        best = (cost, colour, c);
+                    }
+                }
+            }
+            let (_, colour, c) = best;
+            let mut found = Vec2::new(c.0 as f32, c.1 as f32);
+            if params.mode == Mode::Robust {
+                // A parabola through the costs either side gives the sub-pixel minimum.
+                let d = (c.0 - centre.0, c.1 - centre.1);
+                let at = |dx: i32, dy: i32| {
+                    let (x, y) = (d.0 + dx, d.1 + dy);
+                    (x.abs() <= r && y.abs() <= r)
+                        .then(|| costs[slot(x, y)])
+                        .filter(|c| c.is_finite())
+                };
+                let refine = |m: Option<f32>, z: f32, p: Option<f32>| match (m, p) {
+                    (Some(m), Some(p)) if m + p - 2.0 * z > 1e-9 => {
+                        (0.5 * (m - p) / (m + p - 2.0 * z)).clamp(-0.5, 0.5)
+                    }
+                    _ => 0.0,
+                };
+                let z = best.0;
+                found += Vec2::new(
+                    refine(at(-1, 0), z, at(1, 0)),
+                    refine(at(0, -1), z, at(0, 1)),
+                );
+                if colour > HIDDEN_COST {
+                    // Hidden (another limb is in front): the prediction is the best guess.
+                    found = predicted;
+                }
+            }
+            confidence[j] = (-colour / CONFIDENCE_SCALE).exp();
+            now[j] = found;
+        }
+        for j in 0..n {
+            history[j].push(now[j]);
+            if history[j].len() > 3 {
+                history[j].remove(0);
+            }
+            // The template for the next frame: this match (paper), or kept when hidden.
+            if params.mode == Mode::Paper || confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp()
+            {
+                current[j] = Template::cut(img, round(now[j]), half[j]);
+            }
+        }
+        out.push(TrackedFrame {
+            joints: now.iter().map(|p| [p.x, p.y]).collect(),
+            confidence,
+        });
+    }
+    Ok(Track { frames: out })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::capture::Rect;
+
+    /// A two-bone arm on a striped background swinging over `n` frames: a red shoulder, a green
+    /// elbow and a blue hand, each a disc of radius 7 with a dark ring, joined by grey bars. Returns
+    /// the frames and the true joint positions.
+    pub(crate) fn swinging_arm(n: usize) -> (Vec<RgbaImage>, Vec<[Vec2; 3]>) {
+        let (w, h) = (200u32, 160u32);
+        let mut frames = Vec::new();
+        let mut truth = Vec::new();
+        for t in 0..n {
+            let s = t as f32 / n as f32;
+            let shoulder = Vec2::new(60.0 + 20.0 * s, 80.0);
+            let a1 = -0.6 + 1.2 * s;
+            let elbow = shoulder + Vec2::from_angle(a1) * 55.0;
+            let hand = elbow + Vec2::from_angle(a1 + 0.9 - 1.4 * s) * 45.0;
+            let joints = [shoulder, elbow, hand];
+            let colours = [[220u8, 40, 40], [40, 200, 60], [40, 60, 220]];
+            let img = RgbaImage::from_fn(w, h, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                for (k, c) in joints.iter().enumerate() {
+                    let d = p.distance(*c);
+                    if d < 5.0 {
+                        let [r, g, b] = colours[k];
+                        return image::Rgba([r, g, b, 255]);
+                    }
+                    if d < 7.0 {
+                        return image::Rgba([30, 30, 30, 255]);
+                    }
+                }
+                for (a, b) in [(shoulder, elbow), (elbow, hand)] {
+                    let ab = b - a;
+                    let u = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                    if p.distance(a + ab * u) < 4.0 {
+                        return image::Rgba([150, 150, 150, 255]);
+                    }
+                }
+                let stripe = if (x / 10 + y / 10) % 2 == 0 { 235 } else { 215 };
+                image::Rgba([stripe, stripe, 200, 255])
+            });
+            frames.push(img);
+            truth.push(joints);
+        }
+        (frames, truth)
+    }
+
+    pub(crate) fn arm_init(truth: &[Vec2; 3]) -> Init {
+        Init {
+            rects: truth
+                .iter()
+                .map(|p| Rect {
+                    x: p.x.round(),
+                    y: p.y.round(),
+                    w: 15.0,
+                    h: 15.0,
+                })
+                .collect(),
+            bones: vec![[0, 1], [1, 2]],
+        }
+    }
+
+    fn errors(track: &Track, truth: &[[Vec2; 3]]) -> Vec<f32> {
+        track
+            .frames
+            .iter()
+            .zip(truth)
+            .flat_map(|(f, t)| {
+                f.joints
+                    .iter()
+                    .zip(t)
+                    .map(|(j, g)| Vec2::new(j[0], j[1]).distance(*g))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn both_modes_follow_a_swinging_arm_and_robust_is_within_a_pixel_or_two() {
+        let (frames, truth) = swinging_arm(30);
+        let init = arm_init(&truth[0]);
+        for mode in [Mode::Paper, Mode::Robust] {
+            let t = track(&frames, &init, TrackParams { radius: 16, mode }).unwrap();
+            assert_eq!(t.frames.len(), 30);
+            let e = errors(&t, &truth);
+            let mean = e.iter().sum::<f32>() / e.len() as f32;
+            let worst = e.iter().copied().fold(0.0, f32::max);
+            if mode == Mode::Robust {
+                assert!(
+                    mean < 1.5 && worst < 4.0,
+                    "{mode:?}: mean {mean}, worst {worst}"
+                );
+                let least = t
+                    .frames
+                    .iter()
+                    .flat_map(|f| f.confidence.iter().copied())
+                    .fold(1.0f32, f32::min);
+                eprintln!("robust: mean {mean} worst {worst} least confidence {least}");
+                assert!(least > 0.2, "{least}");
+            } else {
+                eprintln!("paper: mean {mean} worst {worst}");
+                assert!(mean < 4.0, "{mode:?}: mean {mean}, worst {worst}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_rectangles_radii_and_frames_are_refused() {
+        let (frames, truth) = swinging_arm(3);
+        let mut init = arm_init(&truth[0]);
+        assert!(track(
+            &frames,
+            &init,
+            TrackParams {
+                radius: 0,
+                mode: Mode::Paper
+            }
+        )
+        .is_err());
+        init.rects[0].x = -40.0;
+        assert!(track(&frames, &init, TrackParams::default()).is_err());
+        let mut init = arm_init(&truth[0]);
+        init.bones.push([0, 9]);
+        assert!(track(&frames, &init, TrackParams::default()).is_err());
+        let mut init = arm_init(&truth[0]);
+        init.rects[1] = init.rects[0];
+        assert!(track(&frames, &init, TrackParams::default()).is_err());
+        assert!(track(&[], &arm_init(&truth[0]), TrackParams::default()).is_err());
+    }
+}
