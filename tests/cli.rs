@@ -860,3 +860,158 @@ fn the_readme_example_animates_the_sample_with_its_rig() {
     assert_eq!(frames.len(), 17);
     assert_bad_input(&["sample", &p("x.png"), "--size", "5"], "--size");
 }
+
+/// An 8-frame GIF of three coloured discs: the first still, the second still, the third swinging
+/// down (an elbow bending), on a light background. Returns its bytes and the third disc's path.
+fn bending_gif() -> (Vec<u8>, Vec<(f32, f32)>) {
+    use image::codecs::gif::GifEncoder;
+    let path: Vec<(f32, f32)> = (0..8)
+        .map(|t| {
+            let a = t as f32 * 0.12;
+            (110.0 + 70.0 * a.cos(), 60.0 + 70.0 * a.sin())
+        })
+        .collect();
+    let mut out = Vec::new();
+    {
+        let mut e = GifEncoder::new(&mut out);
+        for &(cx, cy) in &path {
+            let discs = [
+                ((40.0, 60.0), [220u8, 40, 40]),
+                ((110.0, 60.0), [40, 200, 60]),
+                ((cx, cy), [40, 60, 220]),
+            ];
+            let img = RgbaImage::from_fn(240, 150, |x, y| {
+                for ((dx, dy), c) in discs {
+                    let d = (x as f32 - dx).hypot(y as f32 - dy);
+                    if d < 5.0 {
+                        return Rgba([c[0], c[1], c[2], 255]);
+                    }
+                    if d < 7.0 {
+                        return Rgba([20, 20, 20, 255]);
+                    }
+                }
+                Rgba([240, 240, 210, 255])
+            });
+            e.encode_frame(image::Frame::new(img)).unwrap();
+        }
+    }
+    (out, path)
+}
+
+#[test]
+fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character() {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let (gif, path) = bending_gif();
+    std::fs::write(p("wave.gif"), gif).unwrap();
+    std::fs::write(
+        p("init.json"),
+        r#"{"rects": [{"x":40,"y":60,"w":15,"h":15},{"x":110,"y":60,"w":15,"h":15},{"x":180,"y":60,"w":15,"h":15}], "bones": [[0,1],[1,2]]}"#,
+    )
+    .unwrap();
+    for mode in ["paper", "robust"] {
+        let o = skelanim(&[
+            "track",
+            &p("wave.gif"),
+            "--init",
+            &p("init.json"),
+            "--mode",
+            mode,
+            "--json",
+            &p("track.json"),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let track: Value =
+            serde_json::from_slice(&std::fs::read(p("track.json")).unwrap()).unwrap();
+        let frames = track["frames"].as_array().unwrap();
+        assert_eq!(frames.len(), 8);
+        for (f, &(x, y)) in frames.iter().zip(&path) {
+            let j = &f["joints"][2];
+            let (tx, ty) = (j[0].as_f64().unwrap() as f32, j[1].as_f64().unwrap() as f32);
+            // The paper's method matches whole pixels against the last frame and drifts a little.
+            let within = if mode == "paper" { 4.0 } else { 1.5 };
+            assert!(
+                (tx - x).hypot(ty - y) < within,
+                "{mode}: ({tx}, {ty}) for ({x}, {y})"
+            );
+            assert_eq!(f["confidence"].as_array().unwrap().len(), 3);
+        }
+    }
+    // The motion on the bar: its forearm bends as the third disc did.
+    let img = save(&bar(), d.path(), "bar.png");
+    std::fs::write(p("rig.json"), ARM_RIG).unwrap();
+    let o = skelanim(&[
+        "retarget",
+        "--track",
+        &p("track.json"),
+        "--init",
+        &p("init.json"),
+        "--target",
+        img.to_str().unwrap(),
+        "--rig",
+        &p("rig.json"),
+        "--gif",
+        &p("bar.gif"),
+        "--json",
+        &p("keys.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let keys: Value = serde_json::from_slice(&std::fs::read(p("keys.json")).unwrap()).unwrap();
+    let keys = keys["keys"].as_array().unwrap();
+    assert_eq!(keys.len(), 8);
+    let hand = &keys[7]["joints"][2];
+    // Turned by the disc's 0.84 rad about the elbow at (210, 80), 160 px out.
+    let (hx, hy) = (hand[0].as_f64().unwrap(), hand[1].as_f64().unwrap());
+    let want = (210.0 + 160.0 * 0.84f64.cos(), 80.0 + 160.0 * 0.84f64.sin());
+    assert!(
+        (hx - want.0).hypot(hy - want.1) < 6.0,
+        "({hx}, {hy}) for {want:?}"
+    );
+    assert!(std::fs::metadata(p("bar.gif")).unwrap().len() > 1000);
+
+    // A rig of another shape, a broken GIF and a bad mode are refused with one line.
+    std::fs::write(
+        p("other.json"),
+        r#"{"joints": [[50,80],[210,80],[370,80]], "bones": [[0,1],[0,2]]}"#,
+    )
+    .unwrap();
+    let args = [
+        "retarget",
+        "--track",
+        &p("track.json"),
+        "--init",
+        &p("init.json"),
+        "--target",
+        img.to_str().unwrap(),
+        "--rig",
+        &p("other.json"),
+        "--gif",
+        &p("x.gif"),
+    ];
+    assert_bad_input(&args, "does not have the tracked skeleton");
+    std::fs::write(p("broken.gif"), b"GIF89a\x01\x00").unwrap();
+    assert_bad_input(
+        &[
+            "track",
+            &p("broken.gif"),
+            "--init",
+            &p("init.json"),
+            "--json",
+            &p("t.json"),
+        ],
+        "broken.gif",
+    );
+    assert_bad_input(
+        &[
+            "track",
+            &p("wave.gif"),
+            "--init",
+            &p("init.json"),
+            "--mode",
+            "csrt",
+            "--json",
+            &p("t.json"),
+        ],
+        "--mode",
+    );
+}

@@ -109,6 +109,45 @@ enum Command {
         #[arg(long)]
         frames: Option<PathBuf>,
     },
+    /// Track the joints marked in init.json through an animated GIF or a folder of images.
+    Track {
+        frames: PathBuf,
+        /// init.json: {"rects": [{"x":cx,"y":cy,"w":w,"h":h}, ...], "bones": [[a,b],...]}
+        #[arg(long)]
+        init: PathBuf,
+        /// Search radius in pixels.
+        #[arg(long, default_value_t = 16)]
+        radius: u32,
+        /// "robust" (default) or "paper" (the paper's method exactly).
+        #[arg(long, default_value = "robust")]
+        mode: String,
+        /// Where to write track.json.
+        #[arg(long)]
+        json: PathBuf,
+    },
+    /// Put a tracked motion onto another character whose rig has the same bones.
+    Retarget {
+        #[arg(long)]
+        track: PathBuf,
+        #[arg(long)]
+        init: PathBuf,
+        /// The target character's picture.
+        #[arg(long)]
+        target: PathBuf,
+        /// The target's rig.json (same joints and bones as init.json).
+        #[arg(long)]
+        rig: PathBuf,
+        #[arg(long, default_value_t = 12.0)]
+        fps: f32,
+        #[arg(long, default_value_t = ModelParams::default().density)]
+        density: f32,
+        /// Write the animation as a GIF.
+        #[arg(long)]
+        gif: PathBuf,
+        /// Write the target's poses as keys.json (one key per frame).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -517,6 +556,95 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .save(&out)
                 .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
         }
+        Command::Track {
+            frames,
+            init,
+            radius,
+            mode,
+            json,
+        } => {
+            use skelanim::capture::tracker::{track, Mode, TrackParams};
+            let mode = match mode.as_str() {
+                "robust" => Mode::Robust,
+                "paper" => Mode::Paper,
+                other => {
+                    return Err(CliError::Input(format!(
+                        "--mode must be robust or paper, got {other:?}"
+                    )))
+                }
+            };
+            let init: skelanim::capture::Init = read_json(&init)?;
+            let seq = read_frames(&frames)?;
+            let t = Instant::now();
+            let result = track(&seq.images, &init, TrackParams { radius, mode })
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            let elapsed = ms(t);
+            let text =
+                serde_json::to_vec_pretty(&result).map_err(|e| CliError::Other(e.to_string()))?;
+            write_output(&json, &text)?;
+            let low = result
+                .frames
+                .iter()
+                .filter(|f| f.confidence.iter().any(|c| *c < 0.2))
+                .count();
+            println!(
+                "{} joints through {} frames in {:.1} ms ({:.0} frames a second); {} frames with a joint of low confidence",
+                init.rects.len(),
+                result.frames.len(),
+                elapsed,
+                result.frames.len() as f64 / (elapsed / 1e3).max(1e-9),
+                low
+            );
+            Ok(())
+        }
+        Command::Retarget {
+            track,
+            init,
+            target,
+            rig,
+            fps,
+            density,
+            gif,
+            json,
+        } => {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(CliError::Input(format!(
+                    "--fps must be a positive number, got {fps}"
+                )));
+            }
+            let tracked: skelanim::capture::Track = read_json(&track)?;
+            let init: skelanim::capture::Init = read_json(&init)?;
+            let (picture, rig, model) = load_rigged(&target, &rig, density, |_, _| Ok(()))?;
+            let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+            let animation = deformer.animate(&keys, None)?;
+            if let Some(path) = &json {
+                let text =
+                    serde_json::to_vec_pretty(&keys).map_err(|e| CliError::Other(e.to_string()))?;
+                write_output(path, &text)?;
+            }
+            let region = &deformer.decomposition().region;
+            let list: Vec<PosedFrame> = animation
+                .iter()
+                .map(|f| PosedFrame {
+                    positions: to_f32(&f.positions),
+                    order: depth::draw_order(&model.triangles, region, &f.depth),
+                })
+                .collect();
+            let out = Outputs {
+                gif: Some(gif),
+                sheet: None,
+                frames: None,
+            };
+            write_animation(&out, &model, &picture, &list, fps, None)?;
+            println!(
+                "{} frames retargeted onto {} joints",
+                animation.len(),
+                rig.joints.len()
+            );
+            Ok(())
+        }
         Command::Animate {
             input,
             rig,
@@ -626,6 +754,39 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
+    }
+}
+
+/// The frames of a GIF, or of the images in a folder in name order.
+fn read_frames(path: &Path) -> Result<skelanim::capture::frames::Frames, CliError> {
+    use skelanim::capture::frames;
+    let bad =
+        |e: skelanim::capture::CaptureError| CliError::Input(format!("{}: {e}", path.display()));
+    if path.is_dir() {
+        let mut names: Vec<PathBuf> = std::fs::read_dir(path)
+            .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                p.extension().and_then(|x| x.to_str()).is_some_and(|x| {
+                    ["png", "jpg", "jpeg", "bmp", "gif"].contains(&x.to_ascii_lowercase().as_str())
+                })
+            })
+            .collect();
+        names.sort();
+        if names.len() > frames::MAX_FRAMES {
+            return Err(CliError::Input(format!(
+                "{}: the sequence is too long: at most {} frames",
+                path.display(),
+                frames::MAX_FRAMES
+            )));
+        }
+        let files = names
+            .iter()
+            .map(|p| read_input(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        frames::from_images(&files).map_err(bad)
+    } else {
+        frames::decode(&read_input(path)?).map_err(bad)
     }
 }
 
