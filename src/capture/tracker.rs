@@ -85,8 +85,9 @@ impl Template {
     }
 
     /// D_c: the mean over the rectangle of the squared colour difference, the three channels
-    /// weighted equally (w_r = w_g = w_b = 1/3).
-    fn distance(&self, img: &RgbaImage, centre: (i32, i32)) -> f32 {
+    /// weighted equally (w_r = w_g = w_b = 1/3). Gives up (returning infinity) once the mean is
+    /// sure to pass `limit`: most offsets of a search lose early.
+    fn distance(&self, img: &RgbaImage, centre: (i32, i32), limit: f32) -> f32 {
         let (hw, hh) = self.half;
         let inside = centre.0 - hw >= 0
             && centre.1 - hh >= 0
@@ -94,6 +95,7 @@ impl Template {
             && centre.1 + hh < img.height() as i32;
         let mut sum = 0.0f32;
         let mut k = 0;
+        let cap = limit * 3.0 * self.rgb.len() as f32;
         let row = img.width() as usize * 4;
         let raw = img.as_raw();
         for dy in -hh..=hh {
@@ -112,6 +114,9 @@ impl Template {
                 let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
                 sum += a * a + b * b + c * c;
                 k += 1;
+            }
+            if sum > cap {
+                return f32::INFINITY;
             }
         }
         sum / (3.0 * k as f32)
@@ -244,9 +249,14 @@ pub fn track(
                         continue;
                     }
                     let c = (centre.0 + dx, centre.1 + dy);
-                    let colour = w_a * template.distance(img, c);
                     let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
-                    let cost = colour + w_b * off.length_squared();
+                    let geometric = w_b * off.length_squared();
+                    if geometric >= best.0 {
+                        continue;
+                    }
+                    // Only a colour cost that beats the best so far matters.
+                    let colour = w_a * template.distance(img, c, (best.0 - geometric) / w_a);
+                    let cost = colour + geometric;
                     costs[slot(dx, dy)] = cost;
                     if cost < best.0 {
                         best = (cost, colour, c);
@@ -258,6 +268,17 @@ pub fn track(
             if params.mode == Mode::Robust {
                 // A parabola through the costs either side gives the sub-pixel minimum.
                 let d = (c.0 - centre.0, c.1 - centre.1);
+                // The search gave up early on most offsets: the best one's four neighbours are
+                // costed in full for the fit.
+                for (ex, ey) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                    let (x, y) = (d.0 + ex, d.1 + ey);
+                    if x * x + y * y <= r * r && !costs[slot(x, y)].is_finite() {
+                        let q = (centre.0 + x, centre.1 + y);
+                        let off = Vec2::new(q.0 as f32, q.1 as f32) - predicted;
+                        costs[slot(x, y)] = w_a * template.distance(img, q, f32::INFINITY)
+                            + w_b * off.length_squared();
+                    }
+                }
                 let at = |dx: i32, dy: i32| {
                     let (x, y) = (d.0 + dx, d.1 + dy);
                     (x.abs() <= r && y.abs() <= r)
