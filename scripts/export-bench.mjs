@@ -96,9 +96,13 @@ try {
   }
   await page.locator("#open-file").setInputFiles({ name: "big.png", mimeType: "image/png", buffer: PNG.sync.write(big) });
   await page.waitForFunction(() => document.body.dataset.saved !== undefined && window.skelanim.store.state.label === "big.png", null, { timeout: 60_000 });
-  await page.evaluate(() => { window.__gap = 0; });
+  // Now a save that writes the picture's bytes again (as after opening one), timed on its own:
+  // the next change is saved with the picture, and the frame gaps are watched meanwhile.
+  await page.waitForTimeout(500);
+  await page.evaluate(() => { window.skelanim.autosave.savedPicture = -1; window.__gap = 0; });
+  await page.locator('#frames [data-frame="3"]').click();
   const rev = await page.evaluate(() => window.skelanim.store.state.summary.revision);
-  await page.waitForFunction((r) => document.body.dataset.saved?.startsWith(`${r}:`), rev, { timeout: 30_000 });
+  await page.waitForFunction((r) => document.body.dataset.saved === `${r}:3`, rev, { timeout: 30_000 });
   const gap = await page.evaluate(() => window.__gap);
   const saveMs = await page.evaluate(() => window.skelanim.autosave.lastSaveMs);
   console.log(`${backend}: autosave of a 1024² picture: ${saveMs.toFixed(1)} ms to prepare, longest frame gap ${gap.toFixed(0)} ms`);

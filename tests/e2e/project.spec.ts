@@ -7,10 +7,10 @@ import { difference, drag, imageOnPage, jointOnPage, look, magentaStar, openPage
 
 const cell = (page: Page, f: number) => page.locator(`#frames [data-frame="${f}"]`);
 
-/** Waits until the autosave has stored the document as it is now. */
-async function saved(page: Page): Promise<void> {
+/** Waits until the autosave has stored the document as it is now, showing `frame`. */
+async function saved(page: Page, frame: number): Promise<void> {
   const rev = await revision(page);
-  await expect(page.locator("body")).toHaveAttribute("data-saved", new RegExp(`^${rev}:`), { timeout: 10_000 });
+  await expect(page.locator("body")).toHaveAttribute("data-saved", `${rev}:${frame}`, { timeout: 10_000 });
 }
 
 async function keyFrames(page: Page): Promise<number[]> {
@@ -38,7 +38,7 @@ test("after a reload the opened picture, its rig and its keys are back as they w
   await openPage(page);
   await starWithKeys(page);
   await cell(page, 3).click();
-  await saved(page);
+  await saved(page, 3);
   const before = await pixels(page);
   const status = await page.locator("#status").textContent();
   await page.reload();
