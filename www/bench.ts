@@ -1,5 +1,6 @@
 // The wasm timing page: times the template build at 512² and 1024², and the two deformation
-// stages on the rigged sample and on a slender limb at several mesh sizes, and prints the medians.
+// stages on the rigged sample and on a slender limb at several mesh sizes, and the joint tracker
+// (10 joints, 15×15 templates, r = 16) in both modes, and prints the medians.
 import { timing } from "./engine";
 
 interface ModelTiming {
@@ -27,7 +28,7 @@ function median(xs: number[]): number {
 }
 
 async function run(): Promise<void> {
-  const { time_deform, time_model_build } = await timing();
+  const { time_deform, time_model_build, time_track } = await timing();
   const out = document.getElementById("result");
   if (!out) return;
   const model = [];
@@ -63,7 +64,14 @@ async function run(): Promise<void> {
       warm_median_ms: median(t.warm_ms),
     });
   }
-  out.textContent = JSON.stringify({ model, deform }, null, 2);
+  const track = [];
+  for (const mode of ["paper", "robust"]) {
+    time_track(10, mode, 1); // warm-up
+    const t = time_track(30, mode, 5) as { frames: number; joints: number; times_ms: number[] };
+    const ms = median(t.times_ms);
+    track.push({ mode, joints: t.joints, frames: t.frames, median_ms: ms, frames_per_second: Number(((t.frames - 1) / (ms / 1000)).toFixed(0)) });
+  }
+  out.textContent = JSON.stringify({ model, deform, track }, null, 2);
   document.body.dataset.done = "1";
 }
 

@@ -5,7 +5,7 @@
 //   else WebGL2 on a fresh canvas — while the document is untouched;
 // - a Rust panic (a WebAssembly trap) marks the handle broken once: no call reaches it again, and
 //   the page is told so it can show its banner.
-import init, { App, Viewport, time_deform, time_model_build } from "../pkg/skelanim.js";
+import init, { App, Viewport, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -21,9 +21,13 @@ export type Backend = "webgpu" | "webgl";
 export type OpenedKind = "picture" | "rig" | "pose" | "keys" | "project";
 
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
-export async function timing(): Promise<{ time_deform: typeof time_deform; time_model_build: typeof time_model_build }> {
+export async function timing(): Promise<{
+  time_deform: typeof time_deform;
+  time_model_build: typeof time_model_build;
+  time_track: typeof time_track;
+}> {
   await init();
-  return { time_deform, time_model_build };
+  return { time_deform, time_model_build, time_track };
 }
 
 /** Thrown by every call once the handle has been given up after a panic. */

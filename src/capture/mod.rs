@@ -5,6 +5,7 @@
 
 pub mod frames;
 pub mod retarget;
+pub mod synthetic;
 pub mod tracker;
 
 use serde::{Deserialize, Serialize};

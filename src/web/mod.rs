@@ -8,7 +8,7 @@ mod export;
 mod timing;
 mod viewport;
 
-pub use timing::{time_deform, time_model_build};
+pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
 use crate::deform::depth;

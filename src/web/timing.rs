@@ -115,3 +115,34 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
     };
     serde_wasm_bindgen::to_value(&t).map_err(js_err)
 }
+
+/// The wasm timing page's tracking measurement: 10 joints, 15×15 templates, r = 16, through a
+/// synthetic `frames`-frame sequence, `runs` times, in `mode` ("paper" or "robust"); the times
+/// are per run (frames a second = (frames − 1) / time).
+#[wasm_bindgen]
+pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError> {
+    use crate::capture::tracker::{track, Mode, TrackParams};
+    #[derive(serde::Serialize)]
+    struct Timing {
+        frames: usize,
+        joints: usize,
+        times_ms: Vec<f64>,
+    }
+    let mode = match mode {
+        "paper" => Mode::Paper,
+        _ => Mode::Robust,
+    };
+    let (seq, init) = crate::capture::synthetic::ten_joints(frames.clamp(2, 300) as usize);
+    let mut times_ms = Vec::new();
+    for _ in 0..runs.clamp(1, 50) {
+        let t0 = now_ms();
+        track(&seq, &init, TrackParams { radius: 16, mode }).map_err(js_err)?;
+        times_ms.push(now_ms() - t0);
+    }
+    let t = Timing {
+        frames: seq.len(),
+        joints: init.rects.len(),
+        times_ms,
+    };
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}
