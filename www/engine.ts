@@ -351,6 +351,9 @@ export class Engine {
   }
 
   // the project
+  openSample(): void {
+    this.guard((app) => app.open_sample());
+  }
   projectFile(): string {
     return this.guard((app) => app.project_file());
   }

@@ -344,6 +344,14 @@ async function main(): Promise<void> {
     },
   });
   exportPanel(store, () => engine);
+  byId("open-sample").addEventListener("click", () => {
+    if (attempt(() => e.openSample())) {
+      store.set({ label: "Sample character", zoom: 1, pan: [0, 0], message: null });
+      camera();
+      pick("pose");
+    }
+    changed();
+  });
   attempt(() => e.setView(store.state.view));
   // The last session comes back as it was; if it cannot, the sample stays and the saved copy is
   // left alone until the next change is saved over it.

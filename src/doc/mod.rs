@@ -199,6 +199,21 @@ impl Document {
         self.command("Open picture", s)
     }
 
+    /// Starts again from the built-in sample character and its rig (one undo step, so the work
+    /// before it comes back with undo).
+    pub fn open_sample(&mut self) -> Result<(), DocError> {
+        let rig = sample::rig(SAMPLE_SIZE).map_err(|e| DocError::Json(e.to_string()))?;
+        let mut s = self.state.clone();
+        s.picture = Arc::new(sample::character(SAMPLE_SIZE));
+        s.source = None;
+        s.params = ModelParams::default();
+        s.rig = Some(rig);
+        s.keys.clear();
+        s.timeline = Timeline::default();
+        self.frame = 0;
+        self.command("Open the sample", s)
+    }
+
     /// Re-meshes with new settings (density, background); the rig and pose stay.
     pub fn set_params(&mut self, params: ModelParams) -> Result<(), DocError> {
         let mut s = self.state.clone();

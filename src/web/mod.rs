@@ -420,6 +420,17 @@ impl App {
         Ok(())
     }
 
+    /// Starts again from the built-in sample (undo brings the work before back).
+    pub fn open_sample(&mut self) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.new_deformer();
+        self.doc.open_sample().map_err(js_err)?;
+        self.picture_dirty = true;
+        self.mode = Mode::Pose;
+        self.after_edit();
+        Ok(())
+    }
+
     /// The keys as keys.json.
     pub fn keys_json(&self) -> Result<String, JsError> {
         serde_json::to_string(&self.doc.keys()).map_err(js_err)

@@ -73,7 +73,9 @@ test("a saved project opens back, and corrupted or future project files are refu
   expect((await look(page)).magenta).toBeGreaterThan(0.02);
 
   // Back to the sample, then the saved project brings the star and its keys back.
-  await page.getByRole("button", { name: "Undo" }).click();
+  await page.getByRole("button", { name: "Sample", exact: true }).click();
+  await expect.poll(() => keyFrames(page)).toEqual([]);
+  await expect.poll(async () => (await look(page)).magenta).toBeLessThan(0.005);
   const rev = await revision(page);
   await open("star.skelanim.json", text);
   await revisionAbove(page, rev);
