@@ -1,9 +1,9 @@
-//! §3 The user's document: the template picture and its mesh settings, the rig, the current pose
-//! with its §3.4 edits, and the deformation settings. Every edit is a command on an undo stack (a
-//! whole drag or stroke is one command); each command records the state before it, so undo and
-//! redo swap whole states and rebuild what derives from them (the model, the deformer, the shape)
-//! from scratch. A command that fails leaves the document as it was, so a bad file or gesture
-//! never costs the user's work.
+//! §3 The user's document: the template picture and its mesh settings, the rig, the §3.5 keys
+//! (each a pose with its §3.4 edits) and timeline, and the deformation settings. Every edit is a
+//! command on an undo stack (a whole drag or stroke is one command); each command records the
+//! state before it, so undo and redo swap whole states and rebuild what derives from them (the
+//! model, the deformer, the shape) from scratch. A command that fails leaves the document as it
+//! was, so a bad file or gesture never costs the user's work.
 
 mod project;
 mod timeline;
@@ -210,8 +210,12 @@ impl Document {
         s.rig = Some(rig);
         s.keys.clear();
         s.timeline = Timeline::default();
-        self.frame = 0;
-        self.command("Open the sample", s)
+        let frame = std::mem::replace(&mut self.frame, 0);
+        let r = self.command("Open the sample", s);
+        if r.is_err() {
+            self.frame = frame;
+        }
+        r
     }
 
     /// Re-meshes with new settings (density, background); the rig and pose stay.
