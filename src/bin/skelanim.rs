@@ -688,7 +688,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 let doc =
                     Document::restore(project, None).map_err(|e| CliError::Input(e.to_string()))?;
                 let d = doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
-                if doc.keys().keys.is_empty() {
+                if doc.key_count() == 0 {
                     return Err(CliError::Input("the project has no keys to animate".into()));
                 }
                 let region = &d.decomposition().region;
@@ -708,7 +708,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 println!(
                     "{} frames from {} keys, {:.1} ms to deform",
                     list.len(),
-                    doc.keys().keys.len(),
+                    doc.key_count(),
                     solve_ms
                 );
                 return Ok(());

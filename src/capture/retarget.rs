@@ -71,8 +71,8 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
         .map(|&b| bone(&target.joints, b).to_angle())
         .collect();
     // Joints placed parents first from the first bone's first joint (a tree of the bones).
-    let order = placement(n, bones);
     let root = bones[0][0];
+    let tree = crate::rig::tree::walk(n, bones, [root]);
     let mut keys = Vec::with_capacity(track.frames.len());
     let mut prev = &first.joints;
     for (t, f) in track.frames.iter().enumerate() {
@@ -94,14 +94,13 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
         joints[root] = Some(
             vec(target.joints[root]) + (vec(f.joints[root]) - vec(first.joints[root])) * scale,
         );
-        for &(m, from_first) in &order {
-            let [a, b] = bones[m];
+        for &j in &tree.order {
+            let Some((p, m)) = tree.parent[j] else {
+                continue;
+            };
             let d = DVec2::from_angle(angle[m]) * length[m];
-            if from_first {
-                joints[b] = joints[a].map(|p| p + d);
-            } else {
-                joints[a] = joints[b].map(|p| p - d);
-            }
+            // The bone's vector runs from its first joint to its second.
+            joints[j] = joints[p].map(|q| if bones[m][1] == j { q + d } else { q - d });
         }
         // Joints in other trees than the root's keep the target's rest positions, moved along.
         let joints = joints
@@ -119,37 +118,6 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
         });
     }
     Ok(Keys { keys })
-}
-
-/// The bones in an order that places each from a joint already placed: (bone, true if it goes
-/// from its first joint to its second).
-fn placement(n: usize, bones: &[[usize; 2]]) -> Vec<(usize, bool)> {
-    let mut placed = vec![false; n];
-    placed[bones[0][0]] = true;
-    let mut used = vec![false; bones.len()];
-    let mut out = Vec::with_capacity(bones.len());
-    loop {
-        let mut progress = false;
-        for (m, &[a, b]) in bones.iter().enumerate() {
-            if used[m] {
-                continue;
-            }
-            if placed[a] && !placed[b] {
-                placed[b] = true;
-                out.push((m, true));
-            } else if placed[b] && !placed[a] {
-                placed[a] = true;
-                out.push((m, false));
-            } else {
-                continue;
-            }
-            used[m] = true;
-            progress = true;
-        }
-        if !progress {
-            return out;
-        }
-    }
 }
 
 #[cfg(test)]

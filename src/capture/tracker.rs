@@ -136,39 +136,6 @@ fn constant_acceleration(history: &[Vec2]) -> Vec2 {
     }
 }
 
-/// The parent of every joint in the bones' tree (roots have none) and an order with parents
-/// first.
-fn tree(n: usize, bones: &[[usize; 2]]) -> (Vec<Option<usize>>, Vec<usize>) {
-    let mut parent = vec![None; n];
-    let mut seen = vec![false; n];
-    let mut order = Vec::with_capacity(n);
-    for root in 0..n {
-        if seen[root] {
-            continue;
-        }
-        seen[root] = true;
-        let mut stack = vec![root];
-        while let Some(j) = stack.pop() {
-            order.push(j);
-            for &[a, b] in bones {
-                let other = if a == j {
-                    b
-                } else if b == j {
-                    a
-                } else {
-                    continue;
-                };
-                if !seen[other] {
-                    seen[other] = true;
-                    parent[other] = Some(j);
-                    stack.push(other);
-                }
-            }
-        }
-    }
-    (parent, order)
-}
-
 /// Tracks every joint of `init` through `frames` (the first frame is where the rectangles are).
 pub fn track(
     frames: &[RgbaImage],
@@ -210,7 +177,9 @@ pub fn track(
         .map(|j| Template::cut(first, round(start[j]), half[j]))
         .collect();
     let mut current = originals.clone();
-    let (parent, order) = tree(n, &init.bones);
+    // Parents first, so a joint can be predicted from where its parent has just been found.
+    let tree = crate::rig::tree::walk(n, &init.bones, 0..n);
+    let (order, parent) = (tree.order, tree.parent);
     let mut history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
     let mut out = vec![TrackedFrame {
         joints: start.iter().map(|p| [p.x, p.y]).collect(),
@@ -222,7 +191,7 @@ pub fn track(
         for &j in &order {
             let own = constant_acceleration(&history[j]);
             let predicted = match (params.mode, parent[j]) {
-                (Mode::Robust, Some(p)) => {
+                (Mode::Robust, Some((p, _))) => {
                     // The joint moves with its parent, plus its bone's own recent motion.
                     let rel: Vec<Vec2> = history[j]
                         .iter()

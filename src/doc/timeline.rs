@@ -84,6 +84,11 @@ impl Document {
         self.state.timeline
     }
 
+    /// How many keys there are.
+    pub fn key_count(&self) -> usize {
+        self.state.keys.len()
+    }
+
     /// The keys as keys.json has them.
     pub fn keys(&self) -> Keys {
         Keys {

@@ -118,32 +118,12 @@ fn reorder(joints: &[DVec2], bones: &[[usize; 2]]) -> Rig {
         )
     });
     // Breadth first from the first joint, so joints near the middle come before the limbs' ends.
-    let mut order: Vec<usize> = Vec::with_capacity(used.len());
-    let mut seen = vec![false; joints.len()];
-    let starts = first.into_iter().chain(used.iter().copied());
-    for s in starts {
-        if seen[s] {
-            continue;
-        }
-        seen[s] = true;
-        let mut queue = std::collections::VecDeque::from([s]);
-        while let Some(j) = queue.pop_front() {
-            order.push(j);
-            for &[a, b] in bones {
-                let other = if a == j {
-                    b
-                } else if b == j {
-                    a
-                } else {
-                    continue;
-                };
-                if !seen[other] {
-                    seen[other] = true;
-                    queue.push_back(other);
-                }
-            }
-        }
-    }
+    let order = super::tree::walk(
+        joints.len(),
+        bones,
+        first.into_iter().chain(used.iter().copied()),
+    )
+    .order;
     let mut index = vec![usize::MAX; joints.len()];
     for (k, &j) in order.iter().enumerate() {
         index[j] = k;

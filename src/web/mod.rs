@@ -959,7 +959,7 @@ impl App {
         if !fresh {
             let length = i64::from(self.doc.timeline().length);
             let mut skins = Vec::new();
-            if self.doc.deformer().is_ok() && !self.doc.keys().keys.is_empty() {
+            if self.doc.deformer().is_ok() && self.doc.key_count() > 0 {
                 for k in 1..=i64::from(self.onion_count) {
                     for (f, before) in [(frame - k, true), (frame + k, false)] {
                         if (0..length).contains(&f) {

@@ -8,3 +8,16 @@ export function byId<T extends HTMLElement>(id: string): T {
 export function errorText(e: unknown): string {
   return e instanceof Error ? e.message : String(e);
 }
+
+/** Hands the browser a file to download. */
+export function download(name: string, data: Uint8Array | string, type: string): void {
+  const part: BlobPart = typeof data === "string" ? data : new Uint8Array(data);
+  const url = URL.createObjectURL(new Blob([part], { type }));
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 30_000);
+}

@@ -5,19 +5,7 @@
 import type { Engine } from "../engine";
 import type { Store } from "../store";
 import { encodeWebM, videoPath } from "../video";
-import { byId, errorText } from "./dom";
-
-function save(name: string, data: Uint8Array | string, type: string): void {
-  const part: BlobPart = typeof data === "string" ? data : new Uint8Array(data);
-  const url = URL.createObjectURL(new Blob([part], { type }));
-  const a = document.createElement("a");
-  a.href = url;
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 30_000);
-}
+import { byId, download as save, errorText } from "./dom";
 
 /** Lets the browser draw and handle input (and resolve GPU readbacks) before the next step. */
 const yieldToPage = () => new Promise<void>((resolve) => setTimeout(resolve, 0));

@@ -2,7 +2,7 @@
 // recognised by their content; Save project downloads the whole document with its picture, and
 // Save rig, Save pose and Save keys download the parts in the command line's formats.
 import type { Store } from "../store";
-import { byId } from "./dom";
+import { byId, download } from "./dom";
 
 /** Files larger than this are refused before reading (the decoder also checks pixel size). */
 const MAX_FILE_BYTES = 64 * 1024 * 1024;
@@ -14,17 +14,6 @@ export interface FileActions {
   keysJson(): string;
   projectFile(): string;
   fail(e: unknown): void;
-}
-
-function download(name: string, text: string): void {
-  const url = URL.createObjectURL(new Blob([text], { type: "application/json" }));
-  const a = document.createElement("a");
-  a.href = url;
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 10_000);
 }
 
 export function files(store: Store, stage: HTMLElement, act: FileActions): void {
@@ -54,7 +43,7 @@ export function files(store: Store, stage: HTMLElement, act: FileActions): void 
   });
   const save = (name: string, text: () => string) => () => {
     try {
-      download(name, text());
+      download(name, text(), "application/json");
     } catch (e) {
       act.fail(e);
     }
