@@ -458,9 +458,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
             };
             let t = Instant::now();
             let deformer = Deformer::new(&model, &rig, params)?;
+            let frames = deformer.pose_frames(&pose)?;
+            if !stage1_only {
+                // This pose's joint areas and their factorisation: precompute, as in Table 1.
+                deformer.prepare(&frames)?;
+            }
             let precompute_ms = ms(t);
             let t = Instant::now();
-            let frames = deformer.pose_frames(&pose)?;
             let stage1 = deformer.stage1(&frames);
             let stage1_ms = ms(t);
             let t = Instant::now();
