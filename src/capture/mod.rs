@@ -3,6 +3,7 @@
 //! retargeted onto another character's rig (§4.2). The file formats are init.json (the rectangles
 //! and bones) and track.json (the tracked joints and their confidence per frame).
 
+pub mod background;
 pub mod frames;
 pub mod retarget;
 pub mod synthetic;

@@ -136,61 +136,119 @@ fn constant_acceleration(history: &[Vec2]) -> Vec2 {
     }
 }
 
-/// Tracks every joint of `init` through `frames` (the first frame is where the rectangles are).
-pub fn track(
-    frames: &[RgbaImage],
-    init: &Init,
+/// The tracker between frames: the templates, the joints' recent positions and the order they are
+/// sought in. `step` tracks one more frame, so a caller can report progress and stop between
+/// frames.
+pub struct Tracker {
     params: TrackParams,
-) -> Result<Track, CaptureError> {
-    let Some(first) = frames.first() else {
-        return Err(CaptureError::Track("there are no frames to track".into()));
-    };
-    if !(1..=MAX_RADIUS).contains(&params.radius) {
-        return Err(CaptureError::Track(format!(
-            "the search radius must be 1 to {MAX_RADIUS} pixels, got {}",
-            params.radius
-        )));
+    w_a: f32,
+    w_b: f32,
+    half: Vec<(i32, i32)>,
+    originals: Vec<Template>,
+    current: Vec<Template>,
+    order: Vec<usize>,
+    parent: Vec<Option<(usize, usize)>>,
+    history: Vec<Vec<Vec2>>,
+}
+
+fn round(p: Vec2) -> (i32, i32) {
+    (p.x.round() as i32, p.y.round() as i32)
+}
+
+impl Tracker {
+    /// Starts at the first frame of a sequence, whose joints are the centres of `init`'s
+    /// rectangles (checked against the frame).
+    pub fn new(first: &RgbaImage, init: &Init, params: TrackParams) -> Result<Self, CaptureError> {
+        let (w, h) = first.dimensions();
+        init.validate(w, h)?;
+        let joints: Vec<[f32; 2]> = init.rects.iter().map(|q| [q.x, q.y]).collect();
+        Self::resume(first, init, &joints, params)
     }
-    let (w, h) = first.dimensions();
-    if frames.iter().any(|f| f.dimensions() != (w, h)) {
-        return Err(CaptureError::Track(
-            "the frames are not all one size".into(),
-        ));
-    }
-    init.validate(w, h)?;
-    let n = init.rects.len();
-    let r = params.radius as i32;
-    let (w_a, w_b) = (1.0 / (255.0f32 * 255.0), 1.0 / (r * r) as f32);
-    let half: Vec<(i32, i32)> = init
-        .rects
-        .iter()
-        .map(|q| {
-            (
-                ((q.w - 1.0) / 2.0).floor() as i32,
-                ((q.h - 1.0) / 2.0).floor() as i32,
-            )
+
+    /// Starts again at a frame where the joints are known to be at `joints` (a correction): the
+    /// templates are cut there, so the corrected frame becomes the reference. The motion is
+    /// predicted afresh from there: the frames before a correction are the ones the tracker may
+    /// have got wrong, and a velocity taken from them would throw the search off.
+    /// `init` gives the rectangles' sizes and the bones.
+    pub fn resume(
+        reference: &RgbaImage,
+        init: &Init,
+        joints: &[[f32; 2]],
+        params: TrackParams,
+    ) -> Result<Self, CaptureError> {
+        if !(1..=MAX_RADIUS).contains(&params.radius) {
+            return Err(CaptureError::Track(format!(
+                "the search radius must be 1 to {MAX_RADIUS} pixels, got {}",
+                params.radius
+            )));
+        }
+        let n = init.rects.len();
+        let (w, h) = reference.dimensions();
+        let inside = |p: &[f32; 2]| {
+            p.iter().all(|v| v.is_finite())
+                && (0.0..w as f32).contains(&p[0])
+                && (0.0..h as f32).contains(&p[1])
+        };
+        if joints.len() != n || !joints.iter().all(inside) {
+            return Err(CaptureError::Track(format!(
+                "a frame to track from needs {n} joints inside its {w}×{h} picture"
+            )));
+        }
+        let r = params.radius as i32;
+        let half: Vec<(i32, i32)> = init
+            .rects
+            .iter()
+            .map(|q| {
+                (
+                    ((q.w - 1.0) / 2.0).floor().max(1.0) as i32,
+                    ((q.h - 1.0) / 2.0).floor().max(1.0) as i32,
+                )
+            })
+            .collect();
+        let start: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        let originals: Vec<Template> = (0..n)
+            .map(|j| Template::cut(reference, round(start[j]), half[j]))
+            .collect();
+        // Parents first, so a joint can be predicted from where its parent has just been found.
+        let tree = crate::rig::tree::walk(n, &init.bones, 0..n);
+        let history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
+        Ok(Tracker {
+            params,
+            w_a: 1.0 / (255.0f32 * 255.0),
+            w_b: 1.0 / (r * r) as f32,
+            half,
+            current: originals.clone(),
+            originals,
+            order: tree.order,
+            parent: tree.parent,
+            history,
         })
-        .collect();
-    let start: Vec<Vec2> = init.rects.iter().map(|q| Vec2::new(q.x, q.y)).collect();
-    let round = |p: Vec2| (p.x.round() as i32, p.y.round() as i32);
-    let originals: Vec<Template> = (0..n)
-        .map(|j| Template::cut(first, round(start[j]), half[j]))
-        .collect();
-    let mut current = originals.clone();
-    // Parents first, so a joint can be predicted from where its parent has just been found.
-    let tree = crate::rig::tree::walk(n, &init.bones, 0..n);
-    let (order, parent) = (tree.order, tree.parent);
-    let mut history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
-    let mut out = vec![TrackedFrame {
-        joints: start.iter().map(|p| [p.x, p.y]).collect(),
-        confidence: vec![1.0; n],
-    }];
-    for img in &frames[1..] {
+    }
+
+    /// The joints where tracking starts (the reference frame), fully confident.
+    pub fn reference(&self) -> TrackedFrame {
+        TrackedFrame {
+            joints: self
+                .history
+                .iter()
+                .map(|h| h.last().map_or([0.0, 0.0], |p| [p.x, p.y]))
+                .collect(),
+            confidence: vec![1.0; self.history.len()],
+        }
+    }
+
+    /// Finds every joint in the next frame.
+    pub fn step(&mut self, img: &RgbaImage) -> TrackedFrame {
+        let params = self.params;
+        let n = self.history.len();
+        let r = params.radius as i32;
+        let (w_a, w_b) = (self.w_a, self.w_b);
         let mut now = vec![Vec2::ZERO; n];
         let mut confidence = vec![0.0f32; n];
-        for &j in &order {
+        for &j in &self.order {
+            let history = &self.history;
             let own = constant_acceleration(&history[j]);
-            let predicted = match (params.mode, parent[j]) {
+            let predicted = match (params.mode, self.parent[j]) {
                 (Mode::Robust, Some((p, _))) => {
                     // The joint moves with its parent, plus its bone's own recent motion.
                     let rel: Vec<Vec2> = history[j]
@@ -203,8 +261,8 @@ pub fn track(
                 _ => own,
             };
             let template = match params.mode {
-                Mode::Paper => current[j].clone(),
-                Mode::Robust => originals[j].mix(&current[j], FIRST_WEIGHT),
+                Mode::Paper => self.current[j].clone(),
+                Mode::Robust => self.originals[j].mix(&self.current[j], FIRST_WEIGHT),
             };
             let centre = round(predicted);
             let mut best = (f32::INFINITY, 0.0f32, centre);
@@ -274,21 +332,71 @@ pub fn track(
             now[j] = found;
         }
         for j in 0..n {
-            history[j].push(now[j]);
-            if history[j].len() > 3 {
-                history[j].remove(0);
+            let history = &mut self.history[j];
+            history.push(now[j]);
+            if history.len() > 3 {
+                history.remove(0);
             }
             // The template for the next frame: this match (paper), or kept when hidden.
             if params.mode == Mode::Paper || confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp()
             {
-                current[j] = Template::cut(img, round(now[j]), half[j]);
+                self.current[j] = Template::cut(img, round(now[j]), self.half[j]);
             }
         }
-        out.push(TrackedFrame {
+        TrackedFrame {
             joints: now.iter().map(|p| [p.x, p.y]).collect(),
             confidence,
-        });
+        }
     }
+}
+
+fn same_size(frames: &[RgbaImage]) -> Result<(), CaptureError> {
+    let Some(first) = frames.first() else {
+        return Err(CaptureError::Track("there are no frames to track".into()));
+    };
+    if frames.iter().any(|f| f.dimensions() != first.dimensions()) {
+        return Err(CaptureError::Track(
+            "the frames are not all one size".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Tracks every joint of `init` through `frames` (the first frame is where the rectangles are).
+pub fn track(
+    frames: &[RgbaImage],
+    init: &Init,
+    params: TrackParams,
+) -> Result<Track, CaptureError> {
+    same_size(frames)?;
+    let mut tracker = Tracker::new(&frames[0], init, params)?;
+    let mut out = vec![tracker.reference()];
+    out.extend(frames[1..].iter().map(|img| tracker.step(img)));
+    Ok(Track { frames: out })
+}
+
+/// A correction (§4.1, last paragraph): frame `from` of `track` has its joints moved to `joints`;
+/// the frames before it stay, it becomes the new reference and every later frame is tracked again.
+pub fn track_from(
+    frames: &[RgbaImage],
+    init: &Init,
+    track: &Track,
+    from: usize,
+    joints: &[[f32; 2]],
+    params: TrackParams,
+) -> Result<Track, CaptureError> {
+    same_size(frames)?;
+    if from >= frames.len() || from > track.frames.len() {
+        return Err(CaptureError::Track(format!(
+            "frame {from} is not in the {}-frame sequence",
+            frames.len()
+        )));
+    }
+    let kept = &track.frames[..from];
+    let mut tracker = Tracker::resume(&frames[from], init, joints, params)?;
+    let mut out = kept.to_vec();
+    out.push(tracker.reference());
+    out.extend(frames[from + 1..].iter().map(|img| tracker.step(img)));
     Ok(Track { frames: out })
 }
 
@@ -396,6 +504,44 @@ pub(crate) mod tests {
                 assert!(mean < 4.0, "{mode:?}: mean {mean}, worst {worst}");
             }
         }
+    }
+
+    #[test]
+    fn a_correction_becomes_the_reference_and_tracking_recovers_from_it() {
+        // The arm jumps 30 px left at frame 15, too far for the search radius.
+        let (mut frames, mut truth) = swinging_arm(30);
+        for t in 15..30 {
+            let old = frames[t].clone();
+            frames[t] = RgbaImage::from_fn(old.width(), old.height(), |x, y| {
+                *old.get_pixel((x + 30).min(old.width() - 1), y)
+            });
+            for p in &mut truth[t] {
+                p.x -= 30.0;
+            }
+        }
+        let init = arm_init(&truth[0]);
+        let params = TrackParams::default();
+        let lost = track(&frames, &init, params).unwrap();
+        let after = |t: &Track| {
+            let e = errors(
+                &Track {
+                    frames: t.frames[16..].to_vec(),
+                },
+                &truth[16..],
+            );
+            e.iter().sum::<f32>() / e.len() as f32
+        };
+        assert!(after(&lost) > 10.0, "{}", after(&lost));
+        let fixed: Vec<[f32; 2]> = truth[15].iter().map(|p| [p.x, p.y]).collect();
+        let mended = track_from(&frames, &init, &lost, 15, &fixed, params).unwrap();
+        assert_eq!(mended.frames.len(), 30);
+        assert_eq!(mended.frames[..15], lost.frames[..15]);
+        assert_eq!(mended.frames[15].joints, fixed);
+        assert!(after(&mended) < 2.0, "{}", after(&mended));
+        // A correction outside the picture or past the end is refused.
+        assert!(track_from(&frames, &init, &lost, 30, &fixed, params).is_err());
+        let outside = vec![[-5.0, 3.0]; 3];
+        assert!(track_from(&frames, &init, &lost, 4, &outside, params).is_err());
     }
 
     #[test]

@@ -204,7 +204,7 @@ pub fn foreground_with(
 }
 
 /// The per-channel median of the border pixels: robust to a character touching the edge.
-fn border_colour(img: &RgbaImage) -> [u8; 3] {
+pub(crate) fn border_colour(img: &RgbaImage) -> [u8; 3] {
     let (w, h) = (img.width(), img.height());
     let mut ch: [Vec<u8>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     let mut push = |x: u32, y: u32| {
@@ -231,7 +231,7 @@ fn border_colour(img: &RgbaImage) -> [u8; 3] {
 
 /// Flood fill from every border pixel close to the background colour; what it cannot reach is
 /// foreground, so a white eye inside a character stays part of the character.
-fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask {
+pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let tol2 = tolerance * tolerance;
     let raw = img.as_raw();
