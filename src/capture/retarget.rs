@@ -5,7 +5,8 @@
 //! displacement, scaled by the ratio of the two skeletons' sizes. The target must have the same
 //! bones (the same joint pairs); otherwise it is refused.
 
-use super::{CaptureError, Track};
+use super::mapping::{map_joints, Skeleton};
+use super::{CaptureError, Track, TrackedFrame};
 use crate::rig::{Key, Keys, Rig};
 use glam::DVec2;
 
@@ -17,7 +18,8 @@ fn vec(p: [f32; 2]) -> DVec2 {
     DVec2::new(f64::from(p[0]), f64::from(p[1]))
 }
 
-/// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`.
+/// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`. A
+/// target whose joints are numbered otherwise is matched joint to joint first (`mapping`).
 pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
@@ -35,19 +37,57 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
     // Every tracked bone must be a bone of the target (either way round): the bone vectors are
     // read off the joints, so the direction a rig stores a bone in does not matter.
     let same = |a: &[usize; 2], b: &[usize; 2]| a == b || (a[0] == b[1] && a[1] == b[0]);
-    let matched: Option<()> = bones
+    let matched = bones
         .iter()
-        .all(|b| target.bones.iter().any(|t| same(t, b)))
-        .then_some(());
+        .all(|b| target.bones.iter().any(|t| same(t, b)));
     let topology_differs = target.joints.len() != n || target.bones.len() != bones.len();
-    let (Some(_), false) = (matched, topology_differs) else {
-        return Err(CaptureError::Retarget(format!(
-            "the target rig ({} joints, {} bones) does not have the tracked skeleton's bones ({n} joints, {} bones)",
+    if matched && !topology_differs {
+        return same_bones(track, bones, target);
+    }
+    let map = map_joints(
+        &Skeleton {
+            joints: &first.joints,
+            bones,
+        },
+        &Skeleton {
+            joints: &target.joints,
+            bones: &target.bones,
+        },
+    )
+    .ok_or_else(|| {
+        CaptureError::Retarget(format!(
+            "the target rig ({} joints, {} bones) is not shaped like the tracked skeleton ({n} joints, {} bones)",
             target.joints.len(),
             target.bones.len(),
             bones.len()
-        )));
+        ))
+    })?;
+    // The track renumbered into the target's joints.
+    let renumbered = Track {
+        frames: track
+            .frames
+            .iter()
+            .map(|f| {
+                let mut joints = vec![[0.0; 2]; n];
+                let mut confidence = vec![0.0; n];
+                for (j, &m) in map.iter().enumerate() {
+                    joints[m] = f.joints[j];
+                    confidence[m] = f.confidence.get(j).copied().unwrap_or(1.0);
+                }
+                TrackedFrame { joints, confidence }
+            })
+            .collect(),
     };
+    let bones: Vec<[usize; 2]> = bones.iter().map(|&[a, b]| [map[a], map[b]]).collect();
+    same_bones(&renumbered, &bones, target)
+}
+
+/// Formulas 7–8 for a target that has the tracked bones.
+fn same_bones(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
+    let Some(first) = track.frames.first() else {
+        return Err(CaptureError::Retarget("the track has no frames".into()));
+    };
+    let n = first.joints.len();
     if bones.is_empty() {
         return Err(CaptureError::Retarget(
             "the tracked skeleton has no bones".into(),
@@ -174,10 +214,24 @@ mod tests {
             (root - DVec2::new(2.0, 1.0) * 2.5).length() < 1e-4,
             "{root:?}"
         );
-        // Another topology is refused.
+        // The same target with its joints numbered otherwise (joint j is now perm[j]) gives the
+        // same poses, renumbered.
+        let perm = [1, 2, 0];
+        let renumbered = Rig {
+            joints: vec![target.joints[2], target.joints[0], target.joints[1]],
+            bones: vec![[1, 2], [0, 2]],
+        };
+        let again = retarget(&track, &bones, &renumbered).unwrap();
+        for (k, r) in keys.keys.iter().zip(&again.keys) {
+            for j in 0..3 {
+                let (a, b) = (v(k.joints[j]), v(r.joints[perm[j]]));
+                assert!(a.distance(b) < 1e-4, "{a} {b}");
+            }
+        }
+        // Another shape of tree is refused.
         let other = Rig {
-            joints: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]],
-            bones: vec![[0, 1], [0, 2]],
+            joints: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [0.0, 5.0]],
+            bones: vec![[0, 1], [0, 2], [0, 3]],
         };
         assert!(retarget(&track, &bones, &other).is_err());
     }
