@@ -139,9 +139,7 @@ pub fn map_joints(source: &Skeleton, target: &Skeleton) -> Option<Vec<usize>> {
     let src = hang(&sn, 0, &mut names)?;
     let mut best: Option<(f32, Vec<usize>)> = None;
     for root in 0..n {
-        let Some(dst) = hang(&tn, root, &mut names) else {
-            return None;
-        };
+        let dst = hang(&tn, root, &mut names)?;
         if dst.code[root] != src.code[0] {
             continue;
         }

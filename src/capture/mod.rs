@@ -5,6 +5,7 @@
 
 pub mod background;
 pub mod frames;
+pub mod library;
 pub mod mapping;
 pub mod retarget;
 pub mod synthetic;

@@ -223,8 +223,8 @@ mod tests {
         };
         let again = retarget(&track, &bones, &renumbered).unwrap();
         for (k, r) in keys.keys.iter().zip(&again.keys) {
-            for j in 0..3 {
-                let (a, b) = (v(k.joints[j]), v(r.joints[perm[j]]));
+            for (j, &m) in perm.iter().enumerate() {
+                let (a, b) = (v(k.joints[j]), v(r.joints[m]));
                 assert!(a.distance(b) < 1e-4, "{a} {b}");
             }
         }

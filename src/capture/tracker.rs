@@ -43,6 +43,10 @@ pub const MAX_RADIUS: u32 = 200;
 const FIRST_WEIGHT: f32 = 0.5;
 /// A colour cost (`w_a·D_c`) above this means the joint is hidden: the prediction stands.
 const HIDDEN_COST: f32 = 0.08;
+/// A joint lost near its prediction is taken as found elsewhere in the search disc only where it
+/// matches within this many times its usual colour cost (a running mean at this rate).
+const REFOUND: f32 = 2.0;
+const TYPICAL_RATE: f32 = 0.2;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -51,6 +55,27 @@ const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 struct Template {
     half: (i32, i32),
     rgb: Vec<[f32; 3]>,
+    /// Per-pixel weights with a mean of 1 (robust mode: the middle, where the joint is, counts
+    /// more than the background at the edges), or empty for the paper's plain mean.
+    weight: Vec<f32>,
+}
+
+/// A Gaussian over the rectangle, its sigma half the half-size, scaled to a mean of 1.
+fn centre_weights(half: (i32, i32)) -> Vec<f32> {
+    let (sx, sy) = (
+        (half.0 as f32 / 2.0).max(1.0),
+        (half.1 as f32 / 2.0).max(1.0),
+    );
+    let mut w = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
+    for dy in -half.1..=half.1 {
+        for dx in -half.0..=half.0 {
+            let (u, v) = (dx as f32 / sx, dy as f32 / sy);
+            w.push((-0.5 * (u * u + v * v)).exp());
+        }
+    }
+    let mean = w.iter().sum::<f32>() / w.len() as f32;
+    w.iter_mut().for_each(|x| *x /= mean);
+    w
 }
 
 fn sample(img: &RgbaImage, x: i32, y: i32) -> [f32; 3] {
@@ -68,7 +93,41 @@ impl Template {
                 rgb.push(sample(img, centre.0 + dx, centre.1 + dy));
             }
         }
-        Template { half, rgb }
+        Template {
+            half,
+            rgb,
+            weight: Vec::new(),
+        }
+    }
+
+    /// The rectangle around `centre` turned by `angle`, sampled bilinearly: the template of a
+    /// joint whose limb has turned by `angle` since the picture was taken.
+    fn cut_turned(img: &RgbaImage, centre: Vec2, half: (i32, i32), angle: f32) -> Template {
+        let turn = Vec2::from_angle(angle);
+        let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
+        for dy in -half.1..=half.1 {
+            for dx in -half.0..=half.0 {
+                let q = centre + turn.rotate(Vec2::new(dx as f32, dy as f32));
+                let (x0, y0) = (q.x.floor(), q.y.floor());
+                let (fx, fy) = (q.x - x0, q.y - y0);
+                let (x0, y0) = (x0 as i32, y0 as i32);
+                let [a, b, c, d] = [
+                    sample(img, x0, y0),
+                    sample(img, x0 + 1, y0),
+                    sample(img, x0, y0 + 1),
+                    sample(img, x0 + 1, y0 + 1),
+                ];
+                rgb.push([0, 1, 2].map(|k| {
+                    (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy)
+                        + (c[k] * (1.0 - fx) + d[k] * fx) * fy
+                }));
+            }
+        }
+        Template {
+            half,
+            rgb,
+            weight: centre_weights(half),
+        }
     }
 
     fn mix(&self, other: &Template, w: f32) -> Template {
@@ -81,6 +140,7 @@ impl Template {
         Template {
             half: self.half,
             rgb,
+            weight: self.weight.clone(),
         }
     }
 
@@ -112,7 +172,8 @@ impl Template {
                 };
                 let t = self.rgb[k];
                 let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
-                sum += a * a + b * b + c * c;
+                let w = self.weight.get(k).copied().unwrap_or(1.0);
+                sum += w * (a * a + b * b + c * c);
                 k += 1;
             }
             if sum > cap {
@@ -136,6 +197,45 @@ fn constant_acceleration(history: &[Vec2]) -> Vec2 {
     }
 }
 
+/// A bone's next vector from its last few: its angle by constant angular acceleration (formula
+/// 7 on the unwrapped angle), its length as it last was.
+fn swing_on(history: &[Vec2]) -> Vec2 {
+    let Some(last) = history.last() else {
+        return Vec2::ZERO;
+    };
+    let mut angles = Vec::with_capacity(history.len());
+    for (k, v) in history.iter().enumerate() {
+        let a = if k == 0 {
+            v.to_angle()
+        } else {
+            let prev: f32 = angles[k - 1];
+            prev + Vec2::from_angle(prev).angle_to(*v)
+        };
+        angles.push(a);
+    }
+    let turn = match angles.as_slice() {
+        [.., a, b, c] => {
+            let (v1, v0) = (c - b, b - a);
+            c + v1 + (v1 - v0) * 0.5
+        }
+        [.., b, c] => c + (c - b),
+        [.., c] => *c,
+        [] => 0.0,
+    };
+    Vec2::from_angle(turn) * last.length()
+}
+
+/// A frame the joints were seen in: the picture, and each joint's position and bone angle.
+struct Seen {
+    image: std::rc::Rc<RgbaImage>,
+    joints: Vec<(Vec2, f32)>,
+}
+
+/// The angle of the bone from a joint's parent to it (0 for a joint without a parent).
+fn bone_angle(parent: Option<(usize, usize)>, joints: &[Vec2], j: usize) -> f32 {
+    parent.map_or(0.0, |(p, _)| (joints[j] - joints[p]).to_angle())
+}
+
 /// The tracker between frames: the templates, the joints' recent positions and the order they are
 /// sought in. `step` tracks one more frame, so a caller can report progress and stop between
 /// frames.
@@ -144,8 +244,19 @@ pub struct Tracker {
     w_a: f32,
     w_b: f32,
     half: Vec<(i32, i32)>,
-    originals: Vec<Template>,
+    /// The paper's templates: each joint's rectangle in the frame before.
     current: Vec<Template>,
+    /// The robust mode's: the reference frame and the last frame each joint was seen in, with
+    /// where it was and its bone's angle then, so templates can be cut turned with the limb.
+    reference: Seen,
+    last: Vec<(Vec2, f32)>,
+    last_image: Vec<std::rc::Rc<RgbaImage>>,
+    /// Where each joint last sat on its limb (from its parent), and for how many frames since
+    /// it has been hidden.
+    last_rel: Vec<Vec2>,
+    hidden: Vec<u32>,
+    /// A running mean of each joint's colour cost while it is seen.
+    typical: Vec<f32>,
     order: Vec<usize>,
     parent: Vec<Option<(usize, usize)>>,
     history: Vec<Vec<Vec2>>,
@@ -206,19 +317,33 @@ impl Tracker {
             })
             .collect();
         let start: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-        let originals: Vec<Template> = (0..n)
+        let current: Vec<Template> = (0..n)
             .map(|j| Template::cut(reference, round(start[j]), half[j]))
             .collect();
         // Parents first, so a joint can be predicted from where its parent has just been found.
         let tree = crate::rig::tree::walk(n, &init.bones, 0..n);
         let history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
+        let seen: Vec<(Vec2, f32)> = (0..n)
+            .map(|j| (start[j], bone_angle(tree.parent[j], &start, j)))
+            .collect();
+        let image = std::rc::Rc::new(reference.clone());
         Ok(Tracker {
             params,
             w_a: 1.0 / (255.0f32 * 255.0),
             w_b: 1.0 / (r * r) as f32,
             half,
-            current: originals.clone(),
-            originals,
+            current,
+            reference: Seen {
+                image: image.clone(),
+                joints: seen.clone(),
+            },
+            last_rel: (0..n)
+                .map(|j| tree.parent[j].map_or(Vec2::ZERO, |(p, _)| start[j] - start[p]))
+                .collect(),
+            hidden: vec![0; n],
+            typical: vec![HIDDEN_COST / REFOUND / 2.0; n],
+            last: seen,
+            last_image: vec![image; n],
             order: tree.order,
             parent: tree.parent,
             history,
@@ -241,28 +366,50 @@ impl Tracker {
     pub fn step(&mut self, img: &RgbaImage) -> TrackedFrame {
         let params = self.params;
         let n = self.history.len();
-        let r = params.radius as i32;
-        let (w_a, w_b) = (self.w_a, self.w_b);
+        let w_a = self.w_a;
         let mut now = vec![Vec2::ZERO; n];
         let mut confidence = vec![0.0f32; n];
+        let mut colours = vec![0.0f32; n];
         for &j in &self.order {
+            // A joint hidden for a while is sought farther out and with less trust in the
+            // prediction, so it is found again when it comes out from behind the other limb.
+            let gone = self.hidden[j].min(4);
+            let (r, w_b) = if gone > 0 {
+                let r = (params.radius as f32 * (1.0 + 0.5 * gone as f32)).min(MAX_RADIUS as f32)
+                    as i32;
+                (r, 1.0 / ((r * r) as f32 * (1.0 + gone as f32)))
+            } else {
+                (params.radius as i32, self.w_b)
+            };
             let history = &self.history;
             let own = constant_acceleration(&history[j]);
             let predicted = match (params.mode, self.parent[j]) {
                 (Mode::Robust, Some((p, _))) => {
-                    // The joint moves with its parent, plus its bone's own recent motion.
+                    // The joint moves with its parent, its bone turning on as it has been
+                    // turning (constant angular acceleration) and keeping its length: bones
+                    // change length slowly, so a hidden joint swings on with its limb.
                     let rel: Vec<Vec2> = history[j]
                         .iter()
                         .zip(&history[p])
                         .map(|(a, b)| *a - *b)
                         .collect();
-                    now[p] + constant_acceleration(&rel)
+                    now[p] + swing_on(&rel)
                 }
                 _ => own,
             };
             let template = match params.mode {
                 Mode::Paper => self.current[j].clone(),
-                Mode::Robust => self.originals[j].mix(&self.current[j], FIRST_WEIGHT),
+                Mode::Robust => {
+                    // Both templates turned to the bone's predicted angle.
+                    let angle =
+                        self.parent[j].map_or(0.0, |(p, _)| (predicted - now[p]).to_angle());
+                    let (c0, a0) = self.reference.joints[j];
+                    let (c1, a1) = self.last[j];
+                    let half = self.half[j];
+                    let first = Template::cut_turned(&self.reference.image, c0, half, angle - a0);
+                    let recent = Template::cut_turned(&self.last_image[j], c1, half, angle - a1);
+                    first.mix(&recent, FIRST_WEIGHT)
+                }
             };
             let centre = round(predicted);
             let mut best = (f32::INFINITY, 0.0f32, centre);
@@ -288,6 +435,30 @@ impl Tracker {
                     if cost < best.0 {
                         best = (cost, colour, c);
                     }
+                }
+            }
+            if params.mode == Mode::Robust && best.1 > HIDDEN_COST {
+                // Nothing near the prediction looks like the joint. If something farther out in
+                // the disc does, the prediction was wrong (a sudden move), not the joint hidden.
+                // It must look as much like the joint as the joint usually does.
+                let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]), None);
+                for dy in -r..=r {
+                    for dx in -r..=r {
+                        if dx * dx + dy * dy <= r * r {
+                            let c = (centre.0 + dx, centre.1 + dy);
+                            let colour = w_a * template.distance(img, c, seen.0 / w_a);
+                            if colour < seen.0 {
+                                seen = (colour, Some((dx, dy)));
+                            }
+                        }
+                    }
+                }
+                if let (colour, Some((dx, dy))) = seen {
+                    let c = (centre.0 + dx, centre.1 + dy);
+                    let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
+                    let cost = colour + w_b * off.length_squared();
+                    costs[slot(dx, dy)] = cost;
+                    best = (cost, colour, c);
                 }
             }
             let (_, colour, c) = best;
@@ -324,23 +495,38 @@ impl Tracker {
                     refine(at(0, -1), z, at(0, 1)),
                 );
                 if colour > HIDDEN_COST {
-                    // Hidden (another limb is in front): the prediction is the best guess.
-                    found = predicted;
+                    // Hidden (another limb is in front): it keeps its place on the limb as last
+                    // seen, moving with its parent (extrapolating its swing runs away).
+                    found = match self.parent[j] {
+                        Some((p, _)) => now[p] + self.last_rel[j],
+                        None => predicted,
+                    };
                 }
             }
             confidence[j] = (-colour / CONFIDENCE_SCALE).exp();
+            colours[j] = colour;
             now[j] = found;
         }
-        for j in 0..n {
-            let history = &mut self.history[j];
-            history.push(now[j]);
+        for (history, &p) in self.history.iter_mut().zip(&now) {
+            history.push(p);
             if history.len() > 3 {
                 history.remove(0);
             }
-            // The template for the next frame: this match (paper), or kept when hidden.
-            if params.mode == Mode::Paper || confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp()
-            {
-                self.current[j] = Template::cut(img, round(now[j]), self.half[j]);
+        }
+        let image = std::rc::Rc::new(img.clone());
+        for j in 0..n {
+            // The template for the next frame: this match (paper), or, in robust mode, the last
+            // frame the joint was seen in (kept while it is hidden).
+            match params.mode {
+                Mode::Paper => self.current[j] = Template::cut(img, round(now[j]), self.half[j]),
+                Mode::Robust if confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp() => {
+                    self.last[j] = (now[j], bone_angle(self.parent[j], &now, j));
+                    self.last_image[j] = image.clone();
+                    self.last_rel[j] = self.parent[j].map_or(Vec2::ZERO, |(p, _)| now[j] - now[p]);
+                    self.hidden[j] = 0;
+                    self.typical[j] += TYPICAL_RATE * (colours[j] - self.typical[j]);
+                }
+                Mode::Robust => self.hidden[j] += 1,
             }
         }
         TrackedFrame {
