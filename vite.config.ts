@@ -5,6 +5,8 @@ import { defineConfig } from "vite";
 export default defineConfig({
   server: { host: "127.0.0.1", port: 5173, strictPort: true },
   preview: { host: "127.0.0.1", port: 4173, strictPort: true },
+  // The capture worker loads the wasm package as a module, as the page does.
+  worker: { format: "es" },
   build: {
     outDir: "dist",
     target: "es2022",

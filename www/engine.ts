@@ -5,7 +5,7 @@
 //   else WebGL2 on a fresh canvas — while the document is untouched;
 // - a Rust panic (a WebAssembly trap) marks the handle broken once: no call reaches it again, and
 //   the page is told so it can show its banner.
-import init, { App, Viewport, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
+import init, { App, Capture, Viewport, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -15,6 +15,7 @@ import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
 export type { Ease, MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOptions };
+export type { Capture };
 
 
 export type Backend = "webgpu" | "webgl";
@@ -327,6 +328,29 @@ export class Engine {
   // the timeline
   keysJson(): string {
     return this.guard((app) => app.keys_json());
+  }
+
+  /** Retargets a tracked motion (track.json and its bones) onto the character: keys at `fps`. */
+  applyMotion(track: string, bones: string, fps: number): void {
+    this.guard((app) => app.apply_motion(track, bones, fps));
+  }
+
+  /** Opens a sequence to capture motion from (one GIF, or several images in order). */
+  openCapture(files: Uint8Array[]): Capture {
+    return this.guard(() => new Capture(files));
+  }
+
+  /** A call on a capture: it shares the wasm instance, so a panic there stops the page too. */
+  withCapture<T>(f: () => T): T {
+    return this.guard(() => f());
+  }
+
+  applyLibraryMotion(name: string): void {
+    this.guard((app) => app.apply_library_motion(name));
+  }
+
+  rigBones(): [number, number][] {
+    return JSON.parse(this.guard((app) => app.rig_bones())) as [number, number][];
   }
   goTo(frame: number): void {
     this.guard((app) => app.go_to(frame));

@@ -4,6 +4,7 @@
 import { Autosave, loadSaved } from "./autosave";
 import { Engine, EngineBroken } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
+import { capturePanel } from "./panels/capture";
 import { byId, errorText } from "./panels/dom";
 import { exportPanel } from "./panels/export";
 import { files } from "./panels/files";
@@ -120,6 +121,7 @@ function sizeCanvases(): [number, number, number] {
 let input: Input | null = null;
 let playback: Playback | null = null;
 let autosave: Autosave | null = null;
+let capture: { isOpen(): boolean } | null = null;
 
 function keyboard(): void {
   window.addEventListener("keydown", (e) => {
@@ -129,7 +131,8 @@ function keyboard(): void {
       (target instanceof HTMLInputElement && ["text", "number", "search"].includes(target.type)) ||
       target instanceof HTMLSelectElement ||
       target instanceof HTMLTextAreaElement;
-    if (typing || !engine) return;
+    // While capturing motion the capture layer has the keys.
+    if (typing || !engine || capture?.isOpen()) return;
     const k = e.key.toLowerCase();
     const mod = e.ctrlKey || e.metaKey;
     if (mod && k === "z") {
@@ -344,6 +347,14 @@ async function main(): Promise<void> {
     },
   });
   exportPanel(store, () => engine);
+  capture = capturePanel(store, {
+    engine: () => engine,
+    applied: (hint) => {
+      pick("pose");
+      changed();
+      store.set({ hint, message: null });
+    },
+  });
   byId("open-sample").addEventListener("click", () => {
     if (attempt(() => e.openSample())) {
       store.set({ label: "Sample character", zoom: 1, pan: [0, 0], message: null });

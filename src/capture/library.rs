@@ -5,9 +5,10 @@
 //! (`assets/motions/*.json`, written by `cargo run --release --example motions`). A motion is
 //! retargeted (§4.2) onto any rig shaped like the sample's.
 
+use super::retarget::retarget;
 use super::tracker::{track, TrackParams};
 use super::{CaptureError, Init, Rect, Track, TrackedFrame};
-use crate::rig::Rig;
+use crate::rig::{Keys, Rig};
 use glam::Vec2;
 use image::{Rgba, RgbaImage};
 use serde::{Deserialize, Serialize};
@@ -20,14 +21,29 @@ pub struct Motion {
     pub name: String,
     pub fps: u32,
     pub bones: Vec<[usize; 2]>,
+    /// The figure's rest pose (the sample's rig), which every frame is measured against.
+    pub rest: Vec<[f32; 2]>,
     pub frames: Vec<TrackedFrame>,
 }
 
 impl Motion {
-    pub fn track(&self) -> Track {
-        Track {
-            frames: self.frames.clone(),
+    /// The motion on `target` (a rig shaped like the sample's), one key a frame. A cycle does not
+    /// start at rest, so the figure's rest pose goes first: retargeting (formulas 7–8) then
+    /// carries every frame's bones as they are turned and stretched from rest, and that first
+    /// key (the target's own rest) is dropped.
+    pub fn onto(&self, target: &Rig) -> Result<Keys, CaptureError> {
+        let mut frames = Vec::with_capacity(self.frames.len() + 1);
+        frames.push(TrackedFrame {
+            joints: self.rest.clone(),
+            confidence: vec![1.0; self.rest.len()],
+        });
+        frames.extend(self.frames.iter().cloned());
+        let mut keys = retarget(&Track { frames }, &self.bones, target)?;
+        keys.keys.remove(0);
+        for (t, k) in keys.keys.iter_mut().enumerate() {
+            k.frame = t as i64;
         }
+        Ok(keys)
     }
 }
 
@@ -74,9 +90,9 @@ fn figure_pose(name: &str, p: f32) -> Pose {
     match name {
         "walk" | "run" => {
             let (leg, knee, arm, elbow, bob) = if name == "run" {
-                (0.7, 1.2, 0.6, 1.1, 10.0)
+                (0.45, 0.8, 0.5, 1.0, 10.0)
             } else {
-                (0.4, 0.6, 0.35, 0.3, 4.0)
+                (0.25, 0.45, 0.3, 0.25, 4.0)
             };
             turn[9] = leg * s;
             turn[12] = -leg * s;
@@ -238,6 +254,7 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
             name: name.to_string(),
             fps: FPS,
             bones: rig.bones,
+            rest: rig.joints.clone(),
             frames,
         },
         truth,
@@ -316,8 +333,18 @@ mod tests {
     fn a_stored_motion_goes_onto_the_sample_in_one_call() {
         let rig = crate::sample::rig(512).unwrap();
         let walk = stored("walk").unwrap();
-        let keys = super::super::retarget::retarget(&walk.track(), &walk.bones, &rig).unwrap();
+        let keys = walk.onto(&rig).unwrap();
         assert_eq!(keys.keys.len(), frames_of("walk"));
         keys.validate(&rig).unwrap();
+        // On the very skeleton it was captured from, every key is the tracked frame itself (a
+        // cycle that does not start at rest is not shifted onto rest).
+        for (k, f) in keys.keys.iter().zip(&walk.frames) {
+            for (a, b) in k.joints.iter().zip(&f.joints) {
+                assert!(
+                    (a[0] - b[0]).abs() < 0.05 && (a[1] - b[1]).abs() < 0.05,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
     }
 }

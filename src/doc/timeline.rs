@@ -185,6 +185,28 @@ impl Document {
         self.command("Open keys", s)
     }
 
+    /// Puts a motion on the character (§4.2): its poses as keys, one a frame, at its rate, on a
+    /// timeline just long enough; one undo step.
+    pub fn apply_motion(&mut self, keys: Keys, fps: f32) -> Result<(), DocError> {
+        let d = self.deformer()?;
+        keys.validate(d.rig())?;
+        for (k, key) in keys.keys.iter().enumerate() {
+            d.check_joints(&key.joints)
+                .map_err(|e| RigError::Key(k, Box::new(e)))?;
+        }
+        let length = keys.keys.last().map_or(1, |k| k.frame as u32 + 1);
+        let timeline = Timeline {
+            fps: fps.clamp(1.0, 60.0),
+            length,
+        };
+        timeline.validate()?;
+        let mut s = self.state.clone();
+        s.timeline = timeline;
+        s.keys = keys.keys;
+        self.command("Apply motion", s)?;
+        self.go_to(0)
+    }
+
     fn check_frame(&self, frame: i64) -> Result<(), DocError> {
         if (0..i64::from(self.state.timeline.length)).contains(&frame) {
             Ok(())

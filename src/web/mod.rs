@@ -4,10 +4,12 @@
 //! of the core, and every fallible call returns a `JsError` whose message the page shows as it is.
 //! A lost GPU device costs only the viewport: the page makes a new one and attaches it.
 
+mod capture;
 mod export;
 mod timing;
 mod viewport;
 
+pub use capture::{Capture, TrackJob};
 pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
@@ -429,6 +431,38 @@ impl App {
         self.mode = Mode::Pose;
         self.after_edit();
         Ok(())
+    }
+
+    // ---- §4.2 motion onto the character ----
+
+    /// Retargets a tracked motion (track.json, with the bones joining its joints as JSON pairs)
+    /// onto the character's rig, as one key a frame at `fps`: one undo step.
+    pub fn apply_motion(&mut self, track: &str, bones: &str, fps: f32) -> Result<(), JsError> {
+        let track: crate::capture::Track =
+            serde_json::from_str(track).map_err(|e| js_err(format!("the track: {e}")))?;
+        let bones: Vec<[usize; 2]> =
+            serde_json::from_str(bones).map_err(|e| js_err(format!("the bones: {e}")))?;
+        self.put_motion(&track, &bones, fps)
+    }
+
+    /// Puts the built-in motion `name` (walk, run, jump, wave) on the character.
+    pub fn apply_library_motion(&mut self, name: &str) -> Result<(), JsError> {
+        let motion = crate::capture::library::stored(name).map_err(js_err)?;
+        let rig = self
+            .doc
+            .rig()
+            .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
+        let keys = motion.onto(rig).map_err(js_err)?;
+        self.put_keys(keys, motion.fps as f32)
+    }
+
+    /// The rig's bones as JSON pairs (for capturing with them).
+    pub fn rig_bones(&self) -> Result<String, JsError> {
+        let rig = self
+            .doc
+            .rig()
+            .ok_or_else(|| JsError::new("the character has no rig yet"))?;
+        serde_json::to_string(&rig.bones).map_err(js_err)
     }
 
     /// The keys as keys.json.
@@ -867,6 +901,28 @@ impl App {
     }
 
     /// The rig or mesh changed: Stage 2 is not live until a refinement has been timed on it.
+    fn put_motion(
+        &mut self,
+        track: &crate::capture::Track,
+        bones: &[[usize; 2]],
+        fps: f32,
+    ) -> Result<(), JsError> {
+        let rig = self
+            .doc
+            .rig()
+            .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
+        let keys = crate::capture::retarget::retarget(track, bones, rig).map_err(js_err)?;
+        self.put_keys(keys, fps)
+    }
+
+    fn put_keys(&mut self, keys: Keys, fps: f32) -> Result<(), JsError> {
+        self.cancel_gesture();
+        self.doc.apply_motion(keys, fps).map_err(js_err)?;
+        self.mode = Mode::Pose;
+        self.after_edit();
+        Ok(())
+    }
+
     fn new_deformer(&mut self) {
         self.timings.live_stage2 = false;
     }

@@ -4,4 +4,8 @@ import type { TrackedFrame } from "./TrackedFrame";
 /**
  * A stored motion: its skeleton's bones, its rate and the tracked joints per frame.
  */
-export type Motion = { name: string, fps: number, bones: Array<[number, number]>, frames: Array<TrackedFrame>, };
+export type Motion = { name: string, fps: number, bones: Array<[number, number]>, 
+/**
+ * The figure's rest pose (the sample's rig), which every frame is measured against.
+ */
+rest: Array<[number, number]>, frames: Array<TrackedFrame>, };

@@ -1,0 +1,172 @@
+// Motion capture as a user meets it (§4): Capture motion… opens an animated GIF of a stick figure
+// shaped like the sample; the joints are marked (rectangles drawn, moved, resized and joined, and
+// the rig's joints placed and dragged onto the figure), tracked in a worker, one frame corrected
+// by dragging a joint, and the motion applied to the sample, which then plays. A broken GIF is
+// refused with the work kept, and a built-in motion goes on in one click.
+import { expect, test, type Page } from "@playwright/test";
+import { GifWriter } from "omggif";
+import { drag, openPage, revision, revisionAbove } from "./helpers";
+
+// The sample's rig (assets/sample_rig.json), drawn at 0.4 of its size.
+const RIG = [
+  [256, 70], [256, 150], [256, 290], [215, 185], [148, 241], [90, 300], [297, 185], [364, 241],
+  [422, 300], [230, 318], [205, 389], [189, 455], [282, 318], [307, 389], [323, 455],
+];
+const BONES = [[0, 1], [1, 2], [1, 3], [3, 4], [4, 5], [1, 6], [6, 7], [7, 8], [2, 9], [9, 10], [10, 11], [2, 12], [12, 13], [13, 14]];
+const [W, H, FRAMES] = [200, 220, 12];
+const PALETTE = [
+  0xececec, 0x505058, 0x101010, 0xe6194b, 0x3cb44b, 0x0050e6, 0xffd700, 0xf032e6, 0x46d2f0, 0xf57814,
+  0x781eb4, 0xaaff3c, 0x006e6e, 0x965000, 0x00006e, 0x6e9600, 0x5a0014, 0x005000, 0xffffff, 0xffffff,
+  0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff, 0xffffff,
+  0xffffff, 0xffffff,
+];
+
+/** The figure's joints at frame t: the right arm swings up about its shoulder, the left knee bends. */
+function joints(t: number): [number, number][] {
+  const p = RIG.map(([x, y]) => [x * 0.4 - 2, y * 0.4 + 8] as [number, number]);
+  const turn = (j: number, about: [number, number], a: number) => {
+    const [dx, dy] = [p[j][0] - about[0], p[j][1] - about[1]];
+    p[j] = [about[0] + dx * Math.cos(a) - dy * Math.sin(a), about[1] + dx * Math.sin(a) + dy * Math.cos(a)];
+  };
+  const a = -0.7 * Math.sin((Math.PI * t) / (FRAMES - 1));
+  const shoulder = p[6];
+  turn(7, shoulder, a);
+  turn(8, shoulder, a);
+  turn(11, p[10], 0.4 * Math.sin((Math.PI * t) / (FRAMES - 1)));
+  return p;
+}
+
+function gif(): Buffer {
+  const buf = new Uint8Array(W * H * FRAMES + 100_000);
+  const writer = new GifWriter(buf, W, H, { loop: 0, palette: PALETTE });
+  for (let t = 0; t < FRAMES; t++) {
+    const js = joints(t);
+    const px = new Uint8Array(W * H);
+    for (let y = 0; y < H; y++) {
+      for (let x = 0; x < W; x++) {
+        let c = 0;
+        for (const [a, b] of BONES) {
+          const [ax, ay] = js[a];
+          const [bx, by] = js[b];
+          const [vx, vy] = [bx - ax, by - ay];
+          const u = Math.max(0, Math.min(1, ((x - ax) * vx + (y - ay) * vy) / (vx * vx + vy * vy)));
+          if (Math.hypot(x - ax - u * vx, y - ay - u * vy) < 2.5) c = 1;
+        }
+        js.forEach(([jx, jy], j) => {
+          const d = Math.hypot(x - jx, y - jy);
+          if (d < 5.5) c = d < 4 ? 3 + j : 2;
+        });
+        px[y * W + x] = c;
+      }
+    }
+    writer.addFrame(0, 0, W, H, Array.from(px), { delay: 8 });
+  }
+  return Buffer.from(buf.subarray(0, writer.end()));
+}
+
+/** Where picture point (x, y) of the captured frames is on the page. */
+async function onCapture(page: Page, x: number, y: number): Promise<[number, number]> {
+  const box = await page.locator("#capture-canvas").boundingBox();
+  if (!box) throw new Error("no capture canvas");
+  const scale = Math.min(box.width / W, box.height / H) * 0.96;
+  const [ox, oy] = [(box.width - W * scale) / 2, (box.height - H * scale) / 2];
+  return [box.x + ox + x * scale, box.y + oy + y * scale];
+}
+
+const layer = (page: Page) => page.locator("#capture");
+
+async function openGif(page: Page): Promise<void> {
+  await page.locator("#capture-file").setInputFiles({ name: "figure.gif", mimeType: "image/gif", buffer: gif() });
+  await expect(layer(page)).toBeVisible();
+  await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 1 / ${FRAMES}`);
+}
+
+test("rectangles are drawn, moved, resized and joined by bones on the first frame", async ({ page }) => {
+  await openPage(page);
+  await openGif(page);
+  // Drag to draw one around the head, click to make another at the neck.
+  await drag(page, await onCapture(page, 94, 30), await onCapture(page, 110, 46), 6);
+  await expect(layer(page)).toHaveAttribute("data-rects", "1");
+  const neck = await onCapture(page, 100, 68);
+  await page.mouse.click(neck[0], neck[1]);
+  await expect(layer(page)).toHaveAttribute("data-rects", "2");
+  // Move the second one down a little, then Shift-drag from the first to it for a bone.
+  await drag(page, neck, await onCapture(page, 100, 70), 4);
+  await page.keyboard.down("Shift");
+  await drag(page, await onCapture(page, 102, 38), await onCapture(page, 100, 70), 6);
+  await page.keyboard.up("Shift");
+  await expect(layer(page)).toHaveAttribute("data-bones", "1");
+  // Resize the first by its corner; Delete removes the selected one with its bone.
+  await drag(page, await onCapture(page, 110, 46), await onCapture(page, 114, 50), 4);
+  await page.keyboard.press("Delete");
+  await expect(layer(page)).toHaveAttribute("data-rects", "1");
+  await expect(layer(page)).toHaveAttribute("data-bones", "0");
+  // A rectangle reaching out of the picture cannot be tracked: a message, the rectangles kept.
+  await page.locator("#capture-clear").click();
+  await drag(page, await onCapture(page, 2, 2), await onCapture(page, 30, 30), 4);
+  await drag(page, await onCapture(page, 16, 16), await onCapture(page, 1, 1), 4);
+  await page.locator("#capture-track").click();
+  await expect(page.locator("#capture-hint")).toContainText("outside");
+  await expect(layer(page)).toHaveAttribute("data-rects", "1");
+});
+
+test("a captured GIF is tracked in a worker, corrected at one frame and applied to the sample, which plays", async ({ page }) => {
+  await openPage(page);
+  await openGif(page);
+  // The rig's joints, fitted to the figure, then each dragged onto its joint in the first frame.
+  await page.locator("#capture-from-rig").click();
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  await expect(layer(page)).toHaveAttribute("data-bones", "14");
+  const truth = joints(0);
+  const placed = await page.evaluate(() => document.querySelector("#capture-hint")?.textContent ?? "");
+  expect(placed).toContain("15 rectangles");
+  for (let j = 0; j < truth.length; j++) {
+    // Grab each rectangle where Joints from rig put it: the figure's box fitted to the rig's.
+    const at = await rectCentre(page, j);
+    await drag(page, await onCapture(page, at[0], at[1]), await onCapture(page, truth[j][0], truth[j][1]), 4);
+  }
+  await page.locator("#capture-track").click();
+  await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES), { timeout: 30_000 });
+  await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  await expect(page.locator("#capture-hint")).toContainText(`Tracked ${FRAMES} frames`);
+  // Correct the right hand at frame 7 by dragging it 3 px; tracking resumes from there.
+  await page.locator("#capture-frame").fill("6");
+  await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 7 / ${FRAMES}`);
+  const hand = joints(6)[8];
+  await drag(page, await onCapture(page, hand[0], hand[1]), await onCapture(page, hand[0] + 3, hand[1]), 4);
+  await expect(page.locator("#capture-hint")).toContainText("Tracked", { timeout: 30_000 });
+  await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES));
+  // Apply: the capture closes and the sample has one key a frame.
+  const rev = await revision(page);
+  await page.locator("#capture-apply").click();
+  await expect(layer(page)).toBeHidden();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#frames .frame")).toHaveCount(FRAMES);
+  await expect(page.locator("#frames .frame.key")).toHaveCount(FRAMES);
+  // It plays.
+  await page.keyboard.press("Space");
+  await expect(page.locator("#frame-readout")).not.toContainText("Frame 0 /", { timeout: 10_000 });
+  await page.keyboard.press("Space");
+});
+
+test("a broken GIF is refused with the work kept, and a built-in walk goes on in one click", async ({ page }) => {
+  await openPage(page);
+  const rev = await revision(page);
+  await page.locator("#capture-file").setInputFiles({ name: "broken.gif", mimeType: "image/gif", buffer: Buffer.from("GIF89a\x01\x00") });
+  await expect(page.locator("#message")).toContainText("Could not capture motion");
+  await expect(layer(page)).toBeHidden();
+  expect(await revision(page)).toBe(rev);
+  await page.locator("#library-motion").selectOption("walk");
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#frames .frame.key")).toHaveCount(24);
+});
+
+/** Where rectangle `j` sits now, read off the page's capture layer. */
+async function rectCentre(page: Page, j: number): Promise<[number, number]> {
+  const r = await page.evaluate((k) => {
+    const rects = (document.querySelector("#capture") as HTMLElement).dataset.rectList ?? "[]";
+    return (JSON.parse(rects) as { x: number; y: number }[])[k];
+  }, j);
+  return [r.x, r.y];
+}

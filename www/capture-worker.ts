@@ -1,0 +1,36 @@
+// §4.1 Tracking off the page's thread: decodes the sequence, tracks it a few frames at a time with
+// the wasm TrackJob and posts the share done after each step, then the track. The page cancels by
+// ending the worker; a failure (or a panic in the wasm) comes back as a message.
+import init, { TrackJob } from "../pkg/skelanim.js";
+
+export interface TrackRequest {
+  files: Uint8Array[];
+  init: string;
+  mode: "robust" | "paper";
+  radius: number;
+  /** 0 for a fresh track, else the corrected frame (with its joints and the track before it). */
+  from: number;
+  joints: number[];
+  track: string;
+}
+
+export type TrackReply = { progress: number } | { done: string } | { error: string };
+
+const reply = (m: TrackReply) => postMessage(m);
+
+self.onmessage = async (ev: MessageEvent<TrackRequest>) => {
+  const r = ev.data;
+  try {
+    await init();
+    const job = new TrackJob(r.files, r.init, r.mode, r.radius, r.from, new Float32Array(r.joints), r.track);
+    let done = 0;
+    while (done < 1) {
+      done = job.step(4);
+      reply({ progress: done });
+    }
+    reply({ done: job.result() });
+    job.free();
+  } catch (e) {
+    reply({ error: e instanceof Error ? e.message : String(e) });
+  }
+};

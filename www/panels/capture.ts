@@ -1,0 +1,634 @@
+// Motion capture (§4): Capture motion… opens an animated GIF (or several images) over the stage.
+// The user marks each joint with a rectangle on the first frame — drag to draw one, drag inside
+// to move it, drag its corner to resize, Shift-drag from one to another for a bone — or starts
+// from the character's rig (Joints from rig). Track runs in a worker with a progress bar and
+// Cancel; the tracked skeleton is drawn over every frame, coloured by confidence, and frames
+// where a joint is unsure are marked on the strip. Dragging a tracked joint corrects it and
+// tracking resumes from that frame. Apply to character retargets the motion onto the rig as keys.
+// The built-in motions (walk, run, jump, wave) are applied from the Motion panel in one click.
+import type { TrackReply, TrackRequest } from "../capture-worker";
+import type { Capture, Engine } from "../engine";
+import type { Store } from "../store";
+import { byId, errorText } from "./dom";
+
+interface Rect {
+  x: number;
+  y: number;
+  w: number;
+  h: number;
+}
+interface TrackedFrame {
+  joints: [number, number][];
+  confidence: number[];
+}
+interface Track {
+  frames: TrackedFrame[];
+}
+type Drag =
+  | { kind: "draw"; x0: number; y0: number; x1: number; y1: number }
+  | { kind: "move"; k: number; dx: number; dy: number }
+  | { kind: "resize"; k: number }
+  | { kind: "bone"; from: number; x: number; y: number }
+  | { kind: "joint"; j: number };
+
+export interface CaptureActions {
+  engine(): Engine | null;
+  /** The motion went onto the character: refresh the page. */
+  applied(what: string): void;
+}
+
+/** A joint this sure or less is marked on the strip. */
+const UNSURE = 0.35;
+/** The rectangle a click (without a drag) makes, and the handle's reach, in screen pixels. */
+const CLICK_RECT = 15;
+const HANDLE_PX = 8;
+const MAX_FILE_BYTES = 64 * 1024 * 1024;
+
+export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boolean } {
+  const layer = byId<HTMLElement>("capture");
+  const canvas = byId<HTMLCanvasElement>("capture-canvas");
+  const strip = byId<HTMLCanvasElement>("capture-strip");
+  const slider = byId<HTMLInputElement>("capture-frame");
+  const label = byId<HTMLElement>("capture-frame-label");
+  const hint = byId<HTMLElement>("capture-hint");
+  const bg = byId<HTMLSelectElement>("capture-bg");
+  const tolerance = byId<HTMLInputElement>("capture-tolerance");
+  const showMask = byId<HTMLInputElement>("capture-mask");
+  const showGuide = byId<HTMLInputElement>("capture-guide");
+  const mode = byId<HTMLSelectElement>("capture-mode");
+  const radius = byId<HTMLInputElement>("capture-radius");
+  const trackButton = byId<HTMLButtonElement>("capture-track");
+  const applyButton = byId<HTMLButtonElement>("capture-apply");
+  const progress = byId<HTMLProgressElement>("capture-progress");
+  const cancel = byId<HTMLButtonElement>("capture-cancel");
+
+  let cap: Capture | null = null;
+  let files: Uint8Array[] = [];
+  let rects: Rect[] = [];
+  let bones: [number, number][] = [];
+  let track: Track | null = null;
+  let frame = 0;
+  let selected = -1;
+  let drag: Drag | null = null;
+  let worker: Worker | null = null;
+  let guide: number[] = [];
+  const pictures = new Map<string, HTMLCanvasElement>();
+
+  const say = (text: string, error = false) => {
+    hint.textContent = text;
+    hint.classList.toggle("error", error);
+  };
+  const call = <T>(f: () => T): T | undefined => {
+    const e = act.engine();
+    if (!e) return undefined;
+    try {
+      return e.withCapture(f);
+    } catch (err) {
+      say(errorText(err), true);
+      return undefined;
+    }
+  };
+  const size = (): [number, number] => (cap ? [cap.width(), cap.height()] : [1, 1]);
+  const count = () => (cap ? cap.frame_count() : 0);
+
+  // ---- where things are on screen ----
+  const fit = () => {
+    const [w, h] = size();
+    const cw = canvas.clientWidth;
+    const ch = canvas.clientHeight;
+    const scale = Math.min(cw / w, ch / h) * 0.96;
+    return { scale, ox: (cw - w * scale) / 2, oy: (ch - h * scale) / 2 };
+  };
+  const toImage = (e: PointerEvent): [number, number] => {
+    const r = canvas.getBoundingClientRect();
+    const { scale, ox, oy } = fit();
+    return [(e.clientX - r.left - ox) / scale, (e.clientY - r.top - oy) / scale];
+  };
+  const clampToPicture = ([x, y]: [number, number]): [number, number] => {
+    const [w, h] = size();
+    return [Math.min(Math.max(x, 0), w - 1), Math.min(Math.max(y, 0), h - 1)];
+  };
+
+  /** Frame `f` (darkened outside its mask if asked) as a canvas of the picture's own size. */
+  const picture = (f: number): HTMLCanvasElement | null => {
+    const key = `${f}:${showMask.checked ? `${bg.value}:${tolerance.value}` : ""}`;
+    const hit = pictures.get(key);
+    if (hit) return hit;
+    const rgba = call(() => cap?.frame(f));
+    if (!rgba) return null;
+    const [w, h] = size();
+    const data = new Uint8ClampedArray(rgba);
+    if (showMask.checked) {
+      const mask = call(() => cap?.mask(f));
+      if (mask) {
+        for (let i = 0; i < w * h; i++) {
+          if (mask[i] === 0) {
+            for (let c = 0; c < 3; c++) data[4 * i + c] = data[4 * i + c] * 0.25;
+          }
+        }
+      }
+    }
+    const c = document.createElement("canvas");
+    c.width = w;
+    c.height = h;
+    c.getContext("2d")?.putImageData(new ImageData(data, w, h), 0, 0);
+    if (pictures.size > 64) pictures.clear();
+    pictures.set(key, c);
+    return c;
+  };
+
+  const tracked = () => (track && track.frames[frame] ? track.frames[frame] : null);
+  const editingRects = () => !track;
+
+  // ---- drawing ----
+  const draw = () => {
+    if (!cap) return;
+    const dpr = window.devicePixelRatio || 1;
+    canvas.width = Math.max(1, Math.round(canvas.clientWidth * dpr));
+    canvas.height = Math.max(1, Math.round(canvas.clientHeight * dpr));
+    const g = canvas.getContext("2d");
+    if (!g) return;
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, canvas.clientWidth, canvas.clientHeight);
+    const { scale, ox, oy } = fit();
+    const pic = picture(frame);
+    const [w, h] = size();
+    if (pic) {
+      g.imageSmoothingEnabled = scale < 1;
+      g.drawImage(pic, ox, oy, w * scale, h * scale);
+    }
+    const at = (x: number, y: number): [number, number] => [ox + x * scale, oy + y * scale];
+    if (showGuide.checked && frame === 0 && guide.length > 0) {
+      g.strokeStyle = "rgba(20, 160, 70, 0.9)";
+      g.lineWidth = 2;
+      g.beginPath();
+      let pen = false;
+      for (let i = 0; i + 1 < guide.length; i += 2) {
+        if (Number.isNaN(guide[i])) {
+          pen = false;
+          continue;
+        }
+        const [x, y] = at(guide[i], guide[i + 1]);
+        if (pen) g.lineTo(x, y);
+        else g.moveTo(x, y);
+        pen = true;
+      }
+      g.stroke();
+    }
+    const t = tracked();
+    if (t) {
+      g.strokeStyle = "rgba(30, 40, 60, 0.85)";
+      g.lineWidth = 3;
+      for (const [a, b] of bones) {
+        const [p, q] = [t.joints[a], t.joints[b]];
+        if (!p || !q) continue;
+        g.beginPath();
+        g.moveTo(...at(p[0], p[1]));
+        g.lineTo(...at(q[0], q[1]));
+        g.stroke();
+      }
+      t.joints.forEach(([x, y], j) => {
+        const c = t.confidence[j] ?? 1;
+        g.fillStyle = `hsl(${Math.round(120 * c)}, 85%, 45%)`;
+        g.beginPath();
+        g.arc(...at(x, y), 6, 0, Math.PI * 2);
+        g.fill();
+        g.strokeStyle = c <= UNSURE ? "#d0021b" : "#fff";
+        g.lineWidth = 2;
+        g.stroke();
+      });
+    } else if (editingRects()) {
+      g.strokeStyle = "rgba(30, 40, 60, 0.8)";
+      g.lineWidth = 2;
+      for (const [a, b] of bones) {
+        g.beginPath();
+        g.moveTo(...at(rects[a].x, rects[a].y));
+        g.lineTo(...at(rects[b].x, rects[b].y));
+        g.stroke();
+      }
+      rects.forEach((r, k) => {
+        const [x, y] = at(r.x - r.w / 2, r.y - r.h / 2);
+        g.strokeStyle = k === selected ? "#e8590c" : "#1c7ed6";
+        g.lineWidth = k === selected ? 3 : 2;
+        g.strokeRect(x, y, r.w * scale, r.h * scale);
+        g.fillStyle = g.strokeStyle;
+        g.fillRect(x + r.w * scale - 4, y + r.h * scale - 4, 8, 8);
+        g.font = "12px system-ui, sans-serif";
+        g.fillText(String(k + 1), x + 2, y - 3);
+      });
+      if (drag?.kind === "draw") {
+        const [x0, y0] = at(drag.x0, drag.y0);
+        const [x1, y1] = at(drag.x1, drag.y1);
+        g.setLineDash([4, 3]);
+        g.strokeStyle = "#1c7ed6";
+        g.strokeRect(Math.min(x0, x1), Math.min(y0, y1), Math.abs(x1 - x0), Math.abs(y1 - y0));
+        g.setLineDash([]);
+      }
+      if (drag?.kind === "bone") {
+        const r = rects[drag.from];
+        g.setLineDash([4, 3]);
+        g.beginPath();
+        g.moveTo(...at(r.x, r.y));
+        g.lineTo(...at(drag.x, drag.y));
+        g.stroke();
+        g.setLineDash([]);
+      }
+    }
+    drawStrip();
+    label.textContent = `Frame ${frame + 1} / ${count()}${t ? "" : track ? " · not tracked" : ""}`;
+    const busy = worker !== null;
+    trackButton.disabled = busy || rects.length === 0;
+    applyButton.disabled = busy || !track || track.frames.length < count();
+    layer.dataset.rects = String(rects.length);
+    layer.dataset.rectList = JSON.stringify(rects);
+    layer.dataset.bones = String(bones.length);
+    layer.dataset.tracked = String(track?.frames.length ?? 0);
+    layer.dataset.busy = busy ? "1" : "0";
+  };
+
+  const drawStrip = () => {
+    const n = count();
+    strip.width = Math.max(1, strip.clientWidth);
+    const g = strip.getContext("2d");
+    if (!g || n === 0) return;
+    g.clearRect(0, 0, strip.width, strip.height);
+    const cell = strip.width / n;
+    const unsure: number[] = [];
+    for (let f = 0; f < n; f++) {
+      const t = track?.frames[f];
+      const least = t ? Math.min(...t.confidence) : 1;
+      if (t && least <= UNSURE) unsure.push(f);
+      g.fillStyle = !t ? "#d9dce3" : least <= UNSURE ? "#d0021b" : "#8fd19e";
+      g.fillRect(f * cell, 2, Math.max(1, cell - 1), strip.height - 2);
+    }
+    g.fillStyle = "#1c2333";
+    g.fillRect(frame * cell, 0, Math.max(2, cell - 1), 2);
+    strip.dataset.unsure = unsure.join(",");
+  };
+
+  const show = (f: number) => {
+    frame = Math.min(Math.max(0, f), Math.max(0, count() - 1));
+    slider.value = String(frame);
+    draw();
+  };
+
+  // ---- opening and closing ----
+  const close = () => {
+    worker?.terminate();
+    worker = null;
+    cap?.free();
+    cap = null;
+    layer.hidden = true;
+    document.body.dataset.capture = "closed";
+  };
+
+  const open = async (list: File[]) => {
+    const e = act.engine();
+    if (!e || list.length === 0) return;
+    const big = list.find((f) => f.size > MAX_FILE_BYTES);
+    if (big) {
+      store.set({ message: `“${big.name}” is too large to capture from (over 64 MB). Your work is kept.` });
+      return;
+    }
+    const bytes = await Promise.all(list.map(async (f) => new Uint8Array(await f.arrayBuffer())));
+    let opened: Capture;
+    try {
+      opened = e.openCapture(bytes);
+    } catch (err) {
+      store.set({ message: `Could not capture motion from “${list[0].name}”: ${errorText(err)}. Your work is kept.` });
+      return;
+    }
+    close();
+    cap = opened;
+    files = bytes;
+    rects = [];
+    bones = [];
+    track = null;
+    selected = -1;
+    pictures.clear();
+    slider.max = String(Math.max(0, count() - 1));
+    layer.hidden = false;
+    document.body.dataset.capture = "open";
+    bg.value = call(() => cap?.background_kind()) ?? "median";
+    byId("capture-title").textContent = `${list.length === 1 ? list[0].name : `${list.length} images`} · ${count()} frames`;
+    refreshBackground();
+    show(0);
+    say(
+      "Mark every joint on the first frame: drag to draw a rectangle around it (or press Joints from rig), " +
+        "Shift-drag from one rectangle to another to join them with a bone, then press Track.",
+    );
+  };
+
+  const refreshBackground = () => {
+    if (!cap) return;
+    call(() => cap?.set_background(bg.value, Number(tolerance.value)));
+    guide = Array.from(call(() => cap?.guide()) ?? []);
+    pictures.clear();
+    draw();
+  };
+
+  // ---- rectangles and bones ----
+  const rectAt = (x: number, y: number): number => {
+    for (let k = rects.length - 1; k >= 0; k--) {
+      const r = rects[k];
+      if (Math.abs(x - r.x) <= r.w / 2 && Math.abs(y - r.y) <= r.h / 2) return k;
+    }
+    return -1;
+  };
+  const cornerAt = (x: number, y: number): number => {
+    const reach = HANDLE_PX / fit().scale;
+    for (let k = rects.length - 1; k >= 0; k--) {
+      const r = rects[k];
+      if (Math.hypot(x - (r.x + r.w / 2), y - (r.y + r.h / 2)) <= reach) return k;
+    }
+    return -1;
+  };
+  const removeRect = (k: number) => {
+    rects.splice(k, 1);
+    bones = bones
+      .filter(([a, b]) => a !== k && b !== k)
+      .map(([a, b]) => [a > k ? a - 1 : a, b > k ? b - 1 : b] as [number, number]);
+    selected = -1;
+    track = null;
+  };
+
+  /** One rectangle per joint of the character's rig, its rest shape fitted onto the first
+   * frame's character (the mask's extent), joined by the rig's bones. */
+  const fromRig = () => {
+    const e = act.engine();
+    if (!e || !cap) return;
+    let rig: { joints: [number, number][]; bones: [number, number][] };
+    try {
+      rig = JSON.parse(e.rigJson()) as typeof rig;
+    } catch (err) {
+      say(`The character has no rig to take joints from: ${errorText(err)}`, true);
+      return;
+    }
+    const [w, h] = size();
+    const box = Array.from(call(() => cap?.character_box(0)) ?? []);
+    const [x0, y0, x1, y1] = box.length === 4 ? box : [0, 0, w - 1, h - 1];
+    const xs = rig.joints.map((j) => j[0]);
+    const ys = rig.joints.map((j) => j[1]);
+    const [rx0, rx1, ry0, ry1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+    const s = Math.min((x1 - x0) / Math.max(1, rx1 - rx0), (y1 - y0) / Math.max(1, ry1 - ry0));
+    const side = Math.max(7, Math.min(21, Math.round(Math.min(w, h) / 16)));
+    rects = rig.joints.map(([x, y]) => {
+      const cx = (x0 + x1) / 2 + (x - (rx0 + rx1) / 2) * s;
+      const cy = (y0 + y1) / 2 + (y - (ry0 + ry1) / 2) * s;
+      return {
+        x: Math.round(Math.min(Math.max(cx, side / 2), w - side / 2)),
+        y: Math.round(Math.min(Math.max(cy, side / 2), h - side / 2)),
+        w: side,
+        h: side,
+      };
+    });
+    bones = rig.bones.map(([a, b]) => [a, b] as [number, number]);
+    track = null;
+    selected = -1;
+    show(0);
+    say(`${rects.length} rectangles from the rig: drag each onto its joint in the first frame, then press Track.`);
+  };
+
+  // ---- tracking in the worker ----
+  const finish = () => {
+    worker?.terminate();
+    worker = null;
+    progress.hidden = true;
+    cancel.hidden = true;
+    draw();
+  };
+
+  const run = (from: number, joints: [number, number][]) => {
+    if (!cap || worker) return;
+    const init = JSON.stringify({ rects, bones });
+    if (from === 0) {
+      try {
+        act.engine()?.withCapture(() => cap?.check_init(init));
+      } catch (err) {
+        say(`Cannot track yet: ${errorText(err)}`, true);
+        return;
+      }
+    }
+    const request: TrackRequest = {
+      files,
+      init,
+      mode: mode.value === "paper" ? "paper" : "robust",
+      radius: Math.round(Number(radius.value)),
+      from,
+      joints: joints.flat(),
+      track: from > 0 && track ? JSON.stringify({ frames: track.frames.slice(0, from) }) : "",
+    };
+    worker = new Worker(new URL("../capture-worker.ts", import.meta.url), { type: "module" });
+    progress.hidden = false;
+    cancel.hidden = false;
+    progress.value = from / Math.max(1, count());
+    say(from === 0 ? "Tracking…" : `Tracking again from frame ${from + 1}…`);
+    const t0 = performance.now();
+    worker.onmessage = (ev: MessageEvent<TrackReply>) => {
+      const m = ev.data;
+      if ("progress" in m) {
+        progress.value = m.progress;
+      } else if ("done" in m) {
+        track = JSON.parse(m.done) as Track;
+        finish();
+        const unsure = strip.dataset.unsure ? strip.dataset.unsure.split(",").length : 0;
+        const secs = ((performance.now() - t0) / 1000).toFixed(1);
+        say(
+          `Tracked ${track.frames.length} frames in ${secs} s` +
+            (unsure > 0 ? `; ${unsure} are marked red where a joint is unsure — drag a joint there to correct it.` : ".") +
+            " Then press Apply to character.",
+        );
+      } else {
+        finish();
+        say(`Tracking stopped: ${m.error}`, true);
+      }
+    };
+    worker.onerror = (ev) => {
+      finish();
+      say(`Tracking stopped: ${ev.message || "the tracker failed"}. The rectangles are kept.`, true);
+    };
+    worker.postMessage(request);
+    draw();
+  };
+
+  // ---- pointer ----
+  for (const type of ["pointerdown", "pointermove", "pointerup", "wheel", "contextmenu", "dblclick"]) {
+    // The character's tools underneath must not see the capture's gestures.
+    layer.addEventListener(type, (e) => e.stopPropagation());
+  }
+  canvas.addEventListener("pointerdown", (e) => {
+    if (!cap || worker || e.button !== 0) return;
+    const [x, y] = toImage(e);
+    const t = tracked();
+    if (t) {
+      const reach = 12 / fit().scale;
+      let best = -1;
+      let bestD = reach;
+      t.joints.forEach(([jx, jy], j) => {
+        const d = Math.hypot(jx - x, jy - y);
+        if (d <= bestD) [best, bestD] = [j, d];
+      });
+      if (best < 0) return;
+      drag = { kind: "joint", j: best };
+    } else if (editingRects()) {
+      const corner = cornerAt(x, y);
+      const inside = rectAt(x, y);
+      if (corner >= 0) {
+        drag = { kind: "resize", k: corner };
+        selected = corner;
+      } else if (inside >= 0 && e.shiftKey) {
+        drag = { kind: "bone", from: inside, x, y };
+      } else if (inside >= 0) {
+        drag = { kind: "move", k: inside, dx: rects[inside].x - x, dy: rects[inside].y - y };
+        selected = inside;
+      } else {
+        if (frame !== 0) show(0);
+        drag = { kind: "draw", x0: x, y0: y, x1: x, y1: y };
+        selected = -1;
+      }
+    } else {
+      return;
+    }
+    canvas.setPointerCapture(e.pointerId);
+    draw();
+  });
+  canvas.addEventListener("pointermove", (e) => {
+    if (!drag || !cap) return;
+    const [x, y] = clampToPicture(toImage(e));
+    if (drag.kind === "draw") [drag.x1, drag.y1] = [x, y];
+    else if (drag.kind === "bone") [drag.x, drag.y] = [x, y];
+    else if (drag.kind === "move") [rects[drag.k].x, rects[drag.k].y] = [Math.round(x + drag.dx), Math.round(y + drag.dy)];
+    else if (drag.kind === "resize") {
+      const r = rects[drag.k];
+      r.w = Math.max(5, Math.round(2 * Math.abs(x - r.x)));
+      r.h = Math.max(5, Math.round(2 * Math.abs(y - r.y)));
+    } else if (drag.kind === "joint" && track) {
+      const joints = track.frames[frame].joints.map((p) => [...p] as [number, number]);
+      joints[drag.j] = [x, y];
+      track.frames[frame] = { ...track.frames[frame], joints };
+    }
+    draw();
+  });
+  const release = (e: PointerEvent) => {
+    const d = drag;
+    drag = null;
+    if (!d || !cap) return;
+    const [x, y] = clampToPicture(toImage(e));
+    if (d.kind === "draw") {
+      const scale = fit().scale;
+      let r: Rect;
+      if (Math.hypot(d.x1 - d.x0, d.y1 - d.y0) * scale < 4) {
+        const side = Math.max(5, Math.round(CLICK_RECT / Math.max(scale, 1e-3)));
+        r = { x: Math.round(d.x0), y: Math.round(d.y0), w: side, h: side };
+      } else {
+        r = {
+          x: Math.round((d.x0 + d.x1) / 2),
+          y: Math.round((d.y0 + d.y1) / 2),
+          w: Math.max(5, Math.round(Math.abs(d.x1 - d.x0))),
+          h: Math.max(5, Math.round(Math.abs(d.y1 - d.y0))),
+        };
+      }
+      rects.push(r);
+      selected = rects.length - 1;
+      say(`Joint ${rects.length} marked. Shift-drag between rectangles to join them with bones; Delete removes the selected one.`);
+    } else if (d.kind === "bone") {
+      const to = rectAt(x, y);
+      const exists = bones.some(([a, b]) => (a === d.from && b === to) || (a === to && b === d.from));
+      if (to >= 0 && to !== d.from && !exists) bones.push([d.from, to]);
+    } else if (d.kind === "joint" && track) {
+      // The corrected frame becomes the reference and tracking goes on from it.
+      run(frame, track.frames[frame].joints);
+    }
+    draw();
+  };
+  canvas.addEventListener("pointerup", release);
+  canvas.addEventListener("pointercancel", () => {
+    drag = null;
+    draw();
+  });
+
+  // ---- controls ----
+  const picker = byId<HTMLInputElement>("capture-file");
+  picker.addEventListener("change", () => {
+    const list = Array.from(picker.files ?? []).sort((a, b) => a.name.localeCompare(b.name, undefined, { numeric: true }));
+    picker.value = "";
+    void open(list);
+  });
+  slider.addEventListener("input", () => show(Number(slider.value)));
+  bg.addEventListener("change", refreshBackground);
+  tolerance.addEventListener("change", refreshBackground);
+  showMask.addEventListener("change", () => draw());
+  showGuide.addEventListener("change", () => draw());
+  byId("capture-from-rig").addEventListener("click", fromRig);
+  byId("capture-clear").addEventListener("click", () => {
+    rects = [];
+    bones = [];
+    track = null;
+    selected = -1;
+    show(0);
+    say("Cleared. Drag to draw a rectangle around each joint on the first frame.");
+  });
+  trackButton.addEventListener("click", () => {
+    track = null;
+    show(0);
+    run(0, []);
+  });
+  cancel.addEventListener("click", () => {
+    finish();
+    say("Tracking cancelled. The rectangles, and any frames tracked before, are kept.");
+  });
+  applyButton.addEventListener("click", () => {
+    const e = act.engine();
+    if (!e || !cap || !track) return;
+    try {
+      e.applyMotion(JSON.stringify(track), JSON.stringify(bones), cap.fps());
+    } catch (err) {
+      say(`Cannot put this motion on the character: ${errorText(err)}`, true);
+      return;
+    }
+    const n = track.frames.length;
+    close();
+    act.applied(`The captured motion is on the character: ${n} keys. Press Play (Space) to see it.`);
+  });
+  byId("capture-close").addEventListener("click", close);
+  window.addEventListener(
+    "keydown",
+    (e) => {
+      if (layer.hidden) return;
+      const k = e.key.toLowerCase();
+      if ((k === "delete" || k === "backspace") && selected >= 0 && editingRects() && !worker) {
+        e.preventDefault();
+        removeRect(selected);
+        draw();
+      } else if (k === "arrowleft" || k === ",") {
+        show(frame - 1);
+      } else if (k === "arrowright" || k === ".") {
+        show(frame + 1);
+      } else if (k === "escape") {
+        drag = null;
+        draw();
+      } else {
+        return;
+      }
+      e.stopPropagation();
+    },
+    true,
+  );
+  new ResizeObserver(() => draw()).observe(canvas);
+
+  // ---- the motion library ----
+  byId("apply-library").addEventListener("click", () => {
+    const e = act.engine();
+    const name = byId<HTMLSelectElement>("library-motion").value;
+    if (!e) return;
+    try {
+      e.applyLibraryMotion(name);
+    } catch (err) {
+      store.set({ message: `Cannot put the ${name} on this character: ${errorText(err)}. Your work is kept.` });
+      return;
+    }
+    act.applied(`The ${name} is on the character. Press Play (Space) to see it.`);
+  });
+
+  return { isOpen: () => !layer.hidden };
+}
