@@ -937,6 +937,58 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
             assert_eq!(f["confidence"].as_array().unwrap().len(), 3);
         }
     }
+    // A correction: frame 4's hand put 2 px to the right; the frames before stay, the corrected
+    // one is as given and the rest are tracked again from it.
+    let (hx, hy) = path[4];
+    std::fs::write(
+        p("correct.json"),
+        format!(
+            r#"{{"frame": 4, "joints": [[40,60],[110,60],[{},{hy}]]}}"#,
+            hx + 2.0
+        ),
+    )
+    .unwrap();
+    let o = skelanim(&[
+        "track",
+        &p("wave.gif"),
+        "--init",
+        &p("init.json"),
+        "--correct",
+        &p("correct.json"),
+        "--track",
+        &p("track.json"),
+        "--json",
+        &p("corrected.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read =
+        |name: &str| -> Value { serde_json::from_slice(&std::fs::read(p(name)).unwrap()).unwrap() };
+    let (before, after) = (read("track.json"), read("corrected.json"));
+    assert_eq!(after["frames"].as_array().unwrap().len(), 8);
+    assert_eq!(before["frames"][3], after["frames"][3]);
+    let hand = &after["frames"][4]["joints"][2];
+    assert!((hand[0].as_f64().unwrap() as f32 - (hx + 2.0)).abs() < 1e-3);
+    std::fs::write(
+        p("late.json"),
+        r#"{"frame": 99, "joints": [[1,1],[2,2],[3,3]]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &[
+            "track",
+            &p("wave.gif"),
+            "--init",
+            &p("init.json"),
+            "--correct",
+            &p("late.json"),
+            "--track",
+            &p("track.json"),
+            "--json",
+            &p("x.json"),
+        ],
+        "frame 99",
+    );
+
     // The motion on the bar: its forearm bends as the third disc did.
     let img = save(&bar(), d.path(), "bar.png");
     std::fs::write(p("rig.json"), ARM_RIG).unwrap();

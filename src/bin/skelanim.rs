@@ -124,6 +124,13 @@ enum Command {
         /// Where to write track.json.
         #[arg(long)]
         json: PathBuf,
+        /// A correction (§4.1): {"frame": F, "joints": [[x,y],...]} moves frame F's joints of
+        /// --track; the frames before it stay and tracking resumes from it.
+        #[arg(long, requires = "track")]
+        correct: Option<PathBuf>,
+        /// The track.json a correction applies to.
+        #[arg(long, requires = "correct")]
+        track: Option<PathBuf>,
     },
     /// Put a tracked motion onto another character whose rig has the same bones.
     Retarget {
@@ -350,6 +357,13 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
+/// A correction for `track --correct`: the joints of one frame where they really are.
+#[derive(serde::Deserialize)]
+struct Correction {
+    frame: usize,
+    joints: Vec<[f32; 2]>,
+}
+
 #[derive(Serialize)]
 struct DeformStats {
     rest_area: f64,
@@ -566,8 +580,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             radius,
             mode,
             json,
+            correct,
+            track: previous,
         } => {
-            use skelanim::capture::tracker::{track, Mode, TrackParams};
+            use skelanim::capture::tracker::{track, track_from, Mode, TrackParams};
             let mode = match mode.as_str() {
                 "robust" => Mode::Robust,
                 "paper" => Mode::Paper,
@@ -580,8 +596,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let init: skelanim::capture::Init = read_json(&init)?;
             let seq = read_frames(&frames)?;
             let t = Instant::now();
-            let result = track(&seq.images, &init, TrackParams { radius, mode })
-                .map_err(|e| CliError::Input(e.to_string()))?;
+            let params = TrackParams { radius, mode };
+            let result = match (correct, previous) {
+                (Some(correct), Some(previous)) => {
+                    let c: Correction = read_json(&correct)?;
+                    let before: skelanim::capture::Track = read_json(&previous)?;
+                    track_from(&seq.images, &init, &before, c.frame, &c.joints, params)
+                }
+                _ => track(&seq.images, &init, params),
+            }
+            .map_err(|e| CliError::Input(e.to_string()))?;
             let elapsed = ms(t);
             let text =
                 serde_json::to_vec_pretty(&result).map_err(|e| CliError::Other(e.to_string()))?;

@@ -156,6 +156,30 @@ mod tests {
                 ..gif::Frame::default()
             };
             e.write_frame(&blue).unwrap();
+            // A red patch at (8, 0) to be undone ("previous"), then one pixel that disposes as
+            // it likes ("any").
+            let undone = gif::Frame {
+                left: 8,
+                top: 0,
+                width: 3,
+                height: 3,
+                buffer: std::borrow::Cow::Owned(vec![1; 9]),
+                delay: 5,
+                dispose: gif::DisposalMethod::Previous,
+                ..gif::Frame::default()
+            };
+            e.write_frame(&undone).unwrap();
+            let dot = gif::Frame {
+                left: 0,
+                top: 9,
+                width: 1,
+                height: 1,
+                buffer: std::borrow::Cow::Owned(vec![3; 1]),
+                delay: 5,
+                dispose: gif::DisposalMethod::Any,
+                ..gif::Frame::default()
+            };
+            e.write_frame(&dot).unwrap();
         }
         out
     }
@@ -163,15 +187,22 @@ mod tests {
     #[test]
     fn gif_frames_are_composed_with_offsets_and_disposal_and_short_delays_raised() {
         let f = decode(&patched_gif()).unwrap();
-        assert_eq!(f.images.len(), 3);
+        assert_eq!(f.images.len(), 5);
         assert_eq!(f.size(), (20, 10));
-        assert_eq!(f.delays_ms, vec![SHORT_DELAY_MS, 50, 50]);
+        assert_eq!(f.delays_ms, vec![SHORT_DELAY_MS, 50, 50, 50, 50]);
         let px = |k: usize, x: u32, y: u32| f.images[k].get_pixel(x, y).0;
         assert_eq!(px(1, 3, 4)[..3], [200, 20, 20]);
         assert_eq!(px(1, 13, 4)[..3], [255, 255, 255]);
         assert_eq!(px(2, 13, 4)[..3], [20, 20, 200]);
         // The red patch is gone after its disposal.
         assert_ne!(px(2, 3, 4)[..3], [200, 20, 20]);
+        // The "previous" patch shows in its frame and is undone in the next, the kept blue
+        // patch staying throughout; the last pixel lands at its offset.
+        assert_eq!(px(3, 9, 1)[..3], [200, 20, 20]);
+        assert_eq!(px(3, 13, 4)[..3], [20, 20, 200]);
+        assert_eq!(px(4, 9, 1)[..3], [255, 255, 255]);
+        assert_eq!(px(4, 13, 4)[..3], [20, 20, 200]);
+        assert_eq!(px(4, 0, 9)[..3], [0, 0, 0]);
         assert!(decode(b"GIF89a broken").is_err());
         assert!(from_images(&[]).is_err());
     }

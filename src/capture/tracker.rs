@@ -693,6 +693,42 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn robust_mode_follows_the_arm_through_a_zoom() {
+        // The camera closes in: every frame of the swinging arm magnified about (100, 80), from
+        // 1× to 1.4×, so the discs, bars and bones all grow.
+        let (base, truth) = swinging_arm(30);
+        let centre = Vec2::new(100.0, 80.0);
+        let zoom = |t: usize| 1.0 + 0.4 * t as f32 / 29.0;
+        let frames: Vec<RgbaImage> = base
+            .iter()
+            .enumerate()
+            .map(|(t, img)| {
+                RgbaImage::from_fn(img.width(), img.height(), |x, y| {
+                    let p = centre + (Vec2::new(x as f32, y as f32) - centre) / zoom(t);
+                    let (px, py) = (p.x.round() as i32, p.y.round() as i32);
+                    *img.get_pixel(
+                        px.clamp(0, img.width() as i32 - 1) as u32,
+                        py.clamp(0, img.height() as i32 - 1) as u32,
+                    )
+                })
+            })
+            .collect();
+        let truth: Vec<[Vec2; 3]> = truth
+            .iter()
+            .enumerate()
+            .map(|(t, j)| j.map(|p| centre + (p - centre) * zoom(t)))
+            .collect();
+        let init = arm_init(&truth[0]);
+        let t = track(&frames, &init, TrackParams::default()).unwrap();
+        let mut e = errors(&t, &truth);
+        e.sort_by(f32::total_cmp);
+        let mean = e.iter().sum::<f32>() / e.len() as f32;
+        let p95 = e[e.len() * 95 / 100];
+        eprintln!("zoom: mean {mean} p95 {p95}");
+        assert!(mean <= 3.0 && p95 <= 8.0, "mean {mean}, p95 {p95}");
+    }
+
+    #[test]
     fn a_correction_becomes_the_reference_and_tracking_recovers_from_it() {
         // The arm jumps 30 px left at frame 15, too far for the search radius.
         let (mut frames, mut truth) = swinging_arm(30);
