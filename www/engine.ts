@@ -1,4 +1,4 @@
-// The one module that talks to the wasm package. It owns the `App` handle (the document) and its
+// The one module of the page that talks to the wasm package (the capture worker loads its own). It owns the `App` handle (the document) and its
 // `Viewport` (the GPU side), gives the rest of the page typed calls, and keeps the page alive:
 // - a lost GPU device (driver reset, GPU process crash, a destroyed device) is noticed on every
 //   frame and by a watchdog, and a new viewport is attached — the same backend on the same canvas,

@@ -305,6 +305,15 @@ impl Tracker {
                 "a frame to track from needs {n} joints inside its {w}×{h} picture"
             )));
         }
+        if let Some(k) = init
+            .bones
+            .iter()
+            .position(|&[a, b]| a >= n || b >= n || a == b)
+        {
+            return Err(CaptureError::Init(format!(
+                "bone {k} does not join two of the {n} rectangles"
+            )));
+        }
         let r = params.radius as i32;
         let half: Vec<(i32, i32)> = init
             .rects
@@ -764,6 +773,9 @@ pub(crate) mod tests {
         assert!(track_from(&frames, &init, &lost, 30, &fixed, params).is_err());
         let outside = vec![[-5.0, 3.0]; 3];
         assert!(track_from(&frames, &init, &lost, 4, &outside, params).is_err());
+        let mut broken = init.clone();
+        broken.bones.push([1, 7]);
+        assert!(track_from(&frames, &broken, &lost, 4, &fixed, params).is_err());
     }
 
     #[test]

@@ -129,6 +129,10 @@ test("a captured GIF is tracked in a worker, corrected at one frame and applied 
   await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES), { timeout: 30_000 });
   await expect(layer(page)).toHaveAttribute("data-busy", "0");
   await expect(page.locator("#capture-hint")).toContainText(`Tracked ${FRAMES} frames`);
+  // Every joint of the last frame is where the figure's is.
+  await page.locator("#capture-frame").fill(String(FRAMES - 1));
+  const last = await shownJoints(page);
+  joints(FRAMES - 1).forEach(([x, y], j) => expect(Math.hypot(last[j][0] - x, last[j][1] - y)).toBeLessThan(2));
   // Correct the right hand at frame 7 by dragging it 3 px; tracking resumes from there.
   await page.locator("#capture-frame").fill("6");
   await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 7 / ${FRAMES}`);
@@ -136,6 +140,8 @@ test("a captured GIF is tracked in a worker, corrected at one frame and applied 
   await drag(page, await onCapture(page, hand[0], hand[1]), await onCapture(page, hand[0] + 3, hand[1]), 4);
   await expect(page.locator("#capture-hint")).toContainText("Tracked", { timeout: 30_000 });
   await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES));
+  const corrected = await shownJoints(page);
+  expect(Math.hypot(corrected[8][0] - (hand[0] + 3), corrected[8][1] - hand[1])).toBeLessThan(0.5);
   // Apply: the capture closes and the sample has one key a frame.
   const rev = await revision(page);
   await page.locator("#capture-apply").click();
@@ -161,6 +167,11 @@ test("a broken GIF is refused with the work kept, and a built-in walk goes on in
   await revisionAbove(page, rev);
   await expect(page.locator("#frames .frame.key")).toHaveCount(24);
 });
+
+/** The tracked joints the capture layer shows at its current frame. */
+async function shownJoints(page: Page): Promise<[number, number][]> {
+  return JSON.parse((await layer(page).getAttribute("data-joints")) ?? "[]") as [number, number][];
+}
 
 /** Where rectangle `j` sits now, read off the page's capture layer. */
 async function rectCentre(page: Page, j: number): Promise<[number, number]> {

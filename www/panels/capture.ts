@@ -6,21 +6,13 @@
 // where a joint is unsure are marked on the strip. Dragging a tracked joint corrects it and
 // tracking resumes from that frame. Apply to character retargets the motion onto the rig as keys.
 // The built-in motions (walk, run, jump, wave) are applied from the Motion panel in one click.
-import type { TrackReply, TrackRequest } from "../capture-worker";
+import { drawScene, drawStrip, fitPicture, type Preview, type TrackedFrame } from "../capture/draw";
+import { cornerAt, rectAt, rectsFromRig, withoutRect, type Bone, type Rect } from "../capture/rects";
+import type { TrackReply, TrackRequest } from "../capture/worker";
 import type { Capture, Engine } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText } from "./dom";
 
-interface Rect {
-  x: number;
-  y: number;
-  w: number;
-  h: number;
-}
-interface TrackedFrame {
-  joints: [number, number][];
-  confidence: number[];
-}
 interface Track {
   frames: TrackedFrame[];
 }
@@ -37,8 +29,6 @@ export interface CaptureActions {
   applied(what: string): void;
 }
 
-/** A joint this sure or less is marked on the strip. */
-const UNSURE = 0.35;
 /** The rectangle a click (without a drag) makes, and the handle's reach, in screen pixels. */
 const CLICK_RECT = 15;
 const HANDLE_PX = 8;
@@ -65,7 +55,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   let cap: Capture | null = null;
   let files: Uint8Array[] = [];
   let rects: Rect[] = [];
-  let bones: [number, number][] = [];
+  let bones: Bone[] = [];
   let track: Track | null = null;
   let frame = 0;
   let selected = -1;
@@ -92,13 +82,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   const count = () => (cap ? cap.frame_count() : 0);
 
   // ---- where things are on screen ----
-  const fit = () => {
-    const [w, h] = size();
-    const cw = canvas.clientWidth;
-    const ch = canvas.clientHeight;
-    const scale = Math.min(cw / w, ch / h) * 0.96;
-    return { scale, ox: (cw - w * scale) / 2, oy: (ch - h * scale) / 2 };
-  };
+  const fit = () => fitPicture(canvas.clientWidth, canvas.clientHeight, ...size());
   const toImage = (e: PointerEvent): [number, number] => {
     const r = canvas.getBoundingClientRect();
     const { scale, ox, oy } = fit();
@@ -143,98 +127,20 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   // ---- drawing ----
   const draw = () => {
     if (!cap) return;
-    const dpr = window.devicePixelRatio || 1;
-    canvas.width = Math.max(1, Math.round(canvas.clientWidth * dpr));
-    canvas.height = Math.max(1, Math.round(canvas.clientHeight * dpr));
-    const g = canvas.getContext("2d");
-    if (!g) return;
-    g.setTransform(dpr, 0, 0, dpr, 0, 0);
-    g.clearRect(0, 0, canvas.clientWidth, canvas.clientHeight);
-    const { scale, ox, oy } = fit();
-    const pic = picture(frame);
-    const [w, h] = size();
-    if (pic) {
-      g.imageSmoothingEnabled = scale < 1;
-      g.drawImage(pic, ox, oy, w * scale, h * scale);
-    }
-    const at = (x: number, y: number): [number, number] => [ox + x * scale, oy + y * scale];
-    if (showGuide.checked && frame === 0 && guide.length > 0) {
-      g.strokeStyle = "rgba(20, 160, 70, 0.9)";
-      g.lineWidth = 2;
-      g.beginPath();
-      let pen = false;
-      for (let i = 0; i + 1 < guide.length; i += 2) {
-        if (Number.isNaN(guide[i])) {
-          pen = false;
-          continue;
-        }
-        const [x, y] = at(guide[i], guide[i + 1]);
-        if (pen) g.lineTo(x, y);
-        else g.moveTo(x, y);
-        pen = true;
-      }
-      g.stroke();
-    }
     const t = tracked();
-    if (t) {
-      g.strokeStyle = "rgba(30, 40, 60, 0.85)";
-      g.lineWidth = 3;
-      for (const [a, b] of bones) {
-        const [p, q] = [t.joints[a], t.joints[b]];
-        if (!p || !q) continue;
-        g.beginPath();
-        g.moveTo(...at(p[0], p[1]));
-        g.lineTo(...at(q[0], q[1]));
-        g.stroke();
-      }
-      t.joints.forEach(([x, y], j) => {
-        const c = t.confidence[j] ?? 1;
-        g.fillStyle = `hsl(${Math.round(120 * c)}, 85%, 45%)`;
-        g.beginPath();
-        g.arc(...at(x, y), 6, 0, Math.PI * 2);
-        g.fill();
-        g.strokeStyle = c <= UNSURE ? "#d0021b" : "#fff";
-        g.lineWidth = 2;
-        g.stroke();
-      });
-    } else if (editingRects()) {
-      g.strokeStyle = "rgba(30, 40, 60, 0.8)";
-      g.lineWidth = 2;
-      for (const [a, b] of bones) {
-        g.beginPath();
-        g.moveTo(...at(rects[a].x, rects[a].y));
-        g.lineTo(...at(rects[b].x, rects[b].y));
-        g.stroke();
-      }
-      rects.forEach((r, k) => {
-        const [x, y] = at(r.x - r.w / 2, r.y - r.h / 2);
-        g.strokeStyle = k === selected ? "#e8590c" : "#1c7ed6";
-        g.lineWidth = k === selected ? 3 : 2;
-        g.strokeRect(x, y, r.w * scale, r.h * scale);
-        g.fillStyle = g.strokeStyle;
-        g.fillRect(x + r.w * scale - 4, y + r.h * scale - 4, 8, 8);
-        g.font = "12px system-ui, sans-serif";
-        g.fillText(String(k + 1), x + 2, y - 3);
-      });
-      if (drag?.kind === "draw") {
-        const [x0, y0] = at(drag.x0, drag.y0);
-        const [x1, y1] = at(drag.x1, drag.y1);
-        g.setLineDash([4, 3]);
-        g.strokeStyle = "#1c7ed6";
-        g.strokeRect(Math.min(x0, x1), Math.min(y0, y1), Math.abs(x1 - x0), Math.abs(y1 - y0));
-        g.setLineDash([]);
-      }
-      if (drag?.kind === "bone") {
-        const r = rects[drag.from];
-        g.setLineDash([4, 3]);
-        g.beginPath();
-        g.moveTo(...at(r.x, r.y));
-        g.lineTo(...at(drag.x, drag.y));
-        g.stroke();
-        g.setLineDash([]);
-      }
-    }
-    drawStrip();
+    const preview: Preview = drag?.kind === "draw" || drag?.kind === "bone" ? drag : null;
+    drawScene(canvas, {
+      picture: picture(frame),
+      size: size(),
+      guide: showGuide.checked && frame === 0 ? guide : [],
+      tracked: t,
+      rects: editingRects() ? rects : null,
+      bones,
+      selected,
+      preview,
+    });
+    const frames = Array.from({ length: count() }, (_, f) => track?.frames[f]);
+    strip.dataset.unsure = drawStrip(strip, frames, frame).join(",");
     label.textContent = `Frame ${frame + 1} / ${count()}${t ? "" : track ? " · not tracked" : ""}`;
     const busy = worker !== null;
     trackButton.disabled = busy || rects.length === 0;
@@ -243,27 +149,8 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     layer.dataset.rectList = JSON.stringify(rects);
     layer.dataset.bones = String(bones.length);
     layer.dataset.tracked = String(track?.frames.length ?? 0);
+    layer.dataset.joints = JSON.stringify(t?.joints ?? []);
     layer.dataset.busy = busy ? "1" : "0";
-  };
-
-  const drawStrip = () => {
-    const n = count();
-    strip.width = Math.max(1, strip.clientWidth);
-    const g = strip.getContext("2d");
-    if (!g || n === 0) return;
-    g.clearRect(0, 0, strip.width, strip.height);
-    const cell = strip.width / n;
-    const unsure: number[] = [];
-    for (let f = 0; f < n; f++) {
-      const t = track?.frames[f];
-      const least = t ? Math.min(...t.confidence) : 1;
-      if (t && least <= UNSURE) unsure.push(f);
-      g.fillStyle = !t ? "#d9dce3" : least <= UNSURE ? "#d0021b" : "#8fd19e";
-      g.fillRect(f * cell, 2, Math.max(1, cell - 1), strip.height - 2);
-    }
-    g.fillStyle = "#1c2333";
-    g.fillRect(frame * cell, 0, Math.max(2, cell - 1), 2);
-    strip.dataset.unsure = unsure.join(",");
   };
 
   const show = (f: number) => {
@@ -328,61 +215,27 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   };
 
   // ---- rectangles and bones ----
-  const rectAt = (x: number, y: number): number => {
-    for (let k = rects.length - 1; k >= 0; k--) {
-      const r = rects[k];
-      if (Math.abs(x - r.x) <= r.w / 2 && Math.abs(y - r.y) <= r.h / 2) return k;
-    }
-    return -1;
-  };
-  const cornerAt = (x: number, y: number): number => {
-    const reach = HANDLE_PX / fit().scale;
-    for (let k = rects.length - 1; k >= 0; k--) {
-      const r = rects[k];
-      if (Math.hypot(x - (r.x + r.w / 2), y - (r.y + r.h / 2)) <= reach) return k;
-    }
-    return -1;
-  };
   const removeRect = (k: number) => {
-    rects.splice(k, 1);
-    bones = bones
-      .filter(([a, b]) => a !== k && b !== k)
-      .map(([a, b]) => [a > k ? a - 1 : a, b > k ? b - 1 : b] as [number, number]);
+    ({ rects, bones } = withoutRect(rects, bones, k));
     selected = -1;
     track = null;
   };
 
   /** One rectangle per joint of the character's rig, its rest shape fitted onto the first
-   * frame's character (the mask's extent), joined by the rig's bones. */
+   * frame's figure, joined by the rig's bones. */
   const fromRig = () => {
     const e = act.engine();
     if (!e || !cap) return;
-    let rig: { joints: [number, number][]; bones: [number, number][] };
+    let rig: { joints: [number, number][]; bones: Bone[] };
     try {
       rig = JSON.parse(e.rigJson()) as typeof rig;
     } catch (err) {
       say(`The character has no rig to take joints from: ${errorText(err)}`, true);
       return;
     }
-    const [w, h] = size();
     const box = Array.from(call(() => cap?.character_box(0)) ?? []);
-    const [x0, y0, x1, y1] = box.length === 4 ? box : [0, 0, w - 1, h - 1];
-    const xs = rig.joints.map((j) => j[0]);
-    const ys = rig.joints.map((j) => j[1]);
-    const [rx0, rx1, ry0, ry1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
-    const s = Math.min((x1 - x0) / Math.max(1, rx1 - rx0), (y1 - y0) / Math.max(1, ry1 - ry0));
-    const side = Math.max(7, Math.min(21, Math.round(Math.min(w, h) / 16)));
-    rects = rig.joints.map(([x, y]) => {
-      const cx = (x0 + x1) / 2 + (x - (rx0 + rx1) / 2) * s;
-      const cy = (y0 + y1) / 2 + (y - (ry0 + ry1) / 2) * s;
-      return {
-        x: Math.round(Math.min(Math.max(cx, side / 2), w - side / 2)),
-        y: Math.round(Math.min(Math.max(cy, side / 2), h - side / 2)),
-        w: side,
-        h: side,
-      };
-    });
-    bones = rig.bones.map(([a, b]) => [a, b] as [number, number]);
+    rects = rectsFromRig(rig.joints, box, size());
+    bones = rig.bones.map(([a, b]) => [a, b] as Bone);
     track = null;
     selected = -1;
     show(0);
@@ -418,7 +271,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       joints: joints.flat(),
       track: from > 0 && track ? JSON.stringify({ frames: track.frames.slice(0, from) }) : "",
     };
-    worker = new Worker(new URL("../capture-worker.ts", import.meta.url), { type: "module" });
+    worker = new Worker(new URL("../capture/worker.ts", import.meta.url), { type: "module" });
     progress.hidden = false;
     cancel.hidden = false;
     progress.value = from / Math.max(1, count());
@@ -471,8 +324,8 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       if (best < 0) return;
       drag = { kind: "joint", j: best };
     } else if (editingRects()) {
-      const corner = cornerAt(x, y);
-      const inside = rectAt(x, y);
+      const corner = cornerAt(rects, x, y, HANDLE_PX / fit().scale);
+      const inside = rectAt(rects, x, y);
       if (corner >= 0) {
         drag = { kind: "resize", k: corner };
         selected = corner;
@@ -532,7 +385,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       selected = rects.length - 1;
       say(`Joint ${rects.length} marked. Shift-drag between rectangles to join them with bones; Delete removes the selected one.`);
     } else if (d.kind === "bone") {
-      const to = rectAt(x, y);
+      const to = rectAt(rects, x, y);
       const exists = bones.some(([a, b]) => (a === d.from && b === to) || (a === to && b === d.from));
       if (to >= 0 && to !== d.from && !exists) bones.push([d.from, to]);
     } else if (d.kind === "joint" && track) {

@@ -1,7 +1,7 @@
 // §4.1 Tracking off the page's thread: decodes the sequence, tracks it a few frames at a time with
 // the wasm TrackJob and posts the share done after each step, then the track. The page cancels by
 // ending the worker; a failure (or a panic in the wasm) comes back as a message.
-import init, { TrackJob } from "../pkg/skelanim.js";
+import init, { TrackJob } from "../../pkg/skelanim.js";
 
 export interface TrackRequest {
   files: Uint8Array[];
