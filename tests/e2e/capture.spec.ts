@@ -153,6 +153,12 @@ test("a captured GIF is tracked in a worker, corrected at one frame and applied 
   await page.keyboard.press("Space");
   await expect(page.locator("#frame-readout")).not.toContainText("Frame 0 /", { timeout: 10_000 });
   await page.keyboard.press("Space");
+  // The capture is kept: back to it, as it was left.
+  await page.locator("#capture-resume").click();
+  await expect(layer(page)).toBeVisible();
+  await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES));
+  await page.locator("#capture-close").click();
+  await expect(layer(page)).toBeHidden();
 });
 
 test("a broken GIF is refused with the work kept, and a built-in walk goes on in one click", async ({ page }) => {

@@ -160,13 +160,24 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   };
 
   // ---- opening and closing ----
-  const close = () => {
-    worker?.terminate();
-    worker = null;
-    cap?.free();
-    cap = null;
+  const resume = byId<HTMLButtonElement>("capture-resume");
+  /** Back to the character. The capture (its rectangles, bones and track) is kept until another
+   * sequence is opened, so Back to the capture finds it as it was. */
+  const hide = () => {
+    if (worker) {
+      finish();
+      say("Tracking was cancelled when the capture was closed. The rectangles are kept.");
+    }
     layer.hidden = true;
+    resume.hidden = cap === null;
     document.body.dataset.capture = "closed";
+  };
+  const reveal = () => {
+    if (!cap) return;
+    layer.hidden = false;
+    resume.hidden = true;
+    document.body.dataset.capture = "open";
+    draw();
   };
 
   const open = async (list: File[]) => {
@@ -185,7 +196,9 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       store.set({ message: `Could not capture motion from “${list[0].name}”: ${errorText(err)}. Your work is kept.` });
       return;
     }
-    close();
+    worker?.terminate();
+    worker = null;
+    cap?.free();
     cap = opened;
     files = bytes;
     rects = [];
@@ -194,10 +207,9 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     selected = -1;
     pictures.clear();
     slider.max = String(Math.max(0, count() - 1));
-    layer.hidden = false;
-    document.body.dataset.capture = "open";
+    reveal();
     bg.value = call(() => cap?.background_kind()) ?? "median";
-    byId("capture-title").textContent = `${list.length === 1 ? list[0].name : `${list.length} images`} · ${count()} frames`;
+    byId("capture-title").textContent = list.length === 1 ? list[0].name : `${list.length} images`;
     refreshBackground();
     show(0);
     say(
@@ -440,10 +452,11 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       return;
     }
     const n = track.frames.length;
-    close();
+    hide();
     act.applied(`The captured motion is on the character: ${n} keys. Press Play (Space) to see it.`);
   });
-  byId("capture-close").addEventListener("click", close);
+  byId("capture-close").addEventListener("click", hide);
+  resume.addEventListener("click", reveal);
   window.addEventListener(
     "keydown",
     (e) => {
