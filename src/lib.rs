@@ -8,6 +8,7 @@ pub mod deform;
 pub mod doc;
 pub mod export;
 pub mod geom;
+pub mod mesh_index;
 pub mod render;
 pub mod rig;
 pub mod sample;

@@ -3,6 +3,7 @@
 //! gives all of its vertices the chosen depth, and triangles are drawn back to front by depth.
 
 use crate::geom::in_triangle;
+use crate::mesh_index::TriangleGrid;
 use crate::rig::Rig;
 use glam::DVec2;
 use std::collections::HashMap;
@@ -90,34 +91,9 @@ pub fn overlapping_triangles(
             (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]))
         })
         .collect();
-    // A uniform grid with cells about twice the mean triangle size.
-    let size = boxes
-        .iter()
-        .map(|(lo, hi)| (*hi - *lo).max_element())
-        .filter(|s| s.is_finite())
-        .sum::<f64>()
-        / triangles.len() as f64;
-    let cell = (2.0 * size).max(1e-9);
-    let key = |p: DVec2| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
-    let mut grid: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
-    for (k, (lo, hi)) in boxes.iter().enumerate() {
-        if !(lo.is_finite() && hi.is_finite()) {
-            continue;
-        }
-        let (a, b) = (key(*lo), key(*hi));
-        // A triangle stretched over a huge number of cells is skipped rather than hang.
-        let span = |lo: i64, hi: i64| hi.saturating_sub(lo).saturating_add(1);
-        if span(a.0, b.0).saturating_mul(span(a.1, b.1)) > 4096 {
-            continue;
-        }
-        for x in a.0..=b.0 {
-            for y in a.1..=b.1 {
-                grid.entry((x, y)).or_default().push(k as u32);
-            }
-        }
-    }
+    let grid = TriangleGrid::new(positions, triangles);
     let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for (&cell_key, list) in &grid {
+    for (cell_key, list) in grid.cells() {
         for (n, &s) in list.iter().enumerate() {
             for &t in &list[n + 1..] {
                 let (ts, tt) = (&triangles[s as usize], &triangles[t as usize]);
@@ -127,7 +103,7 @@ pub fn overlapping_triangles(
                 }
                 let (bs, bt) = (boxes[s as usize], boxes[t as usize]);
                 // Test each pair once: in the cell holding the low corner of the boxes' overlap.
-                if key(bs.0.max(bt.0)) != cell_key {
+                if grid.cell_of(bs.0.max(bt.0)) != cell_key {
                     continue;
                 }
                 let p = ts.map(|v| positions[v as usize]);

@@ -11,7 +11,8 @@ pub mod tune;
 
 pub use inbetween::KeyShape;
 
-use crate::rig::decompose::{decompose, Adjacency};
+use crate::mesh_index::Rows;
+use crate::rig::decompose::decompose;
 use crate::rig::{
     BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass, VertexClass,
 };
@@ -207,7 +208,7 @@ impl Deformer {
                 silhouette[v as usize] = true;
             }
         }
-        let adjacency = Adjacency::new(rest.len(), &model.triangles);
+        let adjacency = Rows::adjacency(rest.len(), &model.triangles);
         let rest_frames = rig.rest_frames();
         let decomposition = decompose(
             &rest,

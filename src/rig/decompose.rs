@@ -5,6 +5,7 @@
 
 use super::skeleton::BoneFrame;
 use crate::geom::in_triangle;
+use crate::mesh_index::{Rows, TriangleGrid};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
@@ -38,49 +39,6 @@ pub struct Decomposition {
     pub vertex_class: Vec<VertexClass>,
 }
 
-/// Vertex adjacency in compressed rows, built once from the triangles.
-pub struct Adjacency {
-    start: Vec<usize>,
-    list: Vec<u32>,
-}
-
-impl Adjacency {
-    pub fn new(n: usize, triangles: &[[u32; 3]]) -> Self {
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
-        for t in triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                pairs.push((a, b));
-                pairs.push((b, a));
-            }
-        }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut start = vec![0usize; n + 1];
-        for &(a, _) in &pairs {
-            start[a as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        Adjacency {
-            start,
-            list: pairs.into_iter().map(|p| p.1).collect(),
-        }
-    }
-
-    pub fn neighbours(&self, v: usize) -> &[u32] {
-        &self.list[self.start[v]..self.start[v + 1]]
-    }
-
-    /// Each undirected edge once, as (smaller, larger).
-    pub fn edges(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        (0..self.start.len() - 1)
-            .flat_map(move |a| self.neighbours(a).iter().map(move |&b| (a, b as usize)))
-            .filter(|(a, b)| a < b)
-    }
-}
-
 /// Vertices of the triangles that the bone segment passes through (sampled finely along it).
 fn seeds_of(
     bone: &BoneFrame,
@@ -88,7 +46,7 @@ fn seeds_of(
     triangles: &[[u32; 3]],
     grid: &TriangleGrid,
 ) -> Vec<u32> {
-    let step = (grid.cell * 0.25).max(0.25);
+    let step = (grid.cell() * 0.25).max(0.25);
     let n = (bone.length / step).ceil().max(1.0) as usize;
     let mut out = Vec::new();
     for k in 0..=n {
@@ -110,70 +68,12 @@ fn seeds_of(
     out
 }
 
-/// A uniform grid of triangle bounding boxes, for locating points in the mesh.
-struct TriangleGrid {
-    origin: DVec2,
-    cell: f64,
-    cols: usize,
-    rows: usize,
-    cells: Vec<Vec<u32>>,
-}
-
-impl TriangleGrid {
-    fn new(vertices: &[DVec2], triangles: &[[u32; 3]]) -> Self {
-        let (mut lo, mut hi) = (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN));
-        for v in vertices {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-        let area = ((hi - lo).x * (hi - lo).y).max(1.0);
-        let cell = (area / triangles.len().max(1) as f64).sqrt().max(1e-3) * 2.0;
-        let cols = (((hi - lo).x / cell).ceil() as usize).clamp(1, 4096);
-        let rows = (((hi - lo).y / cell).ceil() as usize).clamp(1, 4096);
-        let mut cells = vec![Vec::new(); cols * rows];
-        let key = |p: DVec2| {
-            let q = (p - lo) / cell;
-            (
-                (q.x.max(0.0) as usize).min(cols - 1),
-                (q.y.max(0.0) as usize).min(rows - 1),
-            )
-        };
-        for (t, tri) in triangles.iter().enumerate() {
-            let ps = tri.map(|i| vertices[i as usize]);
-            let (a, b) = (
-                key(ps[0].min(ps[1]).min(ps[2])),
-                key(ps[0].max(ps[1]).max(ps[2])),
-            );
-            for y in a.1..=b.1 {
-                for x in a.0..=b.0 {
-                    cells[y * cols + x].push(t as u32);
-                }
-            }
-        }
-        TriangleGrid {
-            origin: lo,
-            cell,
-            cols,
-            rows,
-            cells,
-        }
-    }
-
-    fn candidates(&self, p: DVec2) -> &[u32] {
-        let q = (p - self.origin) / self.cell;
-        if q.x < 0.0 || q.y < 0.0 || q.x >= self.cols as f64 || q.y >= self.rows as f64 {
-            return &[];
-        }
-        &self.cells[q.y as usize * self.cols + q.x as usize]
-    }
-}
-
 /// Attaches vertices to bones and classifies. `boundary` marks silhouette vertices.
 pub fn decompose(
     vertices: &[DVec2],
     triangles: &[[u32; 3]],
     boundary: &[bool],
-    adjacency: &Adjacency,
+    adjacency: &Rows,
     bones: &[BoneFrame],
 ) -> Decomposition {
     let n = vertices.len();
@@ -226,7 +126,7 @@ pub fn decompose(
         if d > dist[v] || region[v] != b {
             continue;
         }
-        for &u in adjacency.neighbours(v) {
+        for &u in adjacency.row(v) {
             let u = u as usize;
             push(
                 u,
@@ -262,12 +162,12 @@ const SMOOTHING_PASSES: usize = 3;
 /// the region most of its neighbours have straighten them. A seed (distance 0, on its bone) keeps
 /// its bone, and labels only ever spread along mesh edges, so a leg still never takes vertices
 /// from the other leg across a gap.
-fn smooth_borders(region: &mut [u32], dist: &[f64], adjacency: &Adjacency) {
+fn smooth_borders(region: &mut [u32], dist: &[f64], adjacency: &Rows) {
     for _ in 0..SMOOTHING_PASSES {
         let before = region.to_vec();
         let mut changed = false;
         for v in 0..region.len() {
-            let nbrs = adjacency.neighbours(v);
+            let nbrs = adjacency.row(v);
             if dist[v] == 0.0 || before[v] == u32::MAX || nbrs.is_empty() {
                 continue;
             }
@@ -368,7 +268,7 @@ mod tests {
             joints: vec![[42.0, 20.0], [20.0, 195.0], [64.0, 195.0]],
             bones: vec![[0, 1], [0, 2]],
         };
-        let adj = Adjacency::new(v.len(), &t);
+        let adj = Rows::adjacency(v.len(), &t);
         let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
         for (i, p) in v.iter().enumerate() {
             if p.y > 45.0 {
@@ -395,7 +295,7 @@ mod tests {
             joints: vec![[-20.0, 40.0], [50.0, 40.0], [130.0, 40.0]],
             bones: vec![[0, 1], [1, 2]],
         };
-        let adj = Adjacency::new(v.len(), &t);
+        let adj = Rows::adjacency(v.len(), &t);
         let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
         assert!(d.region.iter().all(|&r| r < 2));
         assert!(d.region.contains(&0) && d.region.contains(&1));

@@ -123,12 +123,9 @@ pub struct JointSolver {
     tri_sign: Vec<f64>,
     /// The smallest (doubled) area a step may squeeze each of them to: 1% of its rest area.
     tri_floor: Vec<f64>,
-    /// Neighbours of each unknown, in compressed rows indexed by unknown number.
-    nbr_start: Vec<u32>,
-    nbr_list: Vec<u32>,
-    /// The moving triangles around each unknown, the same way.
-    vtri_start: Vec<u32>,
-    vtri_list: Vec<u32>,
+    /// Neighbours of each unknown (rows by unknown number), and the moving triangles around it.
+    nbr: crate::mesh_index::Rows,
+    vtri: crate::mesh_index::Rows,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
     /// The same as (unknown number, previous, next), in loop order.

@@ -3,6 +3,7 @@
 //! per joint area), the energy, each edge's fitted direction, and one global solve.
 
 use super::*;
+use crate::mesh_index::Rows;
 
 pub(super) fn rsi_coefficients(prev: DVec2, v: DVec2, next: DVec2) -> (f64, f64) {
     // δ = v − (prev+next)/2 = a·t + b·perp(t) with t = next − prev: invariant to rotation and scale.
@@ -118,20 +119,15 @@ impl JointSolver {
             .iter()
             .map(|&(i, j)| (unknown_of[i as usize], unknown_of[j as usize]))
             .collect();
-        let mut nbr: Vec<Vec<u32>> = vec![Vec::new(); unknowns.len()];
+        let mut pairs = Vec::with_capacity(2 * edges.len());
         for &(i, j) in &edges {
             for (a, b) in [(i, j), (j, i)] {
                 if unknown_of[a as usize] != u32::MAX {
-                    nbr[unknown_of[a as usize] as usize].push(b);
+                    pairs.push((unknown_of[a as usize], b));
                 }
             }
         }
-        let mut nbr_start = vec![0u32];
-        let mut nbr_list = Vec::new();
-        for l in nbr {
-            nbr_list.extend(l);
-            nbr_start.push(nbr_list.len() as u32);
-        }
+        let nbr = Rows::from_pairs(unknowns.len(), &pairs);
         let mut contour = Vec::new();
         for l in loops {
             let n = l.len();
@@ -151,20 +147,15 @@ impl JointSolver {
         } else {
             1.0
         };
-        let mut vtri: Vec<Vec<u32>> = vec![Vec::new(); unknowns.len()];
+        let mut pairs = Vec::with_capacity(3 * moving.len());
         for (k, t) in moving.iter().enumerate() {
             for &v in t {
                 if unknown_of[v as usize] != u32::MAX {
-                    vtri[unknown_of[v as usize] as usize].push(k as u32);
+                    pairs.push((unknown_of[v as usize], k as u32));
                 }
             }
         }
-        let mut vtri_start = vec![0u32];
-        let mut vtri_list = Vec::new();
-        for l in vtri {
-            vtri_list.extend(l);
-            vtri_start.push(vtri_list.len() as u32);
-        }
+        let vtri = Rows::from_pairs(unknowns.len(), &pairs);
         let mut solver = JointSolver {
             loops: loops.to_vec(),
             loop_sign,
@@ -175,10 +166,8 @@ impl JointSolver {
             tri_vertices: moving,
             tri_sign,
             tri_floor,
-            nbr_start,
-            nbr_list,
-            vtri_start,
-            vtri_list,
+            nbr,
+            vtri,
             contour_nbrs,
             contour,
             lap_start,
@@ -370,19 +359,16 @@ impl JointSolver {
 
     /// The moving triangles around unknown vertex `v` (indices into `tri_vertices`).
     pub(super) fn triangles_of(&self, v: u32) -> &[u32] {
-        let u = self.unknown_of[v as usize];
-        if u == u32::MAX {
-            return &[];
+        match self.unknown_of[v as usize] {
+            u32::MAX => &[],
+            u => self.vtri.row(u as usize),
         }
-        &self.vtri_list
-            [self.vtri_start[u as usize] as usize..self.vtri_start[u as usize + 1] as usize]
     }
 
     pub(super) fn neighbours(&self, v: u32) -> &[u32] {
-        let u = self.unknown_of[v as usize];
-        if u == u32::MAX {
-            return &[];
+        match self.unknown_of[v as usize] {
+            u32::MAX => &[],
+            u => self.nbr.row(u as usize),
         }
-        &self.nbr_list[self.nbr_start[u as usize] as usize..self.nbr_start[u as usize + 1] as usize]
     }
 }
