@@ -6,10 +6,14 @@
 //! matrix depends only on the rig and the mesh. It is factorised once (faer sparse Cholesky) and
 //! every iteration is a right-hand side and two triangular solves.
 //!
-//! The unit direction of each edge comes from the rotation that best fits its triangles' current
-//! shape to their target shape (as in as-rigid-as-possible solvers) rather than from the edge
-//! alone: Stage 1 leaves crossed triangles on the inside of a bent joint, and an edge's own
-//! direction would keep them crossed, while a fitted rotation always describes an upright triangle.
+//! While some triangle is crossed, the unit direction of each edge comes from the rotation that
+//! best fits its triangles' current shape to their target shape (as in as-rigid-as-possible
+//! solvers) rather than from the edge alone: Stage 1 leaves crossed triangles on the inside of a
+//! bent joint, and an edge's own direction would keep them crossed, while a fitted rotation always
+//! describes an upright triangle. Once every triangle is upright, each edge takes its own
+//! direction: the global step then minimises a majoriser of the edge term, and the energy falls
+//! faster (on the sample's bent arm, 15 iterations to an energy of 366 instead of 21 to 394; on
+//! the slender limb, 890 instead of 978).
 //! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
 //! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
 //! also moved onto the linearised area constraint (with the same factor; its extra solve is
@@ -278,9 +282,10 @@ impl JointSolver {
         let mut cache = AreaSolve::new(n);
         let mut iterations = 0;
         let mut converged = false;
+        let mut upright = self.inverted(x) == 0;
         while iterations < max_iterations {
             iterations += 1;
-            self.directions(x, targets, &units, stage1, &mut dirs);
+            self.directions(x, targets, &units, stage1, upright, &mut dirs);
             if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
                 break;
             }
@@ -293,6 +298,8 @@ impl JointSolver {
             // Go only as far as keeps every upright triangle upright: a start without folds
             // then never gains one.
             let moved = self.safe_move(x, &mut step, &mut share);
+            // A step never turns an upright triangle over, so once all are, all stay.
+            upright = upright || self.inverted(x) == 0;
             let energy = self.energy(x, targets);
             if !energy.is_finite() {
                 break;

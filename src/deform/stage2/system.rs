@@ -256,15 +256,29 @@ impl JointSolver {
         e
     }
 
-    /// The unit direction of every edge: its triangles' best-fit rotations applied to its target.
+    /// The unit direction of every edge. While some moving triangle is crossed (`upright` false):
+    /// its triangles' best-fit rotations applied to its target, which always describe upright
+    /// triangles. Once none is: the edge's own direction, for which the global step minimises a
+    /// function that touches the edge term from above at `x` (as stress majorisation does), so
+    /// the energy falls faster — and the flip-safe step keeps the mesh upright from there.
     pub(super) fn directions(
         &self,
         x: &[DVec2],
         targets: &[DVec2],
         units: &[DVec2],
         stage1: &[DVec2],
+        upright: bool,
         out: &mut [DVec2],
     ) {
+        if upright {
+            for (k, d) in out.iter_mut().enumerate() {
+                let (i, j) = self.edges[k];
+                *d = (x[j as usize] - x[i as usize])
+                    .try_normalize()
+                    .unwrap_or(units[k]);
+            }
+            return;
+        }
         out.fill(DVec2::ZERO);
         for tri in &self.triangles {
             let (mut dot, mut cross) = (0.0, 0.0);
