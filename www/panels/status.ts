@@ -25,7 +25,13 @@ export function statusPanel(store: Store): void {
     if (st.components > 1) parts.push(`kept the largest of ${st.components} pieces`);
     if (sum && sum.joints > 0) parts.push(`${count(sum.joints, "joint")} · ${count(sum.bones, "bone")}`);
     if (sum?.rigged && sum.posed) {
-      parts.push(`Stage 2: ${sum.stage2_iterations} iterations on ${sum.unknowns} joint-area vertices`);
+      // A frame between or beyond the keys shows their solved shapes blended: nothing is solved.
+      const blended = sum.stage2_iterations === 0 && sum.keys.length > 0 && !sum.keyed;
+      parts.push(
+        blended
+          ? "Stage 2: the keys' solved shapes, in-betweened"
+          : `Stage 2: ${sum.stage2_iterations} iterations on ${sum.unknowns} joint-area vertices`,
+      );
       if (sum.inverted_triangles > 0) parts.push(`${sum.inverted_triangles} folded triangles`);
       if (sum.overlaps > 0) parts.push(`parts overlap (Depth tool)`);
     }
