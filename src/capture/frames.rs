@@ -35,6 +35,13 @@ fn err(e: impl std::fmt::Display) -> CaptureError {
 
 /// Decodes an animated GIF (a still picture of another format is one frame).
 pub fn decode(bytes: &[u8]) -> Result<Frames, CaptureError> {
+    decode_within(bytes, MAX_TOTAL_PIXELS)
+}
+
+/// `decode` with a tighter limit on the pixels of all frames (the page keeps two copies, one
+/// for showing and one in the tracking worker).
+pub fn decode_within(bytes: &[u8], max_pixels: u64) -> Result<Frames, CaptureError> {
+    let max_pixels = max_pixels.min(MAX_TOTAL_PIXELS);
     let is_gif = bytes.starts_with(b"GIF87a") || bytes.starts_with(b"GIF89a");
     if !is_gif {
         let img = decode_image(bytes).map_err(err)?;
@@ -51,10 +58,10 @@ pub fn decode(bytes: &[u8]) -> Result<Frames, CaptureError> {
     let mut delays_ms = Vec::new();
     for frame in decoder.into_frames() {
         let frame = frame.map_err(err)?;
-        if images.len() >= MAX_FRAMES || (images.len() as u64 + 1) * per_frame > MAX_TOTAL_PIXELS {
+        if images.len() >= MAX_FRAMES || (images.len() as u64 + 1) * per_frame > max_pixels {
             return Err(CaptureError::Frames(format!(
                 "the sequence is too long: at most {MAX_FRAMES} frames and {} megapixels in all",
-                MAX_TOTAL_PIXELS / 1_000_000
+                max_pixels / 1_000_000
             )));
         }
         let (n, d) = frame.delay().numer_denom_ms();
@@ -74,6 +81,12 @@ pub fn decode(bytes: &[u8]) -> Result<Frames, CaptureError> {
 
 /// A sequence from still images (in the order given), all of one size.
 pub fn from_images(files: &[Vec<u8>]) -> Result<Frames, CaptureError> {
+    from_images_within(files, MAX_TOTAL_PIXELS)
+}
+
+/// `from_images` with a tighter limit on the pixels of all images.
+pub fn from_images_within(files: &[Vec<u8>], max_pixels: u64) -> Result<Frames, CaptureError> {
+    let max_pixels = max_pixels.min(MAX_TOTAL_PIXELS);
     if files.is_empty() {
         return Err(CaptureError::Frames(
             "there are no images in the sequence".into(),
@@ -101,10 +114,10 @@ pub fn from_images(files: &[Vec<u8>]) -> Result<Frames, CaptureError> {
             }
         }
         total += u64::from(img.width()) * u64::from(img.height());
-        if total > MAX_TOTAL_PIXELS {
+        if total > max_pixels {
             return Err(CaptureError::Frames(format!(
                 "the sequence is too large: at most {} megapixels in all",
-                MAX_TOTAL_PIXELS / 1_000_000
+                max_pixels / 1_000_000
             )));
         }
         images.push(img);
@@ -204,6 +217,11 @@ mod tests {
         assert_eq!(px(4, 13, 4)[..3], [20, 20, 200]);
         assert_eq!(px(4, 0, 9)[..3], [0, 0, 0]);
         assert!(decode(b"GIF89a broken").is_err());
+        // A limit of two frames' pixels stops the five-frame GIF with a message.
+        let Err(e) = decode_within(&patched_gif(), 400) else {
+            panic!("the limit was not kept")
+        };
+        assert!(e.to_string().contains("megapixels"), "{e}");
         assert!(from_images(&[]).is_err());
     }
 }

@@ -5,7 +5,7 @@
 
 use super::js_err;
 use crate::capture::background::{cut_out, Background, BackgroundKind};
-use crate::capture::frames::{decode, from_images, Frames};
+use crate::capture::frames::{decode_within, from_images_within, Frames};
 use crate::capture::tracker::{Mode, TrackParams, Tracker};
 use crate::capture::{Init, Track, TrackedFrame};
 use crate::template::mask::{border_colour, key_out};
@@ -41,6 +41,10 @@ fn plain_border(f: &image::RgbaImage) -> bool {
     plain * 10 >= total * 9
 }
 
+/// Most pixels of all frames the page takes (400 MB of RGBA): it holds the frames twice, once to
+/// show them and once in the tracking worker.
+const PAGE_MAX_PIXELS: u64 = 100_000_000;
+
 /// A sequence from one file (an animated GIF, or a still) or several images, in order.
 fn sequence(files: &js_sys::Array) -> Result<Frames, JsError> {
     let bytes: Vec<Vec<u8>> = files
@@ -51,8 +55,8 @@ fn sequence(files: &js_sys::Array) -> Result<Frames, JsError> {
         [] => Err(JsError::new(
             "choose a GIF or some images to capture motion from",
         )),
-        [one] => decode(one).map_err(js_err),
-        many => from_images(many).map_err(js_err),
+        [one] => decode_within(one, PAGE_MAX_PIXELS).map_err(js_err),
+        many => from_images_within(many, PAGE_MAX_PIXELS).map_err(js_err),
     }
 }
 
