@@ -204,6 +204,11 @@ fn draw(rig: &Rig, joints: &[Vec2]) -> RgbaImage {
 
 /// Motion `name` made, drawn and tracked: the motion as stored, and the true joints per frame.
 pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), CaptureError> {
+    if frames == 0 {
+        return Err(CaptureError::Track(
+            "a motion needs at least one frame".into(),
+        ));
+    }
     let rig = crate::sample::rig(512).map_err(|e| CaptureError::Track(e.to_string()))?;
     let truth: Vec<Vec<Vec2>> = (0..frames)
         .map(|t| joints_at(&rig, name, t as f32 / frames as f32))

@@ -124,11 +124,19 @@ fn pair(
     cost
 }
 
+/// Most joints matched: the matching recurses down the tree, and a deeper one is no
+/// character's skeleton.
+pub const MAX_MATCHED_JOINTS: usize = 1000;
+
 /// For every source joint, the target joint it is; `None` when the two trees differ in shape
-/// (or either is not one connected tree).
+/// (or either is not one connected tree, or has more than `MAX_MATCHED_JOINTS` joints).
 pub fn map_joints(source: &Skeleton, target: &Skeleton) -> Option<Vec<usize>> {
     let n = source.joints.len();
-    if n == 0 || target.joints.len() != n || source.bones.len() != target.bones.len() {
+    if n == 0
+        || n > MAX_MATCHED_JOINTS
+        || target.joints.len() != n
+        || source.bones.len() != target.bones.len()
+    {
         return None;
     }
     if source.bones.len() + 1 != n {
