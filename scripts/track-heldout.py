@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""§4.1 The tracker on a clip it was not tuned on: the built-in character waving, rendered by
+`skelanim animate` from assets/sample_keys.json, tracked from 15×15 rectangles on the rig's joints,
+and measured at the key frames, where the true joints are the keys' own. Prints, per mode and
+radius, the mean and 95th-percentile error (target for the robust mode: ≤ 3 px and ≤ 8 px) and
+each joint's error at every key.
+
+Run: cargo build --release && python3 scripts/track-heldout.py
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CLI = os.path.join(ROOT, "target", "release", "skelanim")
+
+
+def run(*args):
+    subprocess.run([CLI, *args], check=True, capture_output=True)
+
+
+def main():
+    if not os.path.exists(CLI):
+        sys.exit(f"track-heldout: build the CLI first (cargo build --release): {CLI} is missing")
+    work = tempfile.mkdtemp(prefix="track-heldout-")
+    path = lambda name: os.path.join(work, name)
+    rig_path = os.path.join(ROOT, "assets", "sample_rig.json")
+    keys_path = os.path.join(ROOT, "assets", "sample_keys.json")
+    run("sample", path("sample.png"))
+    run("animate", path("sample.png"), "--rig", rig_path, "--keys", keys_path,
+        "--background", "f0e8d8", "--gif", path("wave.gif"))
+    with open(rig_path) as f:
+        rig = json.load(f)
+    with open(keys_path) as f:
+        keys = json.load(f)["keys"]
+    with open(path("init.json"), "w") as f:
+        json.dump({"rects": [{"x": x, "y": y, "w": 15, "h": 15} for x, y in rig["joints"]],
+                   "bones": rig["bones"]}, f)
+    for mode, radius in [("robust", 16), ("robust", 32), ("paper", 16)]:
+        out = path(f"track-{mode}-{radius}.json")
+        run("track", path("wave.gif"), "--init", path("init.json"), "--mode", mode,
+            "--radius", str(radius), "--json", out)
+        with open(out) as f:
+            frames = json.load(f)["frames"]
+        errors = sorted(math.dist(a, b) for k in keys if k["frame"] < len(frames)
+                        for a, b in zip(frames[k["frame"]]["joints"], k["joints"]))
+        print(f"{mode} r={radius}: mean {sum(errors) / len(errors):.2f} px, "
+              f"p95 {errors[int(len(errors) * 0.95)]:.2f} px, worst {errors[-1]:.1f} px")
+        for k in keys:
+            f = frames[k["frame"]]
+            print(f"  frame {k['frame']:>2}: " + " ".join(
+                f"{math.dist(a, b):.0f}" for a, b in zip(f["joints"], k["joints"])))
+
+
+if __name__ == "__main__":
+    main()
