@@ -17,6 +17,8 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.path.join(ROOT, "target", "release", "skelanim")
+# The backdrop behind the character (RRGGBB); one near skin colour makes the hands hard.
+BACKGROUND = os.environ.get("BACKGROUND", "f0e8d8")
 
 
 def run(*args):
@@ -32,7 +34,7 @@ def main():
     keys_path = os.path.join(ROOT, "assets", "sample_keys.json")
     run("sample", path("sample.png"))
     run("animate", path("sample.png"), "--rig", rig_path, "--keys", keys_path,
-        "--background", "f0e8d8", "--gif", path("wave.gif"))
+        "--background", BACKGROUND, "--gif", path("wave.gif"))
     with open(rig_path) as f:
         rig = json.load(f)
     with open(keys_path) as f:
