@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """§4.1 The tracker on a clip it was not tuned on: the built-in character waving, rendered by
-`skelanim animate` from assets/sample_keys.json, tracked from 15×15 rectangles on the rig's joints,
+`skelanim animate` from assets/sample_keys.json, tracked from squares (SIDE, 15 px) on the rig's joints,
 and measured at the key frames, where the true joints are the keys' own. Prints, per mode and
 radius, the mean and 95th-percentile error (target for the robust mode: ≤ 3 px and ≤ 8 px) and
 each joint's error at every key.
@@ -19,6 +19,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CLI = os.path.join(ROOT, "target", "release", "skelanim")
 # The backdrop behind the character (RRGGBB); one near skin colour makes the hands hard.
 BACKGROUND = os.environ.get("BACKGROUND", "f0e8d8")
+# The side of the joint rectangles (the page's Joints from rig makes 21 on a 512 px picture).
+SIDE = int(os.environ.get("SIDE", "15"))
 
 
 def run(*args):
@@ -40,7 +42,7 @@ def main():
     with open(keys_path) as f:
         keys = json.load(f)["keys"]
     with open(path("init.json"), "w") as f:
-        json.dump({"rects": [{"x": x, "y": y, "w": 15, "h": 15} for x, y in rig["joints"]],
+        json.dump({"rects": [{"x": x, "y": y, "w": SIDE, "h": SIDE} for x, y in rig["joints"]],
                    "bones": rig["bones"]}, f)
     for mode, radius in [("robust", 16), ("robust", 32), ("paper", 16)]:
         out = path(f"track-{mode}-{radius}.json")
