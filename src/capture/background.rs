@@ -99,6 +99,35 @@ fn median(frames: &[RgbaImage]) -> RgbaImage {
     out
 }
 
+/// Whether nine in ten of the frame's border pixels are within a small distance of its border
+/// colour: a plain background.
+pub fn plain_border(f: &RgbaImage) -> bool {
+    let (w, h) = f.dimensions();
+    let key = border_colour(f);
+    let near = |x: u32, y: u32| {
+        let p = f.get_pixel(x, y);
+        (0..3)
+            .map(|c| (f32::from(p[c]) - f32::from(key[c])).powi(2))
+            .sum::<f32>()
+            < 24.0 * 24.0
+    };
+    let mut total = 0u32;
+    let mut plain = 0u32;
+    for x in 0..w {
+        for y in [0, h - 1] {
+            total += 1;
+            plain += u32::from(near(x, y));
+        }
+    }
+    for y in 0..h {
+        for x in [0, w - 1] {
+            total += 1;
+            plain += u32::from(near(x, y));
+        }
+    }
+    plain * 10 >= total * 9
+}
+
 /// `frame` with everything outside `mask` made transparent: a picture the template model takes
 /// as it is (its alpha separates the character).
 pub fn cut_out(frame: &RgbaImage, mask: &Mask) -> RgbaImage {

@@ -9,9 +9,14 @@
 //! recent motion, the template mixes the first frame's with the last match (no drift, but it
 //! follows a turning limb), a match whose colour cost says the joint is hidden falls back on the
 //! prediction, the best offset is refined to sub-pixel precision, and every joint gets a
-//! confidence per frame.
+//! confidence per frame. Over a plain backdrop, a joint marked on the figure is sought only on
+//! the figure: a plain template (the inside of a hand) otherwise matches a backdrop of a like
+//! colour where the hand was (on the sample waving over a skin-coloured backdrop, mean error
+//! 7.3 → 4.9 px at r = 16 and 7.7 → 2.2 px at r = 32; `scripts/track-heldout.py`).
 
+use super::background::plain_border;
 use super::{CaptureError, Init, Track, TrackedFrame};
+use crate::template::mask::{border_colour, key_out};
 use glam::Vec2;
 use image::RgbaImage;
 
@@ -46,6 +51,8 @@ const HIDDEN_COST: f32 = 0.08;
 /// A joint lost near its prediction is taken as found elsewhere in the search disc only where it
 /// matches within this many times its usual colour cost (a running mean at this rate).
 const REFOUND: f32 = 2.0;
+/// How far from the backdrop's colour a pixel must be to be the figure's.
+const FIGURE_TOLERANCE: f32 = 24.0;
 const TYPICAL_RATE: f32 = 0.2;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
@@ -257,6 +264,9 @@ pub struct Tracker {
     hidden: Vec<u32>,
     /// A running mean of each joint's colour cost while it is seen.
     typical: Vec<f32>,
+    /// Whether each joint was marked on the figure (not on a plain backdrop), so that it is
+    /// sought only on the figure.
+    on_figure: Vec<bool>,
     order: Vec<usize>,
     parent: Vec<Option<(usize, usize)>>,
     history: Vec<Vec<Vec2>>,
@@ -336,7 +346,19 @@ impl Tracker {
             .map(|j| (start[j], bone_angle(tree.parent[j], &start, j)))
             .collect();
         let image = std::rc::Rc::new(reference.clone());
+        let figure = plain_border(reference)
+            .then(|| key_out(reference, border_colour(reference), FIGURE_TOLERANCE));
+        let on_figure = start
+            .iter()
+            .map(|p| {
+                let (x, y) = round(*p);
+                figure
+                    .as_ref()
+                    .is_some_and(|m| m.at(i64::from(x), i64::from(y)))
+            })
+            .collect();
         Ok(Tracker {
+            on_figure,
             params,
             w_a: 1.0 / (255.0f32 * 255.0),
             w_b: 1.0 / (r * r) as f32,
@@ -376,6 +398,14 @@ impl Tracker {
         let params = self.params;
         let n = self.history.len();
         let w_a = self.w_a;
+        // Over a plain backdrop, a joint is never on it: a match there is a miss, however well
+        // a plain template (the inside of a hand) matches a backdrop of a like colour.
+        let figure = (params.mode == Mode::Robust && plain_border(img))
+            .then(|| key_out(img, border_colour(img), FIGURE_TOLERANCE));
+        let on_figure = |c: (i32, i32)| match &figure {
+            Some(m) => m.at(i64::from(c.0), i64::from(c.1)),
+            None => true,
+        };
         let mut now = vec![Vec2::ZERO; n];
         let mut confidence = vec![0.0f32; n];
         let mut colours = vec![0.0f32; n];
@@ -434,7 +464,7 @@ impl Tracker {
                     let c = (centre.0 + dx, centre.1 + dy);
                     let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
                     let geometric = w_b * off.length_squared();
-                    if geometric >= best.0 {
+                    if geometric >= best.0 || (self.on_figure[j] && !on_figure(c)) {
                         continue;
                     }
                     // Only a colour cost that beats the best so far matters.
@@ -446,6 +476,10 @@ impl Tracker {
                     }
                 }
             }
+            if !best.0.is_finite() {
+                // Nothing on the figure within reach.
+                best.1 = f32::INFINITY;
+            }
             if params.mode == Mode::Robust && best.1 > HIDDEN_COST {
                 // Nothing near the prediction looks like the joint. If something farther out in
                 // the disc does, the prediction was wrong (a sudden move), not the joint hidden.
@@ -453,8 +487,8 @@ impl Tracker {
                 let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]), None);
                 for dy in -r..=r {
                     for dx in -r..=r {
-                        if dx * dx + dy * dy <= r * r {
-                            let c = (centre.0 + dx, centre.1 + dy);
+                        let c = (centre.0 + dx, centre.1 + dy);
+                        if dx * dx + dy * dy <= r * r && (!self.on_figure[j] || on_figure(c)) {
                             let colour = w_a * template.distance(img, c, seen.0 / w_a);
                             if colour < seen.0 {
                                 seen = (colour, Some((dx, dy)));

@@ -4,42 +4,13 @@
 //! between steps. Retargeting onto the character is `App::apply_motion`.
 
 use super::js_err;
-use crate::capture::background::{cut_out, Background, BackgroundKind};
+use crate::capture::background::{cut_out, plain_border, Background, BackgroundKind};
 use crate::capture::frames::{decode_within, from_images_within, Frames};
 use crate::capture::tracker::{Mode, TrackParams, Tracker};
 use crate::capture::{Init, Track, TrackedFrame};
 use crate::template::mask::{border_colour, key_out};
 use crate::template::ModelParams;
 use wasm_bindgen::prelude::*;
-
-/// Whether nine in ten of the frame's border pixels are within a small distance of its border
-/// colour: a plain background.
-fn plain_border(f: &image::RgbaImage) -> bool {
-    let (w, h) = f.dimensions();
-    let key = border_colour(f);
-    let near = |x: u32, y: u32| {
-        let p = f.get_pixel(x, y);
-        (0..3)
-            .map(|c| (f32::from(p[c]) - f32::from(key[c])).powi(2))
-            .sum::<f32>()
-            < 24.0 * 24.0
-    };
-    let mut total = 0u32;
-    let mut plain = 0u32;
-    for x in 0..w {
-        for y in [0, h - 1] {
-            total += 1;
-            plain += u32::from(near(x, y));
-        }
-    }
-    for y in 0..h {
-        for x in [0, w - 1] {
-            total += 1;
-            plain += u32::from(near(x, y));
-        }
-    }
-    plain * 10 >= total * 9
-}
 
 /// Most pixels of all frames the page takes (400 MB of RGBA): it holds the frames twice, once to
 /// show them and once in the tracking worker.
