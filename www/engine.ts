@@ -348,10 +348,6 @@ export class Engine {
   applyLibraryMotion(name: string): void {
     this.guard((app) => app.apply_library_motion(name));
   }
-
-  rigBones(): [number, number][] {
-    return JSON.parse(this.guard((app) => app.rig_bones())) as [number, number][];
-  }
   goTo(frame: number): void {
     this.guard((app) => app.go_to(frame));
   }

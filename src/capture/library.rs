@@ -217,12 +217,7 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
     let init = Init {
         rects: truth[0]
             .iter()
-            .map(|p| Rect {
-                x: p.x.round(),
-                y: p.y.round(),
-                w: 15.0,
-                h: 15.0,
-            })
+            .map(|p| Rect::square(p.x, p.y, 15.0))
             .collect(),
         bones: rig.bones.clone(),
     };

@@ -35,6 +35,18 @@ pub struct Rect {
     pub h: f32,
 }
 
+impl Rect {
+    /// A `side`×`side` square centred on the whole pixel nearest `(x, y)`.
+    pub fn square(x: f32, y: f32, side: f32) -> Rect {
+        Rect {
+            x: x.round(),
+            y: y.round(),
+            w: side,
+            h: side,
+        }
+    }
+}
+
 /// init.json: one rectangle per joint on the first frame and the bones joining them.
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

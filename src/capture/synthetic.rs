@@ -29,12 +29,7 @@ pub fn ten_joints(n: usize) -> (Vec<RgbaImage>, Init) {
     let rects = (0..10)
         .map(|j| {
             let c = centre(j, 0);
-            Rect {
-                x: c.x.round(),
-                y: c.y.round(),
-                w: 15.0,
-                h: 15.0,
-            }
+            Rect::square(c.x, c.y, 15.0)
         })
         .collect();
     let bones = (1..10).map(|j| [j - 1, j]).collect();

@@ -679,15 +679,7 @@ pub(crate) mod tests {
 
     pub(crate) fn arm_init(truth: &[Vec2; 3]) -> Init {
         Init {
-            rects: truth
-                .iter()
-                .map(|p| Rect {
-                    x: p.x.round(),
-                    y: p.y.round(),
-                    w: 15.0,
-                    h: 15.0,
-                })
-                .collect(),
+            rects: truth.iter().map(|p| Rect::square(p.x, p.y, 15.0)).collect(),
             bones: vec![[0, 1], [1, 2]],
         }
     }

@@ -456,15 +456,6 @@ impl App {
         self.put_keys(keys, motion.fps as f32)
     }
 
-    /// The rig's bones as JSON pairs (for capturing with them).
-    pub fn rig_bones(&self) -> Result<String, JsError> {
-        let rig = self
-            .doc
-            .rig()
-            .ok_or_else(|| JsError::new("the character has no rig yet"))?;
-        serde_json::to_string(&rig.bones).map_err(js_err)
-    }
-
     /// The keys as keys.json.
     pub fn keys_json(&self) -> Result<String, JsError> {
         serde_json::to_string(&self.doc.keys()).map_err(js_err)
