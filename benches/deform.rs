@@ -1,5 +1,6 @@
 //! §3.3 / Table 1: Stage 1 per pose, Stage 2 precompute / one iteration / to convergence, beside
-//! the same energy solved over the whole mesh (the paper's comparison with [13]), on two kinds of
+//! the same energy solved over the whole mesh (the paper's comparison with [13]) with the skeleton
+//! pinned as its handles and with nothing held, on two kinds of
 //! character at several mesh sizes: the chunky sample (assets/sample_rig.json and
 //! sample_pose.json), whose short, thick limbs make most of it joint area, and a slender
 //! four-bone limb bent at its three joints, where joint areas are a small part of the mesh.
@@ -22,13 +23,14 @@ fn bench_one(group: &mut Group, kind: &str, model: &Model, rig: &Rig, pose: &Pos
         untangle: false,
         ..Default::default()
     };
-    for (name, whole) in [("joint", false), ("whole_mesh", true)] {
-        let make = |p: DeformParams| {
-            if whole {
-                Deformer::whole_mesh(model, rig, p)
-            } else {
-                Deformer::new(model, rig, p)
-            }
+    // The joint areas; the whole mesh with the skeleton as handles (as [13] and ARAP are driven);
+    // the whole mesh with nothing held.
+    for name in ["joint", "whole_mesh", "whole_mesh_free"] {
+        let whole = name != "joint";
+        let make = |p: DeformParams| match name {
+            "whole_mesh" => Deformer::whole_mesh(model, rig, p),
+            "whole_mesh_free" => Deformer::whole_mesh_free(model, rig, p),
+            _ => Deformer::new(model, rig, p),
         };
         let (Ok(d), Ok(d1)) = (make(DeformParams::default()), make(one)) else {
             continue;

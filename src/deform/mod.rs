@@ -111,6 +111,13 @@ const BAND_PER_RADIAN: f64 = 0.6;
 /// Setups kept at once; past it the cache starts again (a drag passes through a few).
 const SETUP_CACHE: usize = 24;
 
+/// The whole-mesh comparisons: the skeleton as handles, or nothing held.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Whole {
+    Pinned,
+    Free,
+}
+
 /// What Stage 2 needs for one choice of joint areas: how its starting guess turns the band
 /// vertices, the factorised system over its unknowns, and each of its edges at rest.
 struct Setup {
@@ -161,8 +168,8 @@ pub struct Deformer {
     joint_triangle_vertices: Vec<bool>,
     /// The joints that bones share, where bands can form; a band key gives each its level.
     shared: Vec<usize>,
-    /// Solve every vertex (the whole-mesh comparison) instead of the joint areas.
-    whole: bool,
+    /// For the whole-mesh comparison: the vertices it solves for instead of the joint areas.
+    whole: Option<Vec<bool>>,
     stage2_params: Stage2Params,
     /// The Stage 2 setups made so far, by band key: a pose re-uses the factorisation of any
     /// earlier pose whose joints bend as much, so dragging refactorises only when a band grows.
@@ -170,29 +177,44 @@ pub struct Deformer {
     params: DeformParams,
     /// The picture's size, which poses must stay within reach of.
     size: [u32; 2],
-    /// Whether each vertex lies past its own bone's ends (in a cap), and each triangle's rest
-    /// area: what the area Stage 1 means to give a pose is made of.
-    in_cap: Vec<bool>,
-    triangle_area: Vec<f64>,
+    /// The rest area each bone's region holds along the bone and in its caps (every triangle's
+    /// area shared evenly among its vertices): what the area Stage 1 means to give a pose is
+    /// made of.
+    bone_area: Vec<[f64; 2]>,
+    /// Each triangle's rest orientation (the sign of its area), for counting folds.
+    rest_sign: Vec<f64>,
 }
 
 impl Deformer {
     /// Decomposes the mesh for the rig and factorises the joint-area system (the precomputation).
     pub fn new(model: &Model, rig: &Rig, params: DeformParams) -> Result<Self, DeformError> {
-        Self::build(model, rig, params, false)
+        Self::build(model, rig, params, None)
     }
 
-    /// The same energy solved over every vertex of the mesh, as whole-mesh methods do (the
-    /// paper's comparison with [13]); for benchmarks.
+    /// The same energy solved over the whole mesh with the skeleton as its handles, as whole-mesh
+    /// methods are driven (the paper's comparison with [13], and libigl's ARAP in
+    /// `scripts/arap-compare.py`): every vertex is solved for except those within a mesh edge of
+    /// a bone's axis outside the widest joint areas, which Stage 1 keeps on their bone. For
+    /// benchmarks.
     pub fn whole_mesh(model: &Model, rig: &Rig, params: DeformParams) -> Result<Self, DeformError> {
-        Self::build(model, rig, params, true)
+        Self::build(model, rig, params, Some(Whole::Pinned))
+    }
+
+    /// The same energy over every vertex with nothing held (only the weak anchor to Stage 1): no
+    /// longer driven by the skeleton, so it relaxes wherever the edges want; for benchmarks.
+    pub fn whole_mesh_free(
+        model: &Model,
+        rig: &Rig,
+        params: DeformParams,
+    ) -> Result<Self, DeformError> {
+        Self::build(model, rig, params, Some(Whole::Free))
     }
 
     fn build(
         model: &Model,
         rig: &Rig,
         params: DeformParams,
-        whole: bool,
+        whole: Option<Whole>,
     ) -> Result<Self, DeformError> {
         rig.validate()?;
         rig.check_fits(model.width, model.height)?;
@@ -223,10 +245,19 @@ impl Deformer {
             .zip(&decomposition.region)
             .map(|(p, &b)| rest_frames[b as usize].beyond_ends(*p))
             .collect();
-        let triangle_area = model
+        let mut bone_area = vec![[0.0; 2]; rig.bones.len()];
+        let rest_sign: Vec<f64> = model
             .triangles
             .iter()
-            .map(|t| 0.5 * doubled_area(t, &rest).abs())
+            .map(|t| {
+                let a = doubled_area(t, &rest);
+                for &v in t {
+                    let v = v as usize;
+                    let region = decomposition.region[v] as usize;
+                    bone_area[region][usize::from(in_cap[v])] += a.abs() / 6.0;
+                }
+                a.signum()
+            })
             .collect();
         // Every vertex of a joint triangle (§3.2) is always solved for; bands are added per pose.
         let mut joint_triangle_vertices = vec![false; rest.len()];
@@ -237,7 +268,7 @@ impl Deformer {
                 }
             }
         }
-        let d = Deformer {
+        let mut d = Deformer {
             rest,
             triangles: model.triangles.clone(),
             loops: model.boundary.clone(),
@@ -249,14 +280,15 @@ impl Deformer {
             edges: adjacency.edges().collect(),
             joint_triangle_vertices,
             shared: rig.shared_joints(),
-            whole,
+            whole: None,
             stage2_params: stage2,
             setups: RefCell::new(HashMap::new()),
             params,
             size: [model.width, model.height],
-            in_cap,
-            triangle_area,
+            bone_area,
+            rest_sign,
         };
+        d.whole = whole.map(|w| d.whole_mesh_unknowns(w));
         // The rest pose's setup (the paper's joint area), made now so a system that cannot be
         // factorised is an error here rather than a silent Stage 1 later.
         d.setup(&vec![0; d.shared.len()])?;
@@ -295,17 +327,41 @@ impl Deformer {
             .collect()
     }
 
+    /// What the whole-mesh comparison solves for: everything, or everything but the handles.
+    fn whole_mesh_unknowns(&self, whole: Whole) -> Vec<bool> {
+        if whole == Whole::Free {
+            return vec![true; self.rest.len()];
+        }
+        let reach = self
+            .edges
+            .iter()
+            .map(|&(i, j)| self.rest[i].distance(self.rest[j]))
+            .sum::<f64>()
+            / self.edges.len().max(1) as f64;
+        let widest = vec![self.max_level(); self.shared.len()];
+        let (joints, _) = self.joint_area(&widest);
+        self.rest
+            .iter()
+            .zip(&self.decomposition.region)
+            .zip(joints)
+            .map(|((&p, &b), joint)| {
+                let frame = &self.rest_frames[b as usize];
+                let handle = !joint && !frame.beyond_ends(p) && frame.distance(p) <= reach;
+                !handle
+            })
+            .collect()
+    }
+
     /// The vertices Stage 2 solves for under a band key, and the blend that starts them.
     fn joint_area(&self, key: &[u8]) -> (Vec<bool>, JointBlend) {
         let mut radii = vec![0.0; self.rig.joints.len()];
         for (&j, &level) in self.shared.iter().zip(key) {
             radii[j] = (f64::from(level) * BAND_STEP).min(self.params.joint_area);
         }
-        let mut area = if self.whole {
-            vec![true; self.rest.len()]
-        } else {
-            self.joint_triangle_vertices.clone()
-        };
+        let mut area = self
+            .whole
+            .clone()
+            .unwrap_or_else(|| self.joint_triangle_vertices.clone());
         let mut band = vec![false; self.rest.len()];
         let blend = JointBlend::new(
             &self.rest,
@@ -519,19 +575,21 @@ impl Deformer {
             &joints,
             self.params.preserve_area,
         );
-        let region = &self.decomposition.region;
-        let turns = self.bone_turns(frames);
-        let turn: Vec<f64> = region.iter().map(|&b| turns[b as usize]).collect();
-        let field = solver.field_start(stage1, &targets, &turn);
         // The start with the fewest crossed triangles, then the lowest energy.
         let rank = |x: &[DVec2]| (solver.inverted(x), solver.energy(x, &targets));
         let mut start = (rank(&blended), blended.as_slice());
-        for candidate in [
-            Some(field.as_slice()),
-            warm.filter(|w| w.len() == stage1.len()),
-        ]
-        .into_iter()
-        .flatten()
+        // The rotation field costs a solve, and it is worth one only where the blend leaves a
+        // fold: over 150 random poses of the slender limb a fold-free blend lost to a fold-free
+        // field 6 times in 120, by a little energy the iterations take off anyway.
+        let field = (start.0 .0 > 0).then(|| {
+            let region = &self.decomposition.region;
+            let turns = self.bone_turns(frames);
+            let turn: Vec<f64> = region.iter().map(|&b| turns[b as usize]).collect();
+            solver.field_start(stage1, &targets, &turn)
+        });
+        for candidate in [field.as_deref(), warm.filter(|w| w.len() == stage1.len())]
+            .into_iter()
+            .flatten()
         {
             let r = rank(candidate);
             if r < start.0 {
@@ -553,37 +611,18 @@ impl Deformer {
     /// bone's end scales evenly by the reciprocal of the stretch, so its area by its square.
     /// Without area preservation every region grows with its bone. Stage 2 holds this area.
     pub fn intended_area(&self, frames: &[BoneFrame]) -> f64 {
-        let factor: Vec<(f64, f64)> = self
-            .rest_frames
+        let factor = self.rest_frames.iter().zip(frames).map(|(r, p)| {
+            let s = stretch(r, p);
+            if self.params.preserve_area {
+                (1.0, 1.0 / (s * s))
+            } else {
+                (s, 1.0)
+            }
+        });
+        self.bone_area
             .iter()
-            .zip(frames)
-            .map(|(r, p)| {
-                let s = stretch(r, p);
-                if self.params.preserve_area {
-                    (1.0, 1.0 / (s * s))
-                } else {
-                    (s, 1.0)
-                }
-            })
-            .collect();
-        let region = &self.decomposition.region;
-        self.triangles
-            .iter()
-            .zip(&self.triangle_area)
-            .map(|(t, &a)| {
-                let f: f64 = t
-                    .iter()
-                    .map(|&v| {
-                        let (body, cap) = factor[region[v as usize] as usize];
-                        if self.in_cap[v as usize] {
-                            cap
-                        } else {
-                            body
-                        }
-                    })
-                    .sum();
-                a * f / 3.0
-            })
+            .zip(factor)
+            .map(|(&[body, cap], (f_body, f_cap))| body * f_body + cap * f_cap)
             .sum()
     }
 
@@ -621,7 +660,8 @@ impl Deformer {
     pub fn inverted_triangles(&self, positions: &[DVec2]) -> usize {
         self.triangles
             .iter()
-            .filter(|t| doubled_area(t, &self.rest).signum() != doubled_area(t, positions).signum())
+            .zip(&self.rest_sign)
+            .filter(|(t, &sign)| sign != doubled_area(t, positions).signum())
             .count()
     }
 

@@ -13,20 +13,25 @@ impl JointSolver {
         for &v in &self.unknowns {
             share[v as usize] = 1.0;
         }
-        let area = |t: &[u32; 3], p: &dyn Fn(u32) -> DVec2| {
-            let [a, b, c] = t.map(p);
-            (b - a).perp_dot(c - a)
-        };
-        // Checks triangle `k`; true if it would flip or nearly flip (shrinking to a fiftieth in
-        // one step is as far as a triangle may go).
+        // The least (doubled, upright) area each triangle may keep after the step: shrinking to
+        // a fiftieth in one step is as far as a triangle may go, and below 1% of its rest area it
+        // may not shrink further at all, so that repeated squeezes cannot wear it down to
+        // nothing. A triangle already crossed is not held (it may only come upright).
+        let least: Vec<f64> = (0..self.tri_vertices.len())
+            .map(|k| {
+                let before = self.upright(k, x);
+                if before > 0.0 {
+                    (0.02 * before).max(before.min(self.tri_floor[k]))
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .collect();
+        // True if triangle `k` would flip or nearly flip with these shares of the step.
         let too_far = |k: usize, share: &[f64]| {
-            let (t, sign) = (&self.tri_vertices[k], self.tri_sign[k]);
-            let before = self.upright(k, x);
-            // Below 1% of its rest area a triangle may not shrink further at all, so that
-            // repeated squeezes cannot wear it down to nothing.
-            let least = (0.02 * before).max(before.min(self.tri_floor[k]));
-            before > 0.0
-                && area(t, &|v| x[v as usize] + step[v as usize] * share[v as usize]) * sign < least
+            let moved = |v: u32| x[v as usize] + step[v as usize] * share[v as usize];
+            let [a, b, c] = self.tri_vertices[k].map(moved);
+            (b - a).perp_dot(c - a) * self.tri_sign[k] < least[k]
         };
         let mut bad: Vec<usize> = (0..self.tri_vertices.len())
             .filter(|&k| too_far(k, share))
