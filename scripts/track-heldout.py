@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""§4.1 The tracker on a clip it was not tuned on: the built-in character waving, rendered by
-`skelanim animate` from assets/sample_keys.json, tracked from squares (SIDE, 15 px) on the rig's joints,
-and measured at the key frames, where the true joints are the keys' own. Prints, per mode and
-radius, the mean and 95th-percentile error (target for the robust mode: ≤ 3 px and ≤ 8 px) and
-each joint's error at every key.
+"""§4.1 The tracker on a clip it was not tuned on: the built-in character waving twice (the keys of
+assets/sample_keys.json played through and again, 33 frames), rendered by `skelanim animate`,
+tracked from squares (SIDE, 15 px) on the rig's joints, and measured at every frame after the
+first against the skeleton's own pose there (`animate --json`). Prints, per mode and radius, the
+mean and 95th-percentile error (target for the robust mode: ≤ 3 px and ≤ 8 px) and each joint's
+mean and worst error.
 
 Run: cargo build --release && python3 scripts/track-heldout.py
 """
@@ -35,12 +36,19 @@ def main():
     rig_path = os.path.join(ROOT, "assets", "sample_rig.json")
     keys_path = os.path.join(ROOT, "assets", "sample_keys.json")
     run("sample", path("sample.png"))
-    run("animate", path("sample.png"), "--rig", rig_path, "--keys", keys_path,
-        "--background", BACKGROUND, "--gif", path("wave.gif"))
     with open(rig_path) as f:
         rig = json.load(f)
     with open(keys_path) as f:
-        keys = json.load(f)["keys"]
+        wave = json.load(f)["keys"]
+    # The wave, then the wave again from its last key.
+    span = wave[-1]["frame"]
+    twice = wave + [dict(k, frame=k["frame"] + span) for k in wave[1:]]
+    with open(path("keys.json"), "w") as f:
+        json.dump({"keys": twice}, f)
+    run("animate", path("sample.png"), "--rig", rig_path, "--keys", path("keys.json"),
+        "--background", BACKGROUND, "--gif", path("wave.gif"), "--json", path("truth.json"))
+    with open(path("truth.json")) as f:
+        truth = json.load(f)["keys"]
     with open(path("init.json"), "w") as f:
         json.dump({"rects": [{"x": x, "y": y, "w": SIDE, "h": SIDE} for x, y in rig["joints"]],
                    "bones": rig["bones"]}, f)
@@ -50,14 +58,16 @@ def main():
             "--radius", str(radius), "--json", out)
         with open(out) as f:
             frames = json.load(f)["frames"]
-        errors = sorted(math.dist(a, b) for k in keys if k["frame"] < len(frames)
-                        for a, b in zip(frames[k["frame"]]["joints"], k["joints"]))
+        per_joint = [[math.dist(a, b) for a, b in zip(frames[k]["joints"], truth[k]["joints"])]
+                     for k in range(1, min(len(frames), len(truth)))]
+        errors = sorted(e for row in per_joint for e in row)
         print(f"{mode} r={radius}: mean {sum(errors) / len(errors):.2f} px, "
-              f"p95 {errors[int(len(errors) * 0.95)]:.2f} px, worst {errors[-1]:.1f} px")
-        for k in keys:
-            f = frames[k["frame"]]
-            print(f"  frame {k['frame']:>2}: " + " ".join(
-                f"{math.dist(a, b):.0f}" for a, b in zip(f["joints"], k["joints"])))
+              f"p95 {errors[int(len(errors) * 0.95)]:.2f} px, worst {errors[-1]:.1f} px "
+              f"over {len(per_joint)} frames")
+        print("  joint mean: " + " ".join(
+            f"{sum(r[j] for r in per_joint) / len(per_joint):.0f}" for j in range(len(rig["joints"]))))
+        print("  joint worst: " + " ".join(
+            f"{max(r[j] for r in per_joint):.0f}" for j in range(len(rig["joints"]))))
 
 
 if __name__ == "__main__":

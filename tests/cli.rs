@@ -694,6 +694,26 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     assert!(changed > 1000);
     assert_eq!(run(&["--inbetweens", "3"]).len(), 9);
 
+    // --json bakes the poses: one key per frame, the keys' own joints at their frames and the
+    // wrist swinging round the elbow between them: at frame 2, 0.4 of the way, the forearm has
+    // turned 36° and shortened from 160 to 144 px.
+    let (rig, keys, baked) = (p("rig.json"), p("keys.json"), p("baked.json"));
+    run_rigged("animate", &img, &rig, &["--keys", &keys, "--json", &baked]);
+    let poses: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&baked).unwrap()).unwrap();
+    let poses = poses["keys"].as_array().unwrap();
+    assert_eq!(poses.len(), 10);
+    let wrist = |f: usize| {
+        let j = &poses[f]["joints"][2];
+        (j[0].as_f64().unwrap(), j[1].as_f64().unwrap())
+    };
+    assert_eq!(poses[5]["frame"], 5);
+    assert!((wrist(5).0 - 210.0).abs() < 1e-3 && (wrist(5).1 - 200.0).abs() < 1e-3);
+    let (x, y) = wrist(2);
+    let turned = 36f64.to_radians();
+    let want = (210.0 + 144.0 * turned.cos(), 80.0 + 144.0 * turned.sin());
+    assert!((x - want.0).hypot(y - want.1) < 0.5, "{x} {y}");
+
     // Keys out of order, and a key with the wrong joint count.
     let (rig, keys, gif) = (p("rig.json"), p("keys.json"), p("bad.gif"));
     let args = [

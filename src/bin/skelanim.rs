@@ -108,6 +108,10 @@ enum Command {
         /// Write every frame as frame_0000.png, … into this directory.
         #[arg(long)]
         frames: Option<PathBuf>,
+        /// Write the skeleton's pose in every frame as keys.json, one key per frame (the
+        /// animation baked; with a picture, not a project).
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Track the joints marked in init.json through an animated GIF or a folder of images.
     Track {
@@ -684,6 +688,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             gif,
             sheet,
             frames,
+            json,
         } => {
             if let Some(f) = fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
                 return Err(CliError::Input(format!(
@@ -698,18 +703,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             let background = parse_background(&background)?;
             let out = Outputs { gif, sheet, frames };
-            if out.gif.is_none() && out.sheet.is_none() && out.frames.is_none() {
+            if out.gif.is_none() && out.sheet.is_none() && out.frames.is_none() && json.is_none() {
                 return Err(CliError::Input(
-                    "say what to write: --gif OUT.gif, --sheet OUT.png or --frames DIR".into(),
+                    "say what to write: --gif OUT.gif, --sheet OUT.png, --frames DIR or --json OUT.json".into(),
                 ));
             }
             let bytes = read_input(&input)?;
             let t = Instant::now();
             if bytes.first() == Some(&b'{') {
                 // A project: its own picture, rig, keys and timeline, every timeline frame.
-                if rig.is_some() || keys.is_some() || inbetweens.is_some() {
+                if rig.is_some() || keys.is_some() || inbetweens.is_some() || json.is_some() {
                     return Err(CliError::Input(
-                        "a project has its own rig and keys: leave out --rig, --keys and --inbetweens".into(),
+                        "a project has its own rig and keys: leave out --rig, --keys, --inbetweens and --json".into(),
                     ));
                 }
                 let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
@@ -752,6 +757,22 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let animation = deformer.animate(&keys, inbetweens)?;
             let solve_ms = ms(t);
+            if let Some(path) = &json {
+                let baked = Keys {
+                    keys: animation
+                        .iter()
+                        .enumerate()
+                        .map(|(k, f)| skelanim::rig::Key {
+                            frame: k as i64,
+                            joints: f.joints.clone(),
+                            ..Default::default()
+                        })
+                        .collect(),
+                };
+                let text = serde_json::to_vec_pretty(&baked)
+                    .map_err(|e| CliError::Other(e.to_string()))?;
+                write_output(path, &text)?;
+            }
             let inverted = animation
                 .iter()
                 .map(|f| deformer.inverted_triangles(&f.positions))
@@ -765,14 +786,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     order: depth::draw_order(&model.triangles, region, &f.depth),
                 })
                 .collect();
-            write_animation(
-                &out,
-                &model,
-                &picture,
-                &list,
-                fps.unwrap_or(12.0),
-                background,
-            )?;
+            if out.gif.is_some() || out.sheet.is_some() || out.frames.is_some() {
+                write_animation(
+                    &out,
+                    &model,
+                    &picture,
+                    &list,
+                    fps.unwrap_or(12.0),
+                    background,
+                )?;
+            }
             println!(
                 "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
                 animation.len(),

@@ -15,6 +15,8 @@ pub use crate::rig::MAX_FRAMES;
 pub struct Frame {
     pub positions: Vec<DVec2>,
     pub depth: Vec<f32>,
+    /// The skeleton's pose in this frame (a key's joints, or their in-between).
+    pub joints: Vec<[f32; 2]>,
 }
 
 /// A key ready for in-betweening.
@@ -138,13 +140,18 @@ impl Deformer {
         let mut out = Vec::with_capacity(total);
         for (k, &n) in steps.iter().enumerate() {
             for i in 0..n {
+                let t = keys.keys[k].ease.apply(i as f64 / n as f64);
+                let joints = match t {
+                    t if t <= 0.0 => shapes[k].joints.clone(),
+                    t if t >= 1.0 => shapes[k + 1].joints.clone(),
+                    t => self
+                        .rig()
+                        .interpolate(&shapes[k].joints, &shapes[k + 1].joints, t),
+                };
                 out.push(Frame {
-                    positions: self.inbetween(
-                        &shapes[k],
-                        &shapes[k + 1],
-                        keys.keys[k].ease.apply(i as f64 / n as f64),
-                    ),
+                    positions: self.inbetween(&shapes[k], &shapes[k + 1], t),
                     depth: depths[k].clone(),
+                    joints,
                 });
             }
         }
@@ -152,6 +159,7 @@ impl Deformer {
             out.push(Frame {
                 positions: last.positions.clone(),
                 depth: depth.clone(),
+                joints: last.joints.clone(),
             });
         }
         Ok(out)
