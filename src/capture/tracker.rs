@@ -51,9 +51,27 @@ const HIDDEN_COST: f32 = 0.08;
 /// A joint lost near its prediction is taken as found elsewhere in the search disc only where it
 /// matches within this many times its usual colour cost (a running mean at this rate).
 const REFOUND: f32 = 2.0;
+/// A match whose colour cost is over this many times the joint's usual one (and over the floor)
+/// is looked for again farther out.
+const POOR: f32 = 1.5;
+const POOR_FLOOR: f32 = 0.01;
 /// How far from the backdrop's colour a pixel must be to be the figure's.
 const FIGURE_TOLERANCE: f32 = 24.0;
 const TYPICAL_RATE: f32 = 0.2;
+/// In robust mode, a rectangle whose colours spread less than this (weighted RMS, levels) is too
+/// plain to place its joint (a square inside a plain hand matches anywhere along the forearm):
+/// it grows by half its size at a time, up to `MAX_GROWTH` times, until it takes in an outline.
+const PLAIN_SPREAD: f32 = 12.0;
+const MAX_GROWTH: i32 = 3;
+/// In robust mode the match with the mixed template is moved to the best match of the reference
+/// template alone within this many pixels, the reference turned to the bone's angle at the match
+/// (up to `ANCHOR_ROUNDS` times while it moves): the recent template carries the last frame's
+/// error with it and the predicted angle may be off; the reference does not drift (the template
+/// update problem's drift correction). Its pull towards the last position is this share of the
+/// search's.
+const ANCHOR_REACH: i32 = 3;
+const ANCHOR_PULL: f32 = 0.05;
+const ANCHOR_ROUNDS: usize = 3;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -83,6 +101,48 @@ fn centre_weights(half: (i32, i32)) -> Vec<f32> {
     let mean = w.iter().sum::<f32>() / w.len() as f32;
     w.iter_mut().for_each(|x| *x /= mean);
     w
+}
+
+/// How much the colours of the rectangle around `centre` spread about their mean (weighted RMS
+/// over the three channels, with the robust mode's centre weights).
+fn spread(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> f32 {
+    let t = Template::cut(img, centre, half);
+    let w = centre_weights(half);
+    let total: f32 = w.iter().sum();
+    let mut mean = [0.0f32; 3];
+    for (c, &wk) in t.rgb.iter().zip(&w) {
+        for k in 0..3 {
+            mean[k] += wk * c[k] / total;
+        }
+    }
+    let var: f32 = t
+        .rgb
+        .iter()
+        .zip(&w)
+        .map(|(c, &wk)| wk * (0..3).map(|k| (c[k] - mean[k]).powi(2)).sum::<f32>())
+        .sum::<f32>()
+        / (3.0 * total);
+    var.sqrt()
+}
+
+/// The rectangle's half sizes, grown while it is too plain (see `PLAIN_SPREAD`).
+fn grown(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> (i32, i32) {
+    let step = ((half.0 + 1) / 2, (half.1 + 1) / 2);
+    let mut h = half;
+    while spread(img, centre, h) < PLAIN_SPREAD && h.0 + step.0 <= MAX_GROWTH * half.0 {
+        h = (h.0 + step.0, h.1 + step.1);
+    }
+    h
+}
+
+/// The sub-pixel offset of a minimum `z` between its neighbours `m` and `p` (a parabola's vertex).
+fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
+    match (m, p) {
+        (Some(m), Some(p)) if m + p - 2.0 * z > 1e-9 => {
+            (0.5 * (m - p) / (m + p - 2.0 * z)).clamp(-0.5, 0.5)
+        }
+        _ => 0.0,
+    }
 }
 
 fn sample(img: &RgbaImage, x: i32, y: i32) -> [f32; 3] {
@@ -336,6 +396,12 @@ impl Tracker {
             })
             .collect();
         let start: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        let half: Vec<(i32, i32)> = match params.mode {
+            Mode::Paper => half,
+            Mode::Robust => (0..n)
+                .map(|j| grown(reference, round(start[j]), half[j]))
+                .collect(),
+        };
         let current: Vec<Template> = (0..n)
             .map(|j| Template::cut(reference, round(start[j]), half[j]))
             .collect();
@@ -393,6 +459,75 @@ impl Tracker {
         }
     }
 
+    /// The best match of `template` within `ANCHOR_REACH` of `c`, with a slight pull towards
+    /// where the joint was last frame, so that where it fits equally well (along a plain
+    /// edge) the joint stays put rather than drifting on with its predicted velocity. Returns the
+    /// whole pixel step there and the sub-pixel offset beyond it; None if nothing in reach is
+    /// allowed.
+    fn anchor(
+        &self,
+        img: &RgbaImage,
+        template: &Template,
+        c: (i32, i32),
+        j: usize,
+        on_figure: &dyn Fn((i32, i32)) -> bool,
+    ) -> Option<((i32, i32), Vec2)> {
+        let reach = ANCHOR_REACH;
+        let side = (2 * reach + 1) as usize;
+        let at = |dx: i32, dy: i32| ((dy + reach) as usize) * side + (dx + reach) as usize;
+        let last = self.history[j]
+            .last()
+            .copied()
+            .unwrap_or(Vec2::new(c.0 as f32, c.1 as f32));
+        let mut local = vec![f32::INFINITY; side * side];
+        let mut least = (f32::INFINITY, (0, 0));
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let q = (c.0 + dx, c.1 + dy);
+                if self.on_figure[j] && !on_figure(q) {
+                    continue;
+                }
+                let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
+                let pull = ANCHOR_PULL * self.w_b * off.length_squared();
+                // Only a cost that beats the best so far matters here.
+                let v = self.w_a * template.distance(img, q, (least.0 - pull) / self.w_a) + pull;
+                local[at(dx, dy)] = v;
+                if v < least.0 {
+                    least = (v, (dx, dy));
+                }
+            }
+        }
+        if !least.0.is_finite() {
+            return None;
+        }
+        let (dx, dy) = least.1;
+        // The best one's four neighbours in full, for the sub-pixel fit.
+        for (ex, ey) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+            let (x, y) = (dx + ex, dy + ey);
+            let q = (c.0 + x, c.1 + y);
+            if x.abs() <= reach
+                && y.abs() <= reach
+                && !local[at(x, y)].is_finite()
+                && (!self.on_figure[j] || on_figure(q))
+            {
+                let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
+                local[at(x, y)] = self.w_a * template.distance(img, q, f32::INFINITY)
+                    + ANCHOR_PULL * self.w_b * off.length_squared();
+            }
+        }
+        let near = |ex: i32, ey: i32| {
+            let (x, y) = (dx + ex, dy + ey);
+            (x.abs() <= reach && y.abs() <= reach)
+                .then(|| local[at(x, y)])
+                .filter(|v| v.is_finite())
+        };
+        let sub = Vec2::new(
+            parabola(near(-1, 0), least.0, near(1, 0)),
+            parabola(near(0, -1), least.0, near(0, 1)),
+        );
+        Some(((dx, dy), sub))
+    }
+
     /// Finds every joint in the next frame.
     pub fn step(&mut self, img: &RgbaImage) -> TrackedFrame {
         let params = self.params;
@@ -436,8 +571,8 @@ impl Tracker {
                 }
                 _ => own,
             };
-            let template = match params.mode {
-                Mode::Paper => self.current[j].clone(),
+            let (template, first) = match params.mode {
+                Mode::Paper => (self.current[j].clone(), false),
                 Mode::Robust => {
                     // Both templates turned to the bone's predicted angle.
                     let angle =
@@ -447,7 +582,7 @@ impl Tracker {
                     let half = self.half[j];
                     let first = Template::cut_turned(&self.reference.image, c0, half, angle - a0);
                     let recent = Template::cut_turned(&self.last_image[j], c1, half, angle - a1);
-                    first.mix(&recent, FIRST_WEIGHT)
+                    (first.mix(&recent, FIRST_WEIGHT), true)
                 }
             };
             let centre = round(predicted);
@@ -480,15 +615,20 @@ impl Tracker {
                 // Nothing on the figure within reach.
                 best.1 = f32::INFINITY;
             }
-            if params.mode == Mode::Robust && best.1 > HIDDEN_COST {
-                // Nothing near the prediction looks like the joint. If something farther out in
-                // the disc does, the prediction was wrong (a sudden move), not the joint hidden.
-                // It must look as much like the joint as the joint usually does.
-                let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]), None);
-                for dy in -r..=r {
-                    for dx in -r..=r {
+            // A match much worse than the joint usually gives may be the limb's edge reached
+            // from a prediction that lags (the first frame, a swing turning back): look again.
+            let poor = best.1 > (POOR * self.typical[j]).max(POOR_FLOOR);
+            if params.mode == Mode::Robust && (best.1 > HIDDEN_COST || poor) {
+                // Nothing near the prediction looks like the joint as well as it usually does. If
+                // something farther out (up to twice the radius) does, and better than the match,
+                // the prediction was wrong (a sudden move), not the joint hidden.
+                let wide = (2 * r).min(MAX_RADIUS as i32);
+                let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1), None);
+                for dy in -wide..=wide {
+                    for dx in -wide..=wide {
                         let c = (centre.0 + dx, centre.1 + dy);
-                        if dx * dx + dy * dy <= r * r && (!self.on_figure[j] || on_figure(c)) {
+                        if dx * dx + dy * dy <= wide * wide && (!self.on_figure[j] || on_figure(c))
+                        {
                             let colour = w_a * template.distance(img, c, seen.0 / w_a);
                             if colour < seen.0 {
                                 seen = (colour, Some((dx, dy)));
@@ -500,13 +640,35 @@ impl Tracker {
                     let c = (centre.0 + dx, centre.1 + dy);
                     let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
                     let cost = colour + w_b * off.length_squared();
-                    costs[slot(dx, dy)] = cost;
+                    if dx * dx + dy * dy <= r * r {
+                        costs[slot(dx, dy)] = cost;
+                    }
                     best = (cost, colour, c);
                 }
             }
-            let (_, colour, c) = best;
+            let (_, colour, mut c) = best;
             let mut found = Vec2::new(c.0 as f32, c.1 as f32);
-            if params.mode == Mode::Robust {
+            if first && colour <= HIDDEN_COST {
+                // Drift correction: the reference template alone, close to the match, turned to
+                // the bone's angle there (the predicted angle turned it wrong when the
+                // prediction was off), a few times over while the match still moves.
+                let (c0, a0) = self.reference.joints[j];
+                for _ in 0..ANCHOR_ROUNDS {
+                    let angle = self.parent[j].map_or(0.0, |(p, _)| {
+                        (Vec2::new(c.0 as f32, c.1 as f32) - now[p]).to_angle()
+                    });
+                    let first =
+                        Template::cut_turned(&self.reference.image, c0, self.half[j], angle - a0);
+                    let Some((moved, sub)) = self.anchor(img, &first, c, j, &on_figure) else {
+                        break;
+                    };
+                    c = (c.0 + moved.0, c.1 + moved.1);
+                    found = Vec2::new(c.0 as f32, c.1 as f32) + sub;
+                    if moved == (0, 0) {
+                        break;
+                    }
+                }
+            } else if params.mode == Mode::Robust {
                 // A parabola through the costs either side gives the sub-pixel minimum.
                 let d = (c.0 - centre.0, c.1 - centre.1);
                 // The search gave up early on most offsets: the best one's four neighbours are
@@ -526,17 +688,13 @@ impl Tracker {
                         .then(|| costs[slot(x, y)])
                         .filter(|c| c.is_finite())
                 };
-                let refine = |m: Option<f32>, z: f32, p: Option<f32>| match (m, p) {
-                    (Some(m), Some(p)) if m + p - 2.0 * z > 1e-9 => {
-                        (0.5 * (m - p) / (m + p - 2.0 * z)).clamp(-0.5, 0.5)
-                    }
-                    _ => 0.0,
-                };
                 let z = best.0;
                 found += Vec2::new(
-                    refine(at(-1, 0), z, at(1, 0)),
-                    refine(at(0, -1), z, at(0, 1)),
+                    parabola(at(-1, 0), z, at(1, 0)),
+                    parabola(at(0, -1), z, at(0, 1)),
                 );
+            }
+            if params.mode == Mode::Robust {
                 if colour > HIDDEN_COST {
                     // Hidden (another limb is in front): it keeps its place on the limb as last
                     // seen, moving with its parent (extrapolating its swing runs away).
