@@ -694,15 +694,13 @@ impl Tracker {
                     parabola(at(0, -1), z, at(0, 1)),
                 );
             }
-            if params.mode == Mode::Robust {
-                if colour > HIDDEN_COST {
-                    // Hidden (another limb is in front): it keeps its place on the limb as last
-                    // seen, moving with its parent (extrapolating its swing runs away).
-                    found = match self.parent[j] {
-                        Some((p, _)) => now[p] + self.last_rel[j],
-                        None => predicted,
-                    };
-                }
+            if params.mode == Mode::Robust && colour > HIDDEN_COST {
+                // Hidden (another limb is in front): it keeps its place on the limb as last
+                // seen, moving with its parent (extrapolating its swing runs away).
+                found = match self.parent[j] {
+                    Some((p, _)) => now[p] + self.last_rel[j],
+                    None => predicted,
+                };
             }
             confidence[j] = (-colour / CONFIDENCE_SCALE).exp();
             colours[j] = colour;
