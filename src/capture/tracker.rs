@@ -11,8 +11,16 @@
 //! prediction, the best offset is refined to sub-pixel precision, and every joint gets a
 //! confidence per frame. Over a plain backdrop, a joint marked on the figure is sought only on
 //! the figure: a plain template (the inside of a hand) otherwise matches a backdrop of a like
-//! colour where the hand was (on the sample waving over a skin-coloured backdrop, mean error
-//! 7.3 → 4.9 px at r = 16 and 7.7 → 2.2 px at r = 32; `scripts/track-heldout.py`).
+//! colour where the hand was.
+//!
+//! A rectangle too plain to place its joint (a square inside a plain hand, which fits anywhere
+//! along the forearm) grows until it takes in an outline; each match is then corrected against
+//! the reference template alone, turned to the bone's angle at the match, so the mixed template's
+//! memory of last frame's error and a wrongly predicted angle do not drift; and a match much
+//! worse than the joint usually gives is sought again out to twice the radius (a lagging
+//! prediction). On the sample waving twice over a skin-coloured backdrop (`scripts/
+//! track-heldout.py`, 32 frames): mean / 95th percentile 5.23 / 26.3 → 1.91 / 10.4 px at
+//! r = 16, 2.19 / 13.3 → 0.91 / 3.65 px at r = 32.
 
 use super::background::plain_border;
 use super::{CaptureError, Init, Track, TrackedFrame};
