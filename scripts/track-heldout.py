@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""§4.1 The tracker on a clip it was not tuned on: the built-in character waving twice (the keys of
-assets/sample_keys.json played through and again, 33 frames), rendered by `skelanim animate`,
-tracked from squares (SIDE, 15 px) on the rig's joints, and measured at every frame after the
-first against the skeleton's own pose there (`animate --json`). Prints, per mode and radius, the
-mean and 95th-percentile error (target for the robust mode: ≤ 3 px and ≤ 8 px) and each joint's
-mean and worst error.
+"""§4.1 The tracker on clips made apart from its tests: the built-in character waving twice (the
+keys of assets/sample_keys.json played through and again, 33 frames; the robust mode was worked
+on against this one) or, with CLIP=jacks, doing jumping jacks (kept out of all tuning). Each is
+rendered by `skelanim animate` over BACKGROUND, tracked from squares (SIDE, 15 px) on the rig's
+joints, and measured at every frame after the first against the skeleton's own pose there
+(`animate --json`). Prints, per mode and radius, the mean and 95th-percentile error (target for
+the robust mode: ≤ 3 px and ≤ 8 px) and each joint's mean and worst error.
 
 Run: cargo build --release && python3 scripts/track-heldout.py
 """
@@ -22,6 +23,38 @@ CLI = os.path.join(ROOT, "target", "release", "skelanim")
 BACKGROUND = os.environ.get("BACKGROUND", "f0e8d8")
 # The side of the joint rectangles (the page's Joints from rig makes 21 on a 512 px picture).
 SIDE = int(os.environ.get("SIDE", "15"))
+# "wave" (the sample's keys, played twice) or "jacks" (jumping jacks made here from the rig, a
+# clip kept out of all tuning: arms swung overhead, legs apart, a 12 px hop, twice).
+CLIP = os.environ.get("CLIP", "wave")
+
+
+def turned(joints, bones, pivot, child, degrees):
+    """The joints with `child` and everything hanging from it turned about joint `pivot`."""
+    out = [list(p) for p in joints]
+    moving, k = [child], 0
+    while k < len(moving):
+        moving += [b for a, b in bones if a == moving[k]]
+        k += 1
+    c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+    ox, oy = joints[pivot]
+    for j in moving:
+        dx, dy = out[j][0] - ox, out[j][1] - oy
+        out[j] = [ox + c * dx - s * dy, oy + s * dx + c * dy]
+    return out
+
+
+def jacks(rig):
+    """Rest, open, rest, open, rest at frames 0, 8, 16, 24, 32."""
+    rest, bones = rig["joints"], rig["bones"]
+    # Sample joints: 3/4/5 left shoulder, elbow, hand; 6/7/8 right; 9/10 left hip, knee; 12/13 right.
+    open_ = turned(rest, bones, 3, 4, 80)
+    open_ = turned(open_, bones, 4, 5, 25)
+    open_ = turned(open_, bones, 6, 7, -80)
+    open_ = turned(open_, bones, 7, 8, -25)
+    open_ = turned(open_, bones, 9, 10, 18)
+    open_ = turned(open_, bones, 12, 13, -18)
+    open_ = [[x, y - 12] for x, y in open_]
+    return [{"frame": 8 * k, "joints": open_ if k % 2 else rest} for k in range(5)]
 
 
 def run(*args):
@@ -38,11 +71,14 @@ def main():
     run("sample", path("sample.png"))
     with open(rig_path) as f:
         rig = json.load(f)
-    with open(keys_path) as f:
-        wave = json.load(f)["keys"]
-    # The wave, then the wave again from its last key.
-    span = wave[-1]["frame"]
-    twice = wave + [dict(k, frame=k["frame"] + span) for k in wave[1:]]
+    if CLIP == "jacks":
+        twice = jacks(rig)
+    else:
+        with open(keys_path) as f:
+            wave = json.load(f)["keys"]
+        # The wave, then the wave again from its last key.
+        span = wave[-1]["frame"]
+        twice = wave + [dict(k, frame=k["frame"] + span) for k in wave[1:]]
     with open(path("keys.json"), "w") as f:
         json.dump({"keys": twice}, f)
     run("animate", path("sample.png"), "--rig", rig_path, "--keys", path("keys.json"),
