@@ -71,6 +71,8 @@ const TYPICAL_RATE: f32 = 0.2;
 /// it grows by half its size at a time, up to `MAX_GROWTH` times, until it takes in an outline.
 const PLAIN_SPREAD: f32 = 12.0;
 const MAX_GROWTH: i32 = 3;
+/// Templates with half sizes over this are compared every other pixel.
+const SPARSE_HALF: i32 = 10;
 /// In robust mode the match with the mixed template is moved to the best match of the reference
 /// template alone within this many pixels, the reference turned to the bone's angle at the match
 /// (up to `ANCHOR_ROUNDS` times while it moves): the recent template carries the last frame's
@@ -224,17 +226,24 @@ impl Template {
     /// sure to pass `limit`: most offsets of a search lose early.
     fn distance(&self, img: &RgbaImage, centre: (i32, i32), limit: f32) -> f32 {
         let (hw, hh) = self.half;
+        // A large (grown) template is read every other pixel: its outline, not its every pixel,
+        // is what places it, and the search costs a quarter.
+        let stride = if hw.min(hh) > SPARSE_HALF { 2 } else { 1 };
         let inside = centre.0 - hw >= 0
             && centre.1 - hh >= 0
             && centre.0 + hw < img.width() as i32
             && centre.1 + hh < img.height() as i32;
         let mut sum = 0.0f32;
-        let mut k = 0;
-        let cap = limit * 3.0 * self.rgb.len() as f32;
+        let mut count = 0usize;
+        let total = self.rgb.len().div_ceil(stride * stride);
+        let cap = limit * 3.0 * total as f32;
         let row = img.width() as usize * 4;
         let raw = img.as_raw();
-        for dy in -hh..=hh {
-            for dx in -hw..=hw {
+        let width = (2 * hw + 1) as usize;
+        for dy in (-hh..=hh).step_by(stride) {
+            let base = (dy + hh) as usize * width;
+            for dx in (-hw..=hw).step_by(stride) {
+                let k = base + (dx + hw) as usize;
                 let p = if inside {
                     let i = (centre.1 + dy) as usize * row + (centre.0 + dx) as usize * 4;
                     [
@@ -249,13 +258,13 @@ impl Template {
                 let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
                 let w = self.weight.get(k).copied().unwrap_or(1.0);
                 sum += w * (a * a + b * b + c * c);
-                k += 1;
+                count += 1;
             }
             if sum > cap {
                 return f32::INFINITY;
             }
         }
-        sum / (3.0 * k as f32)
+        sum / (3.0 * count as f32)
     }
 }
 
