@@ -18,9 +18,11 @@
 //! the reference template alone, turned to the bone's angle at the match, so the mixed template's
 //! memory of last frame's error and a wrongly predicted angle do not drift; and a match much
 //! worse than the joint usually gives is sought again out to twice the radius (a lagging
-//! prediction). On the sample waving twice over a skin-coloured backdrop (`scripts/
-//! track-heldout.py`, 32 frames): mean / 95th percentile 5.23 / 26.3 → 1.91 / 10.4 px at
-//! r = 16, 2.19 / 13.3 → 0.91 / 3.65 px at r = 32.
+//! prediction). Grown templates are compared every other pixel. On the sample waving twice over
+//! a skin-coloured backdrop (`scripts/track-heldout.py`, 32 frames): mean / 95th percentile
+//! 5.23 / 26.3 → 2.01 / 10.9 px at r = 16, 2.19 / 13.3 → 1.19 / 5.46 px at r = 32; jumping
+//! jacks (`CLIP=jacks`), where the arms swing overhead at 15–30 px a frame, still lose the
+//! elbows (mean 7–12 px).
 
 use super::background::plain_border;
 use super::{CaptureError, Init, Track, TrackedFrame};
@@ -235,7 +237,8 @@ impl Template {
             && centre.1 + hh < img.height() as i32;
         let mut sum = 0.0f32;
         let mut count = 0usize;
-        let total = self.rgb.len().div_ceil(stride * stride);
+        // The pixels read: every `stride`-th of each row and column, both ends included.
+        let total = (2 * hw as usize / stride + 1) * (2 * hh as usize / stride + 1);
         let cap = limit * 3.0 * total as f32;
         let row = img.width() as usize * 4;
         let raw = img.as_raw();
