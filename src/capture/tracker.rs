@@ -236,7 +236,6 @@ impl Template {
             && centre.0 + hw < img.width() as i32
             && centre.1 + hh < img.height() as i32;
         let mut sum = 0.0f32;
-        let mut count = 0usize;
         // The pixels read: every `stride`-th of each row and column, both ends included.
         let total = (2 * hw as usize / stride + 1) * (2 * hh as usize / stride + 1);
         let cap = limit * 3.0 * total as f32;
@@ -261,13 +260,12 @@ impl Template {
                 let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
                 let w = self.weight.get(k).copied().unwrap_or(1.0);
                 sum += w * (a * a + b * b + c * c);
-                count += 1;
             }
             if sum > cap {
                 return f32::INFINITY;
             }
         }
-        sum / (3.0 * count as f32)
+        sum / (3.0 * total as f32)
     }
 }
 
@@ -591,8 +589,8 @@ impl Tracker {
                 }
                 _ => own,
             };
-            let (template, first) = match params.mode {
-                Mode::Paper => (self.current[j].clone(), false),
+            let template = match params.mode {
+                Mode::Paper => self.current[j].clone(),
                 Mode::Robust => {
                     // Both templates turned to the bone's predicted angle.
                     let angle =
@@ -602,15 +600,11 @@ impl Tracker {
                     let half = self.half[j];
                     let first = Template::cut_turned(&self.reference.image, c0, half, angle - a0);
                     let recent = Template::cut_turned(&self.last_image[j], c1, half, angle - a1);
-                    (first.mix(&recent, FIRST_WEIGHT), true)
+                    first.mix(&recent, FIRST_WEIGHT)
                 }
             };
             let centre = round(predicted);
             let mut best = (f32::INFINITY, 0.0f32, centre);
-            // The cost at every offset of the search disc (infinite outside it).
-            let side = (2 * r + 1) as usize;
-            let mut costs = vec![f32::INFINITY; side * side];
-            let slot = |dx: i32, dy: i32| ((dy + r) as usize) * side + (dx + r) as usize;
             for dy in -r..=r {
                 for dx in -r..=r {
                     if dx * dx + dy * dy > r * r {
@@ -625,7 +619,6 @@ impl Tracker {
                     // Only a colour cost that beats the best so far matters.
                     let colour = w_a * template.distance(img, c, (best.0 - geometric) / w_a);
                     let cost = colour + geometric;
-                    costs[slot(dx, dy)] = cost;
                     if cost < best.0 {
                         best = (cost, colour, c);
                     }
@@ -659,16 +652,12 @@ impl Tracker {
                 if let (colour, Some((dx, dy))) = seen {
                     let c = (centre.0 + dx, centre.1 + dy);
                     let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
-                    let cost = colour + w_b * off.length_squared();
-                    if dx * dx + dy * dy <= r * r {
-                        costs[slot(dx, dy)] = cost;
-                    }
-                    best = (cost, colour, c);
+                    best = (colour + w_b * off.length_squared(), colour, c);
                 }
             }
             let (_, colour, mut c) = best;
             let mut found = Vec2::new(c.0 as f32, c.1 as f32);
-            if first && colour <= HIDDEN_COST {
+            if params.mode == Mode::Robust && colour <= HIDDEN_COST {
                 // Drift correction: the reference template alone, close to the match, turned to
                 // the bone's angle there (the predicted angle turned it wrong when the
                 // prediction was off), a few times over while the match still moves.
@@ -689,32 +678,6 @@ impl Tracker {
                     }
                 }
             } else if params.mode == Mode::Robust {
-                // A parabola through the costs either side gives the sub-pixel minimum.
-                let d = (c.0 - centre.0, c.1 - centre.1);
-                // The search gave up early on most offsets: the best one's four neighbours are
-                // costed in full for the fit.
-                for (ex, ey) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
-                    let (x, y) = (d.0 + ex, d.1 + ey);
-                    if x * x + y * y <= r * r && !costs[slot(x, y)].is_finite() {
-                        let q = (centre.0 + x, centre.1 + y);
-                        let off = Vec2::new(q.0 as f32, q.1 as f32) - predicted;
-                        costs[slot(x, y)] = w_a * template.distance(img, q, f32::INFINITY)
-                            + w_b * off.length_squared();
-                    }
-                }
-                let at = |dx: i32, dy: i32| {
-                    let (x, y) = (d.0 + dx, d.1 + dy);
-                    (x.abs() <= r && y.abs() <= r)
-                        .then(|| costs[slot(x, y)])
-                        .filter(|c| c.is_finite())
-                };
-                let z = best.0;
-                found += Vec2::new(
-                    parabola(at(-1, 0), z, at(1, 0)),
-                    parabola(at(0, -1), z, at(0, 1)),
-                );
-            }
-            if params.mode == Mode::Robust && colour > HIDDEN_COST {
                 // Hidden (another limb is in front): it keeps its place on the limb as last
                 // seen, moving with its parent (extrapolating its swing runs away).
                 found = match self.parent[j] {
