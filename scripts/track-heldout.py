@@ -23,8 +23,10 @@ CLI = os.path.join(ROOT, "target", "release", "skelanim")
 BACKGROUND = os.environ.get("BACKGROUND", "f0e8d8")
 # The side of the joint rectangles (the page's Joints from rig makes 21 on a 512 px picture).
 SIDE = int(os.environ.get("SIDE", "15"))
-# "wave" (the sample's keys, played twice) or "jacks" (jumping jacks made here from the rig, a
-# clip kept out of all tuning: arms swung overhead, legs apart, a 12 px hop, twice).
+# "wave" (the sample's keys, played twice), "jacks" (jumping jacks made here from the rig: arms
+# swung overhead, legs apart, a 12 px hop, twice) or "kicks" (kicks to either side with punches,
+# a lean and a step, 6 frames a key; made after the tracker's limb strips, and measured once
+# before any further change).
 CLIP = os.environ.get("CLIP", "wave")
 
 
@@ -57,6 +59,36 @@ def jacks(rig):
     return [{"frame": 8 * k, "joints": open_ if k % 2 else rest} for k in range(5)]
 
 
+def kicks(rig):
+    """Kicks to either side with punches and a lean, 6 frames a key: rest, right kick, rest, left
+    kick, rest, right kick with the other arm, the figure stepping 8 px right each key."""
+    rest, bones = rig["joints"], rig["bones"]
+
+    def pose(side, lean, punch):
+        # Sample joints: 1 neck, 2 pelvis; 3/4/5 left arm, 6/7/8 right; 9/10/11 left leg, 12/13/14
+        # right.
+        p = turned(rest, bones, 2, 1, lean)
+        if side > 0:
+            p = turned(p, bones, 12, 13, -60)
+            p = turned(p, bones, 13, 14, 50)
+        else:
+            p = turned(p, bones, 9, 10, 60)
+            p = turned(p, bones, 10, 11, -50)
+        if punch > 0:
+            p = turned(p, bones, 3, 4, 40)
+            p = turned(p, bones, 4, 5, 70)
+            p = turned(p, bones, 6, 7, -20)
+        else:
+            p = turned(p, bones, 6, 7, -40)
+            p = turned(p, bones, 7, 8, -70)
+            p = turned(p, bones, 3, 4, 20)
+        return p
+
+    poses = [rest, pose(1, -10, 1), rest, pose(-1, 10, -1), rest, pose(1, -10, -1)]
+    return [{"frame": 6 * k, "joints": [[x + 8 * k, y] for x, y in p]}
+            for k, p in enumerate(poses)]
+
+
 def run(*args):
     subprocess.run([CLI, *args], check=True, capture_output=True)
 
@@ -73,6 +105,8 @@ def main():
         rig = json.load(f)
     if CLIP == "jacks":
         twice = jacks(rig)
+    elif CLIP == "kicks":
+        twice = kicks(rig)
     else:
         with open(keys_path) as f:
             wave = json.load(f)["keys"]

@@ -6,7 +6,9 @@
 pub mod background;
 pub mod frames;
 pub mod library;
+mod limb;
 pub mod mapping;
+mod pixels;
 pub mod retarget;
 pub mod synthetic;
 pub mod tracker;

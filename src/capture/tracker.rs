@@ -14,17 +14,24 @@
 //! colour where the hand was.
 //!
 //! A rectangle too plain to place its joint (a square inside a plain hand, which fits anywhere
-//! along the forearm) grows until it takes in an outline; each match is then corrected against
-//! the reference template alone, turned to the bone's angle at the match, so the mixed template's
-//! memory of last frame's error and a wrongly predicted angle do not drift; and a match much
-//! worse than the joint usually gives is sought again out to twice the radius (a lagging
-//! prediction). Grown templates are compared every other pixel. On the sample waving twice over
-//! a skin-coloured backdrop (`scripts/track-heldout.py`, 32 frames): mean / 95th percentile
-//! 5.23 / 26.3 → 2.01 / 10.9 px at r = 16, 2.19 / 13.3 → 1.19 / 5.46 px at r = 32; jumping
-//! jacks (`CLIP=jacks`), where the arms swing overhead at 15–30 px a frame, still lose the
-//! elbows (mean 7–12 px).
+//! along the forearm) grows until it takes in an outline. Before a joint with a parent is sought,
+//! its bone's angle is found from the strip of the limb between them (`limb`), searched from the
+//! bone as it was to past where its swing puts it, so a limb that swings fast or turns back is met
+//! where it is; the joint is sought about the end of the bone laid there, only at a distance from
+//! its parent near the bone's length. Each match is then corrected against the reference template
+//! alone, turned to the bone's angle at the match and pulled towards the limb, so the mixed
+//! template's memory of last frame's error does not drift; a match much worse than the joint
+//! usually gives is sought again out to twice the radius. Grown templates are compared every
+//! other pixel. On clips of the sample (`scripts/track-heldout.py`, 30–32 frames, skin-coloured
+//! backdrop), mean / 95th percentile at r = 16, before the limb strips → after: waving twice
+//! 2.01 / 10.9 → 1.67 / 5.45 px; jumping jacks, the arms swinging overhead at 15–30 px a frame,
+//! 6.92 / 17.6 → 2.54 / 6.71 px; kicks with punches and a lean (made after the strips, measured
+//! once before the strips were widened over plain bodies) 12.3 / 54.9 → 3.48 / 13.5 px, the
+//! knees inside plain trousers still sliding along the leg.
 
 use super::background::plain_border;
+use super::limb::Limb;
+use super::pixels;
 use super::{CaptureError, Init, Track, TrackedFrame};
 use crate::template::mask::{border_colour, key_out};
 use glam::Vec2;
@@ -71,7 +78,7 @@ const TYPICAL_RATE: f32 = 0.2;
 /// In robust mode, a rectangle whose colours spread less than this (weighted RMS, levels) is too
 /// plain to place its joint (a square inside a plain hand matches anywhere along the forearm):
 /// it grows by half its size at a time, up to `MAX_GROWTH` times, until it takes in an outline.
-const PLAIN_SPREAD: f32 = 12.0;
+pub(super) const PLAIN_SPREAD: f32 = 12.0;
 const MAX_GROWTH: i32 = 3;
 /// Templates with half sizes over this are compared every other pixel.
 const SPARSE_HALF: i32 = 10;
@@ -79,11 +86,17 @@ const SPARSE_HALF: i32 = 10;
 /// template alone within this many pixels, the reference turned to the bone's angle at the match
 /// (up to `ANCHOR_ROUNDS` times while it moves): the recent template carries the last frame's
 /// error with it and the predicted angle may be off; the reference does not drift (the template
-/// update problem's drift correction). Its pull towards the last position is this share of the
-/// search's.
+/// update problem's drift correction). Its pull towards the prediction (for a joint with a limb
+/// strip, the end of the bone laid at the strip's angle) is this share of the search's: the
+/// reference alone does not know how the limbs beside it have turned since (the forearm about the
+/// elbow), and pulled towards the limb less it slid off along the arc.
 const ANCHOR_REACH: i32 = 3;
-const ANCHOR_PULL: f32 = 0.05;
+const ANCHOR_PULL: f32 = 0.3;
 const ANCHOR_ROUNDS: usize = 3;
+/// In robust mode a joint is sought only where its distance from its parent is within this share
+/// of its bone's last length (or `LENGTH_SLACK` pixels, whichever is more).
+const LENGTH_BAND: f32 = 0.25;
+const LENGTH_SLACK: f32 = 3.0;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -118,23 +131,7 @@ fn centre_weights(half: (i32, i32)) -> Vec<f32> {
 /// How much the colours of the rectangle around `centre` spread about their mean (weighted RMS
 /// over the three channels, with the robust mode's centre weights).
 fn spread(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> f32 {
-    let t = Template::cut(img, centre, half);
-    let w = centre_weights(half);
-    let total: f32 = w.iter().sum();
-    let mut mean = [0.0f32; 3];
-    for (c, &wk) in t.rgb.iter().zip(&w) {
-        for k in 0..3 {
-            mean[k] += wk * c[k] / total;
-        }
-    }
-    let var: f32 = t
-        .rgb
-        .iter()
-        .zip(&w)
-        .map(|(c, &wk)| wk * (0..3).map(|k| (c[k] - mean[k]).powi(2)).sum::<f32>())
-        .sum::<f32>()
-        / (3.0 * total);
-    var.sqrt()
+    pixels::spread(&Template::cut(img, centre, half).rgb, &centre_weights(half))
 }
 
 /// The rectangle's half sizes, grown while it is too plain (see `PLAIN_SPREAD`).
@@ -157,19 +154,12 @@ fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
     }
 }
 
-fn sample(img: &RgbaImage, x: i32, y: i32) -> [f32; 3] {
-    let x = x.clamp(0, img.width() as i32 - 1) as u32;
-    let y = y.clamp(0, img.height() as i32 - 1) as u32;
-    let p = img.get_pixel(x, y).0;
-    [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])]
-}
-
 impl Template {
     fn cut(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> Template {
         let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
         for dy in -half.1..=half.1 {
             for dx in -half.0..=half.0 {
-                rgb.push(sample(img, centre.0 + dx, centre.1 + dy));
+                rgb.push(pixels::at(img, centre.0 + dx, centre.1 + dy));
             }
         }
         Template {
@@ -186,20 +176,10 @@ impl Template {
         let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
         for dy in -half.1..=half.1 {
             for dx in -half.0..=half.0 {
-                let q = centre + turn.rotate(Vec2::new(dx as f32, dy as f32));
-                let (x0, y0) = (q.x.floor(), q.y.floor());
-                let (fx, fy) = (q.x - x0, q.y - y0);
-                let (x0, y0) = (x0 as i32, y0 as i32);
-                let [a, b, c, d] = [
-                    sample(img, x0, y0),
-                    sample(img, x0 + 1, y0),
-                    sample(img, x0, y0 + 1),
-                    sample(img, x0 + 1, y0 + 1),
-                ];
-                rgb.push([0, 1, 2].map(|k| {
-                    (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy)
-                        + (c[k] * (1.0 - fx) + d[k] * fx) * fy
-                }));
+                rgb.push(pixels::between(
+                    img,
+                    centre + turn.rotate(Vec2::new(dx as f32, dy as f32)),
+                ));
             }
         }
         Template {
@@ -254,7 +234,7 @@ impl Template {
                         f32::from(raw[i + 2]),
                     ]
                 } else {
-                    sample(img, centre.0 + dx, centre.1 + dy)
+                    pixels::at(img, centre.0 + dx, centre.1 + dy)
                 };
                 let t = self.rgb[k];
                 let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
@@ -345,9 +325,21 @@ pub struct Tracker {
     /// Whether each joint was marked on the figure (not on a plain backdrop), so that it is
     /// sought only on the figure.
     on_figure: Vec<bool>,
+    /// The robust mode's strip along each joint's bone as first seen (None for the root and
+    /// bones too short), to find the bone's angle before the joint is sought.
+    limbs: Vec<Option<Limb>>,
     order: Vec<usize>,
     parent: Vec<Option<(usize, usize)>>,
     history: Vec<Vec<Vec2>>,
+}
+
+/// The pixels within `r` of `centre`, row by row.
+fn disc(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
+    (-r..=r).flat_map(move |dy| {
+        (-r..=r)
+            .filter(move |dx| dx * dx + dy * dy <= r * r)
+            .map(move |dx| (centre.0 + dx, centre.1 + dy))
+    })
 }
 
 fn round(p: Vec2) -> (i32, i32) {
@@ -441,7 +433,17 @@ impl Tracker {
                     .is_some_and(|m| m.at(i64::from(x), i64::from(y)))
             })
             .collect();
+        let limbs = (0..n)
+            .map(|j| match (params.mode, tree.parent[j]) {
+                (Mode::Robust, Some((p, _))) => {
+                    let across = half[j].0.max(half[j].1) as f32;
+                    Limb::cut(reference, start[p], start[j], across)
+                }
+                _ => None,
+            })
+            .collect();
         Ok(Tracker {
+            limbs,
             on_figure,
             params,
             w_a: 1.0 / (255.0f32 * 255.0),
@@ -477,32 +479,29 @@ impl Tracker {
         }
     }
 
-    /// The best match of `template` within `ANCHOR_REACH` of `c`, with a slight pull towards
-    /// where the joint was last frame, so that where it fits equally well (along a plain
-    /// edge) the joint stays put rather than drifting on with its predicted velocity. Returns the
-    /// whole pixel step there and the sub-pixel offset beyond it; None if nothing in reach is
-    /// allowed.
+    /// The best match of `template` within `ANCHOR_REACH` of `c` that `allowed` lets through,
+    /// with a pull towards `toward` (the prediction), so that where it fits equally well (along
+    /// a plain edge, or all over a plain shirt) the joint stays where its limb puts it. Returns
+    /// the whole pixel step there and the sub-pixel offset beyond it; None if nothing in reach
+    /// is allowed.
     fn anchor(
         &self,
         img: &RgbaImage,
         template: &Template,
         c: (i32, i32),
-        j: usize,
-        on_figure: &dyn Fn((i32, i32)) -> bool,
+        toward: Vec2,
+        allowed: &dyn Fn((i32, i32)) -> bool,
     ) -> Option<((i32, i32), Vec2)> {
         let reach = ANCHOR_REACH;
         let side = (2 * reach + 1) as usize;
         let at = |dx: i32, dy: i32| ((dy + reach) as usize) * side + (dx + reach) as usize;
-        let last = self.history[j]
-            .last()
-            .copied()
-            .unwrap_or(Vec2::new(c.0 as f32, c.1 as f32));
+        let last = toward;
         let mut local = vec![f32::INFINITY; side * side];
         let mut least = (f32::INFINITY, (0, 0));
         for dy in -reach..=reach {
             for dx in -reach..=reach {
                 let q = (c.0 + dx, c.1 + dy);
-                if self.on_figure[j] && !on_figure(q) {
+                if !allowed(q) {
                     continue;
                 }
                 let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
@@ -523,11 +522,7 @@ impl Tracker {
         for (ex, ey) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
             let (x, y) = (dx + ex, dy + ey);
             let q = (c.0 + x, c.1 + y);
-            if x.abs() <= reach
-                && y.abs() <= reach
-                && !local[at(x, y)].is_finite()
-                && (!self.on_figure[j] || on_figure(q))
-            {
+            if x.abs() <= reach && y.abs() <= reach && !local[at(x, y)].is_finite() && allowed(q) {
                 let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
                 local[at(x, y)] = self.w_a * template.distance(img, q, f32::INFINITY)
                     + ANCHOR_PULL * self.w_b * off.length_squared();
@@ -589,6 +584,20 @@ impl Tracker {
                 }
                 _ => own,
             };
+            // The bone's angle from its strip: the joint is then sought about the end of the
+            // bone laid there. The span searched takes in the bone as it was last frame (a swing
+            // that stops or turns back) and the radius beyond.
+            let predicted = match (self.parent[j], &self.limbs[j]) {
+                (Some((p, _)), Some(limb)) => {
+                    let rel = predicted - now[p];
+                    let length = rel.length();
+                    let turn = Vec2::from_angle(self.last_rel[j].to_angle()).angle_to(rel);
+                    let span = turn.abs() + r as f32 / length.max(1.0);
+                    let a = limb.best_angle(img, now[p], rel.to_angle(), length, span, w_a);
+                    now[p] + Vec2::from_angle(a) * length
+                }
+                _ => predicted,
+            };
             let template = match params.mode {
                 Mode::Paper => self.current[j].clone(),
                 Mode::Robust => {
@@ -603,25 +612,35 @@ impl Tracker {
                     first.mix(&recent, FIRST_WEIGHT)
                 }
             };
+            // Robust mode: a joint with a parent is sought only at a distance from it within
+            // `LENGTH_BAND` of its bone's last length (bones change length slowly: a joint that
+            // jumps off its bone has matched another part of the limb, a leg crossing the other).
+            let limb = match (params.mode, self.parent[j]) {
+                (Mode::Robust, Some((p, _))) => Some((now[p], self.last_rel[j])),
+                _ => None,
+            };
+
+            let on_bone = |c: (i32, i32)| {
+                limb.is_none_or(|(p, rel)| {
+                    let length = rel.length();
+                    let d = Vec2::new(c.0 as f32, c.1 as f32).distance(p);
+                    (d - length).abs() <= (LENGTH_BAND * length).max(LENGTH_SLACK)
+                })
+            };
+            let allowed = |c: (i32, i32)| (!self.on_figure[j] || on_figure(c)) && on_bone(c);
             let centre = round(predicted);
+            let geometric =
+                |c: (i32, i32)| w_b * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
             let mut best = (f32::INFINITY, 0.0f32, centre);
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    if dx * dx + dy * dy > r * r {
-                        continue;
-                    }
-                    let c = (centre.0 + dx, centre.1 + dy);
-                    let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
-                    let geometric = w_b * off.length_squared();
-                    if geometric >= best.0 || (self.on_figure[j] && !on_figure(c)) {
-                        continue;
-                    }
-                    // Only a colour cost that beats the best so far matters.
-                    let colour = w_a * template.distance(img, c, (best.0 - geometric) / w_a);
-                    let cost = colour + geometric;
-                    if cost < best.0 {
-                        best = (cost, colour, c);
-                    }
+            for c in disc(centre, r) {
+                let g = geometric(c);
+                if g >= best.0 || !allowed(c) {
+                    continue;
+                }
+                // Only a colour cost that beats the best so far matters.
+                let colour = w_a * template.distance(img, c, (best.0 - g) / w_a);
+                if colour + g < best.0 {
+                    best = (colour + g, colour, c);
                 }
             }
             if !best.0.is_finite() {
@@ -637,22 +656,16 @@ impl Tracker {
                 // the prediction was wrong (a sudden move), not the joint hidden.
                 let wide = (2 * r).min(MAX_RADIUS as i32);
                 let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1), None);
-                for dy in -wide..=wide {
-                    for dx in -wide..=wide {
-                        let c = (centre.0 + dx, centre.1 + dy);
-                        if dx * dx + dy * dy <= wide * wide && (!self.on_figure[j] || on_figure(c))
-                        {
-                            let colour = w_a * template.distance(img, c, seen.0 / w_a);
-                            if colour < seen.0 {
-                                seen = (colour, Some((dx, dy)));
-                            }
+                for c in disc(centre, wide) {
+                    if allowed(c) {
+                        let colour = w_a * template.distance(img, c, seen.0 / w_a);
+                        if colour < seen.0 {
+                            seen = (colour, Some(c));
                         }
                     }
                 }
-                if let (colour, Some((dx, dy))) = seen {
-                    let c = (centre.0 + dx, centre.1 + dy);
-                    let off = Vec2::new(c.0 as f32, c.1 as f32) - predicted;
-                    best = (colour + w_b * off.length_squared(), colour, c);
+                if let (colour, Some(c)) = seen {
+                    best = (colour + geometric(c), colour, c);
                 }
             }
             let (_, colour, mut c) = best;
@@ -668,7 +681,8 @@ impl Tracker {
                     });
                     let first =
                         Template::cut_turned(&self.reference.image, c0, self.half[j], angle - a0);
-                    let Some((moved, sub)) = self.anchor(img, &first, c, j, &on_figure) else {
+                    let Some((moved, sub)) = self.anchor(img, &first, c, predicted, &allowed)
+                    else {
                         break;
                     };
                     c = (c.0 + moved.0, c.1 + moved.1);
@@ -864,6 +878,56 @@ pub(crate) mod tests {
                 assert!(mean < 4.0, "{mode:?}: mean {mean}, worst {worst}");
             }
         }
+    }
+
+    /// A plain arm (one grey, outlined, no marks at its joints) over a plain backdrop, its upper
+    /// arm swinging up at 12° a frame for 8 frames and back down, the forearm bending as it goes:
+    /// the elbow moves 12 px a frame and turns back at 24 px from where constant motion puts it,
+    /// the hand up to 20 px a frame.
+    fn plain_arm_turning_back() -> (Vec<RgbaImage>, Vec<[Vec2; 3]>) {
+        let shoulder = Vec2::new(70.0, 130.0);
+        let mut frames = Vec::new();
+        let mut truth = Vec::new();
+        for t in 0..17 {
+            let up = 8.0 - (t as f32 - 8.0).abs();
+            let a1 = -0.3 - up * 12f32.to_radians();
+            let elbow = shoulder + Vec2::from_angle(a1) * 60.0;
+            let hand = elbow + Vec2::from_angle(a1 + 0.6 - up * 0.05) * 50.0;
+            let img = RgbaImage::from_fn(220, 200, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                let d = [(shoulder, elbow), (elbow, hand)]
+                    .iter()
+                    .map(|&(a, b)| {
+                        let ab = b - a;
+                        let u = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                        p.distance(a + ab * u)
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                if d < 7.0 {
+                    image::Rgba([150, 150, 150, 255])
+                } else if d < 9.0 {
+                    image::Rgba([40, 40, 40, 255])
+                } else {
+                    image::Rgba([240, 236, 225, 255])
+                }
+            });
+            frames.push(img);
+            truth.push([shoulder, elbow, hand]);
+        }
+        (frames, truth)
+    }
+
+    #[test]
+    fn robust_mode_follows_a_plain_arm_that_swings_fast_and_turns_back() {
+        let (frames, truth) = plain_arm_turning_back();
+        let init = arm_init(&truth[0]);
+        let t = track(&frames, &init, TrackParams::default()).unwrap();
+        let mut e = errors(&t, &truth);
+        e.sort_by(f32::total_cmp);
+        let mean = e.iter().sum::<f32>() / e.len() as f32;
+        let p95 = e[e.len() * 95 / 100];
+        eprintln!("plain arm turning back: mean {mean:.2} px, p95 {p95:.2} px");
+        assert!(mean <= 3.0 && p95 <= 8.0, "mean {mean}, p95 {p95}");
     }
 
     #[test]

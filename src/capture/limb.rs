@@ -1,0 +1,191 @@
+//! §4.1 (robust mode) A limb's look along its bone, for finding the bone's angle before its end
+//! joint is sought: a joint rectangle inside a plain limb (an elbow in a plain sleeve) matches all
+//! along an arc, and a limb that swings fast or turns back leaves its joint outside the search
+//! disc, but the strip from the parent to the joint lines up at one angle only.
+
+use super::pixels;
+use super::tracker::PLAIN_SPREAD;
+use glam::Vec2;
+use image::RgbaImage;
+
+/// The share of the bone next to the parent left out: it turns inside the parent's body (a
+/// shoulder inside the shirt), which does not turn with it.
+const FROM: f32 = 0.25;
+/// Pixels between the strip's samples, along and across, at the least; a long or wide strip is
+/// read at about `SAMPLES` places along and across (its outline, not its every pixel, lines it up).
+const STEP: f32 = 2.0;
+const SAMPLES: f32 = 12.0;
+/// Bones shorter than this (pixels) are too short for their angle to be read from the strip.
+const SHORTEST: f32 = 8.0;
+/// The pull towards the predicted angle, in colour cost at the edge of the searched span: a
+/// tie-breaker, since a strip off its limb differs by far more.
+const PULL: f32 = 0.01;
+
+/// The colours of the strip along a bone as first seen.
+pub(crate) struct Limb {
+    /// Each sample's place: its share of the way from the parent to the joint, and its offset
+    /// across the bone in pixels.
+    at: Vec<(f32, f32)>,
+    rgb: Vec<[f32; 3]>,
+    /// Samples per row along the bone (the early exit checks row by row).
+    row: usize,
+}
+
+impl Limb {
+    /// The strip from `parent` to `joint`, at least `across` pixels either side of the bone and
+    /// widened (up to half the bone's length) until it takes in an outline: a strip inside a
+    /// plain limb (a spine inside a plain shirt) lines up at any angle it stays inside at. None
+    /// for a bone too short to read an angle from, or a limb too plain.
+    pub(crate) fn cut(img: &RgbaImage, parent: Vec2, joint: Vec2, across: f32) -> Option<Limb> {
+        let length = (joint - parent).length();
+        if !(length >= SHORTEST && across.is_finite() && across >= 1.0) {
+            return None;
+        }
+        let mut across = across;
+        loop {
+            let limb = Self::cut_at(img, parent, joint, across);
+            if pixels::spread(&limb.rgb, &[]) >= PLAIN_SPREAD {
+                return Some(limb);
+            }
+            if across >= length / 2.0 {
+                return None;
+            }
+            across = (across * 1.5).min(length / 2.0);
+        }
+    }
+
+    fn cut_at(img: &RgbaImage, parent: Vec2, joint: Vec2, across: f32) -> Limb {
+        let bone = joint - parent;
+        let length = bone.length();
+        let reach = (1.0 - FROM) * length;
+        let steps_along = (reach / STEP).min(SAMPLES).ceil().max(1.0) as usize;
+        let gap = (across / SAMPLES * 2.0).max(STEP);
+        let steps_across = (across / gap).floor() as i32;
+        let perp = bone.perp() / length;
+        let mut at = Vec::new();
+        for i in 0..=steps_along {
+            let share = FROM + (1.0 - FROM) * i as f32 / steps_along as f32;
+            for k in -steps_across..=steps_across {
+                at.push((share, k as f32 * gap));
+            }
+        }
+        let rgb = at
+            .iter()
+            .map(|&(share, off)| pixels::between(img, parent + bone * share + perp * off))
+            .collect();
+        Limb {
+            at,
+            rgb,
+            row: (2 * steps_across + 1) as usize,
+        }
+    }
+
+    /// The mean squared colour difference (per channel) of the strip laid from `parent` along
+    /// `bone`; infinity once it is sure to pass `limit`.
+    fn distance(&self, img: &RgbaImage, parent: Vec2, bone: Vec2, limit: f32) -> f32 {
+        let perp = bone.perp().normalize_or_zero();
+        let cap = limit * 3.0 * self.at.len() as f32;
+        let mut sum = 0.0f32;
+        for (places, colours) in self.at.chunks(self.row).zip(self.rgb.chunks(self.row)) {
+            for (&(share, off), t) in places.iter().zip(colours) {
+                let p = pixels::between(img, parent + bone * share + perp * off);
+                sum += (0..3).map(|k| (p[k] - t[k]).powi(2)).sum::<f32>();
+            }
+            if sum > cap {
+                return f32::INFINITY;
+            }
+        }
+        sum / (3.0 * self.at.len() as f32)
+    }
+
+    /// The bone's angle within `span` radians of `angle` that lays the strip from `parent`
+    /// (at `length`) best, at the lowest `w_a`·colour difference plus a slight pull towards
+    /// `angle`: sought a pixel at the joint apart, every other one first.
+    pub(crate) fn best_angle(
+        &self,
+        img: &RgbaImage,
+        parent: Vec2,
+        angle: f32,
+        length: f32,
+        span: f32,
+        w_a: f32,
+    ) -> f32 {
+        let step = 1.0 / length.max(SHORTEST);
+        let span = span.max(step);
+        let cost = |a: f32, limit: f32| {
+            let pull = PULL * ((a - angle) / span).powi(2);
+            if pull >= limit {
+                return f32::INFINITY;
+            }
+            w_a * self.distance(
+                img,
+                parent,
+                Vec2::from_angle(a) * length,
+                (limit - pull) / w_a,
+            ) + pull
+        };
+        let steps = (span / step).ceil() as i32;
+        let mut best = (f32::INFINITY, angle);
+        for k in (-steps..=steps).step_by(2) {
+            let a = angle + k as f32 * step;
+            let c = cost(a, best.0);
+            if c < best.0 {
+                best = (c, a);
+            }
+        }
+        let around = best.1;
+        for a in [around - step, around + step] {
+            let c = cost(a, best.0);
+            if c < best.0 {
+                best = (c, a);
+            }
+        }
+        best.1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grey bar 12 px wide from (50, 60) at `angle`, 60 px long, on white.
+    fn bar(angle: f32) -> RgbaImage {
+        let start = Vec2::new(50.0, 60.0);
+        let dir = Vec2::from_angle(angle);
+        RgbaImage::from_fn(140, 140, |x, y| {
+            let d = Vec2::new(x as f32, y as f32) - start;
+            let along = d.dot(dir);
+            let across = d.perp_dot(dir).abs();
+            if (0.0..=60.0).contains(&along) && across <= 6.0 {
+                image::Rgba([90, 90, 90, 255])
+            } else {
+                image::Rgba([255, 255, 255, 255])
+            }
+        })
+    }
+
+    #[test]
+    fn finds_the_angle_of_a_plain_bar_that_turned_back() {
+        let parent = Vec2::new(50.0, 60.0);
+        let limb = Limb::cut(
+            &bar(0.2),
+            parent,
+            parent + Vec2::from_angle(0.2) * 55.0,
+            10.0,
+        )
+        .expect("a long bone");
+        // The bar turned back by 0.35 rad while the prediction went on by 0.2: the truth is
+        // 0.55 rad (30 px at the joint) from the predicted angle, inside the span.
+        let found = limb.best_angle(&bar(-0.15), parent, 0.4, 55.0, 0.7, 1.0 / 65025.0);
+        assert!((found + 0.15).abs() < 0.03, "found {found}");
+    }
+
+    #[test]
+    fn refuses_bones_too_short_or_strips_too_thin() {
+        let img = bar(0.0);
+        let p = Vec2::new(50.0, 60.0);
+        assert!(Limb::cut(&img, p, p + Vec2::new(4.0, 0.0), 10.0).is_none());
+        assert!(Limb::cut(&img, p, p + Vec2::new(40.0, 0.0), f32::NAN).is_none());
+        assert!(Limb::cut(&img, p, p + Vec2::new(40.0, 0.0), 0.0).is_none());
+    }
+}
