@@ -25,8 +25,8 @@ BACKGROUND = os.environ.get("BACKGROUND", "f0e8d8")
 SIDE = int(os.environ.get("SIDE", "15"))
 # "wave" (the sample's keys, played twice), "jacks" (jumping jacks made here from the rig: arms
 # swung overhead, legs apart, a 12 px hop, twice) or "kicks" (kicks to either side with punches,
-# a lean and a step, 6 frames a key; made after the tracker's limb strips, and measured once
-# before any further change).
+# a lean and a step, 6 frames a key; made after the tracker's limb strips, measured once and then
+# worked on) or "squats" (made after the last change to the tracker, measured once).
 CLIP = os.environ.get("CLIP", "wave")
 
 
@@ -89,6 +89,29 @@ def kicks(rig):
             for k, p in enumerate(poses)]
 
 
+def squats(rig):
+    """Squats, 7 frames a key: rest, a squat with the arms raised forward, rest, a squat leaning
+    to one side with the arms out, rest. Made after the tracker was last changed, to be measured
+    once."""
+    rest, bones = rig["joints"], rig["bones"]
+
+    def squat(lean, arms):
+        p = turned(rest, bones, 9, 10, 35)
+        p = turned(p, bones, 10, 11, -55)
+        p = turned(p, bones, 12, 13, -35)
+        p = turned(p, bones, 13, 14, 55)
+        p = turned(p, bones, 2, 1, lean)
+        p = turned(p, bones, 3, 4, arms)
+        p = turned(p, bones, 4, 5, 20)
+        p = turned(p, bones, 6, 7, -arms)
+        p = turned(p, bones, 7, 8, -20)
+        # The body drops with the bent knees; the feet stay on the ground.
+        return [[x, y + (22 if j not in (11, 14) else 0)] for j, (x, y) in enumerate(p)]
+
+    poses = [rest, squat(0, 70), rest, squat(8, 100), rest]
+    return [{"frame": 7 * k, "joints": p} for k, p in enumerate(poses)]
+
+
 def run(*args):
     subprocess.run([CLI, *args], check=True, capture_output=True)
 
@@ -107,6 +130,8 @@ def main():
         twice = jacks(rig)
     elif CLIP == "kicks":
         twice = kicks(rig)
+    elif CLIP == "squats":
+        twice = squats(rig)
     else:
         with open(keys_path) as f:
             wave = json.load(f)["keys"]

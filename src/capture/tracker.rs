@@ -16,18 +16,23 @@
 //! A rectangle too plain to place its joint (a square inside a plain hand, which fits anywhere
 //! along the forearm) grows until it takes in an outline. Before a joint with a parent is sought,
 //! its bone's angle is found from the strip of the limb between them (`limb`), searched from the
-//! bone as it was to past where its swing puts it, so a limb that swings fast or turns back is met
-//! where it is; the joint is sought about the end of the bone laid there, only at a distance from
-//! its parent near the bone's length. Each match is then corrected against the reference template
-//! alone, turned to the bone's angle at the match and pulled towards the limb, so the mixed
-//! template's memory of last frame's error does not drift; a match much worse than the joint
-//! usually gives is sought again out to twice the radius. Grown templates are compared every
-//! other pixel. On clips of the sample (`scripts/track-heldout.py`, 30–32 frames, skin-coloured
-//! backdrop), mean / 95th percentile at r = 16, before the limb strips → after: waving twice
-//! 2.01 / 10.9 → 1.67 / 5.45 px; jumping jacks, the arms swinging overhead at 15–30 px a frame,
-//! 6.92 / 17.6 → 2.54 / 6.71 px; kicks with punches and a lean (made after the strips, measured
-//! once before the strips were widened over plain bodies) 12.3 / 54.9 → 3.48 / 13.5 px, the
-//! knees inside plain trousers still sliding along the leg.
+//! bone as it was to past where its swing puts it, so a limb that swings fast, sets off or turns
+//! back is met where it is; the joint is sought about the end of the bone laid there (its length
+//! drawn a fifth of the way back to the first frame's, times the figure's scale), only at a
+//! distance from its parent near the bone's length. Each match is then corrected against the
+//! reference template alone, turned to the bone's angle at the match and pulled towards the
+//! limb, so the mixed template's memory of last frame's error does not drift; a match much worse
+//! than the joint usually gives is sought again out to twice the radius. Grown templates are
+//! compared every other pixel.
+//!
+//! On clips of the sample (`scripts/track-heldout.py`, 28–32 frames, three backdrops), mean /
+//! 95th percentile at r = 16 and r = 32: waving twice 1.3 / 4.4 and 1.1 / 3.1 px; jumping jacks
+//! (arms overhead at 15–30 px a frame) 2.4 / 6.8 and 2.1 / 5.9 px; kicks with punches 3.4 / 12.5
+//! and 2.2 / 5.7 px; squats 4.9 / 18 and 4.4 / 20.6 px, where the shins shorten by a third and
+//! the shoes past them grow by as much (the paper's needles), which no fixed-size template
+//! follows. The kicks and squats were made after the limb strips and measured once before being
+//! worked on (kicks 12.3 / 54.9 px at r = 16; squats 116 / 345 px at r = 16, the head lost where
+//! the pull towards its overshooting prediction held it, and 4.0 / 20.4 px at r = 32).
 
 use super::background::plain_border;
 use super::limb::Limb;
@@ -86,17 +91,24 @@ const SPARSE_HALF: i32 = 10;
 /// template alone within this many pixels, the reference turned to the bone's angle at the match
 /// (up to `ANCHOR_ROUNDS` times while it moves): the recent template carries the last frame's
 /// error with it and the predicted angle may be off; the reference does not drift (the template
-/// update problem's drift correction). Its pull towards the prediction (for a joint with a limb
-/// strip, the end of the bone laid at the strip's angle) is this share of the search's: the
-/// reference alone does not know how the limbs beside it have turned since (the forearm about the
-/// elbow), and pulled towards the limb less it slid off along the arc.
+/// update problem's drift correction). Its pull towards where the joint was last frame is
+/// `ANCHOR_PULL` of the search's; for a joint with a limb strip, towards the end of the bone
+/// laid at the strip's angle, `LIMB_PULL`: the reference alone does not know how the limbs
+/// beside it have turned since (the forearm about the elbow), and pulled less it slid off along
+/// the arc.
 const ANCHOR_REACH: i32 = 3;
-const ANCHOR_PULL: f32 = 0.3;
+const ANCHOR_PULL: f32 = 0.05;
+const LIMB_PULL: f32 = 0.3;
 const ANCHOR_ROUNDS: usize = 3;
 /// In robust mode a joint is sought only where its distance from its parent is within this share
 /// of its bone's last length (or `LENGTH_SLACK` pixels, whichever is more).
 const LENGTH_BAND: f32 = 0.25;
 const LENGTH_SLACK: f32 = 3.0;
+/// The least angle (radians) a bone's strip is sought beyond where the bone was last frame.
+const MIN_SPAN: f32 = 0.4;
+/// The share of the way back to its first length (times the figure's scale) a bone's predicted
+/// length is drawn each frame.
+const LENGTH_RETURN: f32 = 0.2;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -319,6 +331,10 @@ pub struct Tracker {
     /// Where each joint last sat on its limb (from its parent), and for how many frames since
     /// it has been hidden.
     last_rel: Vec<Vec2>,
+    /// Each joint's bone length in the reference frame (0 for the root), and the figure's size
+    /// now against then (its bones' total length), last frame.
+    rest_length: Vec<f32>,
+    scale: f32,
     hidden: Vec<u32>,
     /// A running mean of each joint's colour cost while it is seen.
     typical: Vec<f32>,
@@ -457,6 +473,10 @@ impl Tracker {
             last_rel: (0..n)
                 .map(|j| tree.parent[j].map_or(Vec2::ZERO, |(p, _)| start[j] - start[p]))
                 .collect(),
+            rest_length: (0..n)
+                .map(|j| tree.parent[j].map_or(0.0, |(p, _)| start[j].distance(start[p])))
+                .collect(),
+            scale: 1.0,
             hidden: vec![0; n],
             typical: vec![HIDDEN_COST / REFOUND / 2.0; n],
             last: seen,
@@ -480,8 +500,9 @@ impl Tracker {
     }
 
     /// The best match of `template` within `ANCHOR_REACH` of `c` that `allowed` lets through,
-    /// with a pull towards `toward` (the prediction), so that where it fits equally well (along
-    /// a plain edge, or all over a plain shirt) the joint stays where its limb puts it. Returns
+    /// with a pull towards `toward` of `share` times the search's, so that where it fits equally
+    /// well (along a plain edge, or all over a plain shirt) the joint stays where its limb puts
+    /// it, or where it was for a joint without one. Returns
     /// the whole pixel step there and the sub-pixel offset beyond it; None if nothing in reach
     /// is allowed.
     fn anchor(
@@ -489,7 +510,7 @@ impl Tracker {
         img: &RgbaImage,
         template: &Template,
         c: (i32, i32),
-        toward: Vec2,
+        (toward, share): (Vec2, f32),
         allowed: &dyn Fn((i32, i32)) -> bool,
     ) -> Option<((i32, i32), Vec2)> {
         let reach = ANCHOR_REACH;
@@ -505,7 +526,7 @@ impl Tracker {
                     continue;
                 }
                 let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
-                let pull = ANCHOR_PULL * self.w_b * off.length_squared();
+                let pull = share * self.w_b * off.length_squared();
                 // Only a cost that beats the best so far matters here.
                 let v = self.w_a * template.distance(img, q, (least.0 - pull) / self.w_a) + pull;
                 local[at(dx, dy)] = v;
@@ -525,7 +546,7 @@ impl Tracker {
             if x.abs() <= reach && y.abs() <= reach && !local[at(x, y)].is_finite() && allowed(q) {
                 let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
                 local[at(x, y)] = self.w_a * template.distance(img, q, f32::INFINITY)
-                    + ANCHOR_PULL * self.w_b * off.length_squared();
+                    + share * self.w_b * off.length_squared();
             }
         }
         let near = |ex: i32, ey: i32| {
@@ -580,19 +601,26 @@ impl Tracker {
                         .zip(&history[p])
                         .map(|(a, b)| *a - *b)
                         .collect();
-                    now[p] + swing_on(&rel)
+                    // Its length drawn a little back towards the bone's first length (times
+                    // the figure's scale since): a plain joint (a knee in plain trousers) would
+                    // otherwise slide along its limb a little every frame and never come back.
+                    let swing = swing_on(&rel);
+                    let length = swing.length();
+                    let goal = self.scale * self.rest_length[j];
+                    now[p] + swing.normalize_or_zero() * (length + LENGTH_RETURN * (goal - length))
                 }
                 _ => own,
             };
             // The bone's angle from its strip: the joint is then sought about the end of the
             // bone laid there. The span searched takes in the bone as it was last frame (a swing
-            // that stops or turns back) and the radius beyond.
+            // that stops or turns back) and the radius beyond, or `MIN_SPAN` beyond if more (a
+            // limb that sets off fast, a punch from rest).
             let predicted = match (self.parent[j], &self.limbs[j]) {
                 (Some((p, _)), Some(limb)) => {
                     let rel = predicted - now[p];
                     let length = rel.length();
                     let turn = Vec2::from_angle(self.last_rel[j].to_angle()).angle_to(rel);
-                    let span = turn.abs() + r as f32 / length.max(1.0);
+                    let span = turn.abs() + (r as f32 / length.max(1.0)).max(MIN_SPAN);
                     let a = limb.best_angle(img, now[p], rel.to_angle(), length, span, w_a);
                     now[p] + Vec2::from_angle(a) * length
                 }
@@ -675,14 +703,19 @@ impl Tracker {
                 // the bone's angle there (the predicted angle turned it wrong when the
                 // prediction was off), a few times over while the match still moves.
                 let (c0, a0) = self.reference.joints[j];
+                // Towards the limb, or where the joint was (a root's prediction is only its
+                // motion carried on, which overshoots where it turns back).
+                let toward = match (&self.limbs[j], self.history[j].last()) {
+                    (None, Some(&last)) => (last, ANCHOR_PULL),
+                    _ => (predicted, LIMB_PULL),
+                };
                 for _ in 0..ANCHOR_ROUNDS {
                     let angle = self.parent[j].map_or(0.0, |(p, _)| {
                         (Vec2::new(c.0 as f32, c.1 as f32) - now[p]).to_angle()
                     });
                     let first =
                         Template::cut_turned(&self.reference.image, c0, self.half[j], angle - a0);
-                    let Some((moved, sub)) = self.anchor(img, &first, c, predicted, &allowed)
-                    else {
+                    let Some((moved, sub)) = self.anchor(img, &first, c, toward, &allowed) else {
                         break;
                     };
                     c = (c.0 + moved.0, c.1 + moved.1);
@@ -708,6 +741,13 @@ impl Tracker {
             if history.len() > 3 {
                 history.remove(0);
             }
+        }
+        let total: f32 = self.rest_length.iter().sum();
+        if total > 0.0 {
+            let now_total: f32 = (0..n)
+                .filter_map(|j| self.parent[j].map(|(p, _)| now[j].distance(now[p])))
+                .sum();
+            self.scale = now_total / total;
         }
         let image = std::rc::Rc::new(img.clone());
         for j in 0..n {
