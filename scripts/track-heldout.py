@@ -147,7 +147,7 @@ def main():
     with open(path("init.json"), "w") as f:
         json.dump({"rects": [{"x": x, "y": y, "w": SIDE, "h": SIDE} for x, y in rig["joints"]],
                    "bones": rig["bones"]}, f)
-    for mode, radius in [("robust", 16), ("robust", 32), ("paper", 16)]:
+    for mode, radius in [("robust", 16), ("robust", 24), ("robust", 32), ("paper", 16)]:
         out = path(f"track-{mode}-{radius}.json")
         run("track", path("wave.gif"), "--init", path("init.json"), "--mode", mode,
             "--radius", str(radius), "--json", out)

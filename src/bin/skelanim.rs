@@ -120,7 +120,7 @@ enum Command {
         #[arg(long)]
         init: PathBuf,
         /// Search radius in pixels.
-        #[arg(long, default_value_t = 16)]
+        #[arg(long, default_value_t = skelanim::capture::tracker::DEFAULT_RADIUS)]
         radius: u32,
         /// "robust" (default) or "paper" (the paper's method exactly).
         #[arg(long, default_value = "robust")]

@@ -58,12 +58,16 @@ pub struct TrackParams {
 impl Default for TrackParams {
     fn default() -> Self {
         TrackParams {
-            radius: 16,
+            radius: DEFAULT_RADIUS,
             mode: Mode::Robust,
         }
     }
 }
 
+/// The search radius used unless another is asked for: on the sample's clips the robust mode's
+/// error falls from r = 16 to r = 24 (kicks, mean / p95: 3.3 / 10.8 → 1.8 / 5.3 px) and hardly
+/// beyond, at about 15% more time.
+pub const DEFAULT_RADIUS: u32 = 24;
 /// Largest search radius accepted.
 pub const MAX_RADIUS: u32 = 200;
 /// In robust mode, the share of the first frame's template in the one matched.
@@ -1008,7 +1012,7 @@ pub(crate) mod tests {
 
     #[test]
     fn a_correction_becomes_the_reference_and_tracking_recovers_from_it() {
-        // The arm jumps 30 px left at frame 15, too far for the search radius.
+        // The arm jumps 30 px left at frame 15, beyond even the second look (twice the radius).
         let (mut frames, mut truth) = swinging_arm(30);
         for t in 15..30 {
             let old = frames[t].clone();
@@ -1020,7 +1024,10 @@ pub(crate) mod tests {
             }
         }
         let init = arm_init(&truth[0]);
-        let params = TrackParams::default();
+        let params = TrackParams {
+            radius: 12,
+            ..TrackParams::default()
+        };
         let lost = track(&frames, &init, params).unwrap();
         let after = |t: &Track| {
             let e = errors(
