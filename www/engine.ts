@@ -185,6 +185,10 @@ export class Engine {
   rigJson(): string {
     return this.guard((app) => app.rig_json());
   }
+  /** The box around the character at rest, [x0, y0, x1, y1] (empty without one). */
+  characterBox(): number[] {
+    return Array.from(this.guard((app) => app.character_box()));
+  }
   poseJson(): string {
     return this.guard((app) => app.pose_json());
   }

@@ -519,6 +519,23 @@ impl App {
         self.overlay_dirty = true;
     }
 
+    /// The box around the character's mesh at rest, [x0, y0, x1, y1] in picture pixels: its
+    /// rig sits inside it as a captured figure's joints sit inside the figure's box.
+    pub fn character_box(&self) -> Vec<f32> {
+        let v = &self.doc.model().vertices;
+        if v.is_empty() {
+            return Vec::new();
+        }
+        let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+        for p in v {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        vec![lo[0], lo[1], hi[0], hi[1]]
+    }
+
     /// The rig as rig.json.
     pub fn rig_json(&self) -> Result<String, JsError> {
         let rig = self

@@ -38,13 +38,22 @@ export function withoutRect(rects: Rect[], bones: Bone[], k: number): { rects: R
   };
 }
 
-/** One square per rig joint: the rig's rest joints scaled and centred into `box` ([x0, y0, x1,
- * y1], the figure in the first frame), kept inside a `w`×`h` picture. */
-export function rectsFromRig(joints: [number, number][], box: number[], [w, h]: [number, number]): Rect[] {
+/** One square per rig joint: the rig's rest joints carried from `own` (the box around the
+ * character the rig was made on, [x0, y0, x1, y1]; the joints' own box if empty) into `box` (the
+ * figure in the first frame), scaled alike on both axes and centred, kept inside a `w`×`h`
+ * picture. Boxes around silhouettes, not around joints: a rig's joints sit inside its character
+ * (a hand joint short of the fingertips) as the figure's sit inside the figure. */
+export function rectsFromRig(
+  joints: [number, number][],
+  own: number[],
+  box: number[],
+  [w, h]: [number, number],
+): Rect[] {
   const [x0, y0, x1, y1] = box.length === 4 ? box : [0, 0, w - 1, h - 1];
   const xs = joints.map((j) => j[0]);
   const ys = joints.map((j) => j[1]);
-  const [rx0, rx1, ry0, ry1] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+  const [rx0, ry0, rx1, ry1] =
+    own.length === 4 ? own : [Math.min(...xs), Math.min(...ys), Math.max(...xs), Math.max(...ys)];
   const s = Math.min((x1 - x0) / Math.max(1, rx1 - rx0), (y1 - y0) / Math.max(1, ry1 - ry0));
   const side = Math.max(7, Math.min(21, Math.round(Math.min(w, h) / 16)));
   const clamp = (v: number, hi: number) => Math.round(Math.min(Math.max(v, side / 2), hi - side / 2));

@@ -246,7 +246,13 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       return;
     }
     const box = Array.from(call(() => cap?.character_box(0)) ?? []);
-    rects = rectsFromRig(rig.joints, box, size());
+    let own: number[] = [];
+    try {
+      own = e.characterBox();
+    } catch {
+      // Fitted by the joints' own box instead.
+    }
+    rects = rectsFromRig(rig.joints, own, box, size());
     bones = rig.bones.map(([a, b]) => [a, b] as Bone);
     track = null;
     selected = -1;
