@@ -26,7 +26,9 @@ SIDE = int(os.environ.get("SIDE", "15"))
 # "wave" (the sample's keys, played twice), "jacks" (jumping jacks made here from the rig: arms
 # swung overhead, legs apart, a 12 px hop, twice) or "kicks" (kicks to either side with punches,
 # a lean and a step, 6 frames a key; made after the tracker's limb strips, measured once and then
-# worked on) or "squats" (made after the last change to the tracker, measured once).
+# worked on), "squats" (made after the limb strips, measured once and then worked on), or "walk",
+# "run" or "jump" (the built-in motions, captured from the project's own drawn figures, put on the
+# sample: never tuned on).
 CLIP = os.environ.get("CLIP", "wave")
 
 
@@ -132,6 +134,15 @@ def main():
         twice = kicks(rig)
     elif CLIP == "squats":
         twice = squats(rig)
+    elif CLIP in ("walk", "run", "jump"):
+        # A built-in motion (captured from the project's own drawn figures, never from the
+        # sample) put on the sample frame by frame, after its rest pose.
+        with open(os.path.join(ROOT, "assets", "motions", CLIP + ".json")) as f:
+            motion = json.load(f)["frames"]
+        # Played at half speed (a key every other frame, in-betweens between), out of rest over
+        # 6 frames: at full speed the run's feet move up to 85 px a frame.
+        twice = [{"frame": 0, "joints": rig["joints"]}] + [
+            {"frame": 6 + 2 * k, "joints": m["joints"]} for k, m in enumerate(motion)]
     else:
         with open(keys_path) as f:
             wave = json.load(f)["keys"]
@@ -153,9 +164,13 @@ def main():
             "--radius", str(radius), "--json", out)
         with open(out) as f:
             frames = json.load(f)["frames"]
-        per_joint = [[math.dist(a, b) for a, b in zip(frames[k]["joints"], truth[k]["joints"])]
+        # A joint outside the picture (the jump's hands above it) cannot be seen: left out.
+        inside = lambda p: 0 <= p[0] < 512 and 0 <= p[1] < 512
+        per_joint = [[math.dist(a, b) if inside(b) else 0.0
+                      for a, b in zip(frames[k]["joints"], truth[k]["joints"])]
                      for k in range(1, min(len(frames), len(truth)))]
-        errors = sorted(e for row in per_joint for e in row)
+        errors = sorted(math.dist(a, b) for k in range(1, min(len(frames), len(truth)))
+                        for a, b in zip(frames[k]["joints"], truth[k]["joints"]) if inside(b))
         print(f"{mode} r={radius}: mean {sum(errors) / len(errors):.2f} px, "
               f"p95 {errors[int(len(errors) * 0.95)]:.2f} px, worst {errors[-1]:.1f} px "
               f"over {len(per_joint)} frames")
