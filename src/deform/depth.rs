@@ -42,16 +42,21 @@ pub fn vertex_depth(region: &[u32], depth: &[f32]) -> Vec<f32> {
         .collect()
 }
 
-/// The triangles in drawing order: back to front by the mean depth of their vertices; triangles at
-/// the same depth keep their order.
+/// The triangles in drawing order: back to front by the mean depth of their vertices, and at the
+/// same depth region by region, so two parts that overlap at one depth (a hand over a thigh, each
+/// its bone's distance from the root) draw one whole over the other rather than in shards of
+/// each, as the mesh happens to order them; within a region they keep their order.
 pub fn draw_order(triangles: &[[u32; 3]], region: &[u32], depth: &[f32]) -> Vec<[u32; 3]> {
     let vd = vertex_depth(region, depth);
-    let mut keyed: Vec<(f32, [u32; 3])> = triangles
+    let mut keyed: Vec<(f32, u32, [u32; 3])> = triangles
         .iter()
-        .map(|t| (t.iter().map(|&v| vd[v as usize]).sum::<f32>() / 3.0, *t))
+        .map(|t| {
+            let mean = t.iter().map(|&v| vd[v as usize]).sum::<f32>() / 3.0;
+            (mean, triangle_region(t, region), *t)
+        })
         .collect();
-    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
-    keyed.into_iter().map(|(_, t)| t).collect()
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    keyed.into_iter().map(|(_, _, t)| t).collect()
 }
 
 /// Pairs of regions (smaller first) whose triangles overlap in `positions`, each with how many
@@ -186,6 +191,19 @@ mod tests {
             DVec2::new(x + 10.0, y + 10.0),
             DVec2::new(x, y + 10.0),
         ]
+    }
+
+    #[test]
+    fn parts_at_one_depth_draw_whole_not_in_shards() {
+        // Triangles of two regions at the same depth, interleaved in the mesh's order.
+        let triangles: Vec<[u32; 3]> = (0..6).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+        let region: Vec<u32> = (0..18).map(|v| (v / 3) % 2).collect();
+        let order = draw_order(&triangles, &region, &[1.0, 1.0]);
+        let regions: Vec<u32> = order.iter().map(|t| region[t[0] as usize]).collect();
+        assert_eq!(regions, [0, 0, 0, 1, 1, 1]);
+        // Depth still comes first, and a region keeps its own order.
+        let order = draw_order(&triangles, &region, &[2.0, 1.0]);
+        assert_eq!(order[..3], [triangles[1], triangles[3], triangles[5]]);
     }
 
     #[test]
