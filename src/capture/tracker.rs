@@ -506,9 +506,8 @@ impl Tracker {
     /// The best match of `template` within `ANCHOR_REACH` of `c` that `allowed` lets through,
     /// with a pull towards `toward` of `share` times the search's, so that where it fits equally
     /// well (along a plain edge, or all over a plain shirt) the joint stays where its limb puts
-    /// it, or where it was for a joint without one. Returns
-    /// the whole pixel step there and the sub-pixel offset beyond it; None if nothing in reach
-    /// is allowed.
+    /// it, or where it was for a joint without one. Returns the whole pixel step there and the
+    /// sub-pixel offset beyond it; None if nothing in reach is allowed.
     fn anchor(
         &self,
         img: &RgbaImage,
@@ -520,7 +519,6 @@ impl Tracker {
         let reach = ANCHOR_REACH;
         let side = (2 * reach + 1) as usize;
         let at = |dx: i32, dy: i32| ((dy + reach) as usize) * side + (dx + reach) as usize;
-        let last = toward;
         let mut local = vec![f32::INFINITY; side * side];
         let mut least = (f32::INFINITY, (0, 0));
         for dy in -reach..=reach {
@@ -529,7 +527,7 @@ impl Tracker {
                 if !allowed(q) {
                     continue;
                 }
-                let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
+                let off = Vec2::new(q.0 as f32, q.1 as f32) - toward;
                 let pull = share * self.w_b * off.length_squared();
                 // Only a cost that beats the best so far matters here.
                 let v = self.w_a * template.distance(img, q, (least.0 - pull) / self.w_a) + pull;
@@ -548,7 +546,7 @@ impl Tracker {
             let (x, y) = (dx + ex, dy + ey);
             let q = (c.0 + x, c.1 + y);
             if x.abs() <= reach && y.abs() <= reach && !local[at(x, y)].is_finite() && allowed(q) {
-                let off = Vec2::new(q.0 as f32, q.1 as f32) - last;
+                let off = Vec2::new(q.0 as f32, q.1 as f32) - toward;
                 local[at(x, y)] = self.w_a * template.distance(img, q, f32::INFINITY)
                     + share * self.w_b * off.length_squared();
             }
@@ -647,13 +645,12 @@ impl Tracker {
             // Robust mode: a joint with a parent is sought only at a distance from it within
             // `LENGTH_BAND` of its bone's last length (bones change length slowly: a joint that
             // jumps off its bone has matched another part of the limb, a leg crossing the other).
-            let limb = match (params.mode, self.parent[j]) {
+            let bone = match (params.mode, self.parent[j]) {
                 (Mode::Robust, Some((p, _))) => Some((now[p], self.last_rel[j])),
                 _ => None,
             };
-
             let on_bone = |c: (i32, i32)| {
-                limb.is_none_or(|(p, rel)| {
+                bone.is_none_or(|(p, rel)| {
                     let length = rel.length();
                     let d = Vec2::new(c.0 as f32, c.1 as f32).distance(p);
                     (d - length).abs() <= (LENGTH_BAND * length).max(LENGTH_SLACK)
