@@ -298,6 +298,13 @@ struct Outputs {
     frames: Option<PathBuf>,
 }
 
+impl Outputs {
+    /// Whether any picture output is asked for.
+    fn any(&self) -> bool {
+        self.gif.is_some() || self.sheet.is_some() || self.frames.is_some()
+    }
+}
+
 fn write_animation(
     out: &Outputs,
     model: &Model,
@@ -703,7 +710,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             let background = parse_background(&background)?;
             let out = Outputs { gif, sheet, frames };
-            if out.gif.is_none() && out.sheet.is_none() && out.frames.is_none() && json.is_none() {
+            if !out.any() && json.is_none() {
                 return Err(CliError::Input(
                     "say what to write: --gif OUT.gif, --sheet OUT.png, --frames DIR or --json OUT.json".into(),
                 ));
@@ -778,15 +785,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .map(|f| deformer.inverted_triangles(&f.positions))
                 .max()
                 .unwrap_or(0);
-            let region = &deformer.decomposition().region;
-            let list: Vec<_> = animation
-                .iter()
-                .map(|f: &Frame| PosedFrame {
-                    positions: to_f32(&f.positions),
-                    order: depth::draw_order(&model.triangles, region, &f.depth),
-                })
-                .collect();
-            if out.gif.is_some() || out.sheet.is_some() || out.frames.is_some() {
+            if out.any() {
+                // Only drawn when asked for: --json alone needs no draw order.
+                let region = &deformer.decomposition().region;
+                let list: Vec<_> = animation
+                    .iter()
+                    .map(|f: &Frame| PosedFrame {
+                        positions: to_f32(&f.positions),
+                        order: depth::draw_order(&model.triangles, region, &f.depth),
+                    })
+                    .collect();
                 write_animation(
                     &out,
                     &model,

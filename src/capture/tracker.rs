@@ -25,8 +25,9 @@
 //! than the joint usually gives is sought again out to twice the radius. Grown templates are
 //! compared every other pixel.
 //!
-//! On clips of the sample (`scripts/track-heldout.py`, 28–32 frames, three backdrops), mean /
-//! 95th percentile at r = 16 and r = 32: waving twice 1.3 / 4.4 and 1.1 / 3.1 px; jumping jacks
+//! On clips of the sample (`scripts/track-heldout.py`, 28–32 frames), mean / 95th percentile at
+//! r = 16 and r = 32, the worst of three backdrops (the default, r = 24, is about as good as
+//! r = 32): waving twice 1.3 / 4.4 and 1.1 / 3.1 px; jumping jacks
 //! (arms overhead at 15–30 px a frame) 2.4 / 6.8 and 2.1 / 5.9 px; kicks with punches 3.4 / 12.5
 //! and 2.2 / 5.7 px; squats 4.9 / 18 and 4.4 / 20.6 px, where the shins shorten by a third and
 //! the shoes past them grow by as much (the paper's needles), which no fixed-size template
