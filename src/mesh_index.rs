@@ -60,6 +60,37 @@ impl Rows {
     }
 }
 
+/// Splits the marked vertices into the groups that mesh `edges` connect: one list of vertices per
+/// group, each in increasing order, the groups ordered by their first vertex.
+pub fn connected_groups(marked: &[bool], edges: &[(usize, usize)]) -> Vec<Vec<u32>> {
+    // Union–find with path halving; each group is named by its root.
+    let mut parent: Vec<usize> = (0..marked.len()).collect();
+    let root = |parent: &mut Vec<usize>, mut a: usize| {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    };
+    for &(i, j) in edges {
+        if marked.get(i) == Some(&true) && marked.get(j) == Some(&true) {
+            let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut group_of = vec![usize::MAX; marked.len()];
+    let mut groups: Vec<Vec<u32>> = Vec::new();
+    for v in (0..marked.len()).filter(|&v| marked[v]) {
+        let r = root(&mut parent, v);
+        if group_of[r] == usize::MAX {
+            group_of[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of[r]].push(v as u32);
+    }
+    groups
+}
+
 /// Most cells a single triangle is entered in; one stretched further (a wild deformation) is
 /// left out rather than filling memory.
 const MAX_CELLS_PER_TRIANGLE: usize = 4096;
@@ -158,6 +189,15 @@ impl TriangleGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn groups_are_what_the_edges_join_among_the_marked_vertices() {
+        // 0–1–2–3–4 in a row; 2 is not marked, so it splits the row in two, and 5 stands alone.
+        let marked = [true, true, false, true, true, true];
+        let edges = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 9)];
+        let groups = connected_groups(&marked, &edges);
+        assert_eq!(groups, vec![vec![0, 1], vec![3, 4], vec![5]]);
+    }
 
     #[test]
     fn rows_keep_the_order_of_their_pairs() {

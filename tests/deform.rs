@@ -147,7 +147,7 @@ fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
             // Stage 2 holds the enclosed area: the squeezed inside of the bend bulges out.
             let (area, rest) = (d.area(out.vertices()), d.area(d.rest()));
             assert!(
-                (area - rest).abs() / rest < 0.03,
+                (area - rest).abs() / rest < 0.01,
                 "{case}: area {area} vs {rest}"
             );
         }
@@ -423,4 +423,46 @@ fn joint_areas_grow_only_where_joints_bend() {
         m.vertices.len()
     );
     assert!(posed < d.unknown_count());
+}
+
+#[test]
+fn a_straight_joint_stays_put_while_another_bends() {
+    // The slender limb bent 90° at its first joint only: the other two joints' areas are
+    // solved too (their joint triangles), but each joint area holds its own area, so the bend's
+    // squeeze is not made up by bulging the straight joints.
+    let (img, rig, _) = skelanim::sample::slender(1.0);
+    let m = build_model(
+        &img,
+        &ModelParams {
+            density: 8.0,
+            ..ModelParams::default()
+        },
+    )
+    .unwrap();
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    let mut joints = rig.joints.clone();
+    let elbow = DVec2::new(f64::from(joints[1][0]), f64::from(joints[1][1]));
+    for j in joints.iter_mut().skip(2) {
+        // Turn everything past joint 1 by 90° about it.
+        let p = DVec2::new(f64::from(j[0]), f64::from(j[1])) - elbow;
+        let q = elbow + p.perp();
+        *j = [q.x as f32, q.y as f32];
+    }
+    let frames = d.pose_frames(&Pose::new(joints)).unwrap();
+    let s1 = d.stage1(&frames);
+    let out = d.stage2(&frames, &s1, None);
+    assert_eq!(d.inverted_triangles(&out.positions), 0);
+    let moved = |j: usize| {
+        let c = frames[j - 1].origin + frames[j - 1].dir * frames[j - 1].length;
+        out.positions
+            .iter()
+            .zip(&s1)
+            .filter(|(_, s)| s.distance(c) < 40.0)
+            .map(|(p, s)| p.distance(*s))
+            .fold(0.0, f64::max)
+    };
+    assert!(moved(1) > 1.0, "the bent joint moved {}", moved(1));
+    for j in [2, 3] {
+        assert!(moved(j) < 0.01, "straight joint {j} moved {} px", moved(j));
+    }
 }

@@ -11,7 +11,7 @@ pub mod tune;
 
 pub use inbetween::KeyShape;
 
-use crate::mesh_index::Rows;
+use crate::mesh_index::{connected_groups, Rows};
 use crate::rig::decompose::decompose;
 use crate::rig::{
     BoneFrame, Decomposition, Edits, Pose, Rig, RigError, TriangleClass, VertexClass,
@@ -119,13 +119,23 @@ enum Whole {
 }
 
 /// What Stage 2 needs for one choice of joint areas: how its starting guess turns the band
-/// vertices, the factorised system over its unknowns, and each of its edges at rest.
+/// vertices, and each joint area (each connected group of unknowns) as a problem of its own.
 struct Setup {
     blend: JointBlend,
+    parts: Vec<Part>,
+}
+
+/// One joint area: its factorised system, its edges at rest and the rest area its triangles hold.
+/// Joint areas share no edge or triangle, so each converges, untangles and keeps its area on its
+/// own: a straight joint stops after a few iterations while a sharp bend goes on, and area lost
+/// at one joint is not made up by bulging another.
+struct Part {
     solver: JointSolver,
-    /// For each Stage 2 edge: its rest vector, the bones of its two ends, and whether the edge
+    /// For each of its edges: its rest vector, the bones of its two ends, and whether the edge
     /// lies past the end of each of those bones (in a cap, which scales evenly; see `stage1`).
     edge_rest: Vec<EdgeRest>,
+    /// The rest area its triangles hold, by bone, along the bone and in its caps (as `bone_area`).
+    area: Vec<[f64; 2]>,
 }
 
 /// A Stage 2 edge at rest, for its target under a pose.
@@ -384,12 +394,31 @@ impl Deformer {
             return Ok(s.clone());
         }
         let (area, blend) = self.joint_area(key);
+        let mut parts = Vec::new();
+        for group in connected_groups(&area, &self.edges) {
+            let mut unknown = vec![false; self.rest.len()];
+            for &v in &group {
+                unknown[v as usize] = true;
+            }
+            parts.push(self.part(&unknown)?);
+        }
+        let setup = Rc::new(Setup { blend, parts });
+        let mut cache = self.setups.borrow_mut();
+        if cache.len() >= SETUP_CACHE {
+            cache.clear();
+        }
+        cache.insert(key.to_vec(), setup.clone());
+        Ok(setup)
+    }
+
+    /// One joint area's system, edges and rest area, for the vertices `unknown` marks.
+    fn part(&self, unknown: &[bool]) -> Result<Part, DeformError> {
         let solver = JointSolver::new(
             &self.rest,
             self.edges.iter().copied(),
             &self.triangles,
             &self.loops,
-            &area,
+            unknown,
             self.stage2_params,
         )?;
         let region = &self.decomposition.region;
@@ -408,17 +437,20 @@ impl Deformer {
                 }
             })
             .collect();
-        let setup = Rc::new(Setup {
-            blend,
+        let mut area = vec![[0.0; 2]; self.rig.bones.len()];
+        for t in solver.triangles() {
+            let a = doubled_area(t, &self.rest).abs();
+            for &v in t {
+                let b = region[v as usize] as usize;
+                let cap = self.rest_frames[b].beyond_ends(self.rest[v as usize]);
+                area[b][usize::from(cap)] += a / 6.0;
+            }
+        }
+        Ok(Part {
             solver,
             edge_rest,
-        });
-        let mut cache = self.setups.borrow_mut();
-        if cache.len() >= SETUP_CACHE {
-            cache.clear();
-        }
-        cache.insert(key.to_vec(), setup.clone());
-        Ok(setup)
+            area,
+        })
     }
 
     pub fn decomposition(&self) -> &Decomposition {
@@ -556,18 +588,17 @@ impl Deformer {
             // A system that cannot be factorised: Stage 1 stands (never worse than it).
             return Stage2Result::unsolved(stage1);
         };
-        let Setup {
-            blend,
-            solver,
-            edge_rest,
-        } = &*setup;
-        let targets = self.edge_targets(edge_rest, frames);
+        let targets: Vec<Vec<DVec2>> = setup
+            .parts
+            .iter()
+            .map(|p| self.edge_targets(&p.edge_rest, frames))
+            .collect();
         let mut joints = vec![DVec2::ZERO; self.rig.joints.len()];
         for (f, &[i, j]) in frames.iter().zip(&self.rig.bones) {
             joints[i] = f.origin;
             joints[j] = f.origin + f.dir * f.length;
         }
-        let blended = blend.start(
+        let blended = setup.blend.start(
             &self.rest,
             stage1,
             &self.rest_frames,
@@ -575,42 +606,67 @@ impl Deformer {
             &joints,
             self.params.preserve_area,
         );
-        // The start with the fewest crossed triangles, then the lowest energy.
-        let rank = |x: &[DVec2]| (solver.inverted(x), solver.energy(x, &targets));
-        let mut start = (rank(&blended), blended.as_slice());
-        // The rotation field costs a solve, and it is worth one only where the blend leaves a
-        // fold: over 150 random poses of the slender limb a fold-free blend lost to a fold-free
-        // field 6 times in 120, by a little energy the iterations take off anyway.
-        let field = (start.0 .0 > 0).then(|| {
-            let region = &self.decomposition.region;
-            let turns = self.bone_turns(frames);
-            let turn: Vec<f64> = region.iter().map(|&b| turns[b as usize]).collect();
-            solver.field_start(stage1, &targets, &turn)
-        });
-        for candidate in [field.as_deref(), warm.filter(|w| w.len() == stage1.len())]
-            .into_iter()
-            .flatten()
-        {
-            let r = rank(candidate);
-            if r < start.0 {
-                start = (r, candidate);
+        let warm = warm.filter(|w| w.len() == stage1.len());
+        let mut turn: Option<Vec<f64>> = None;
+        let mut x = stage1.to_vec();
+        let mut result = Stage2Result::unsolved(stage1);
+        result.energy_stage1 = 0.0;
+        result.energy = 0.0;
+        for (part, targets) in setup.parts.iter().zip(&targets) {
+            let solver = &part.solver;
+            // Each joint area starts from whichever guess leaves it the fewest crossed
+            // triangles, then the lowest energy.
+            let rank = |x: &[DVec2]| (solver.inverted(x), solver.energy(x, targets));
+            let mut start = (rank(&blended), blended.as_slice());
+            // The rotation field costs a solve, and it is worth one only where the blend leaves a
+            // fold: over 150 random poses of the slender limb a fold-free blend lost to a
+            // fold-free field 6 times in 120, by a little energy the iterations take off anyway.
+            let field = (start.0 .0 > 0).then(|| {
+                let turn = turn.get_or_insert_with(|| {
+                    let turns = self.bone_turns(frames);
+                    let region = &self.decomposition.region;
+                    region.iter().map(|&b| turns[b as usize]).collect()
+                });
+                solver.field_start(stage1, targets, turn)
+            });
+            for candidate in [field.as_deref(), warm].into_iter().flatten() {
+                let r = rank(candidate);
+                if r < start.0 {
+                    start = (r, candidate);
+                }
+            }
+            solver.place(start.1, &mut x);
+            let area = self.intended(&part.area, frames);
+            let solved = solver.solve(stage1, targets, &mut x, area);
+            // The slowest joint area is how long the pose took to converge.
+            result.iterations = result.iterations.max(solved.iterations);
+            result.converged &= solved.converged;
+            result.energy_stage1 += solved.energy_stage1;
+            result.energy += solved.energy;
+            result.unknowns += solver.unknown_count();
+        }
+        let mut area = vec![false; self.rest.len()];
+        for part in &setup.parts {
+            for &v in part.solver.unknowns() {
+                area[v as usize] = true;
             }
         }
-        let mut r = solver.solve(stage1, &targets, Some(start.1), self.intended_area(frames));
-        let mut area = vec![false; self.rest.len()];
-        for &v in solver.unknowns() {
-            area[v as usize] = true;
-        }
-        r.unknowns = solver.unknown_count();
-        r.joint_vertices = self.count_joint_vertices(&area);
-        r
+        result.positions = x;
+        result.joint_vertices = self.count_joint_vertices(&area);
+        result
     }
 
     /// The area Stage 1's needles give the character in a pose, folds aside: along its bones each
     /// region keeps its rest area (its needles shrink as the bone stretches), while a cap past a
     /// bone's end scales evenly by the reciprocal of the stretch, so its area by its square.
-    /// Without area preservation every region grows with its bone. Stage 2 holds this area.
+    /// Without area preservation every region grows with its bone.
     pub fn intended_area(&self, frames: &[BoneFrame]) -> f64 {
+        self.intended(&self.bone_area, frames)
+    }
+
+    /// The same for any share of the mesh, given the rest area it holds by bone (along the bone,
+    /// in its caps): what each joint area holds in Stage 2.
+    fn intended(&self, area: &[[f64; 2]], frames: &[BoneFrame]) -> f64 {
         let factor = self.rest_frames.iter().zip(frames).map(|(r, p)| {
             let s = stretch(r, p);
             if self.params.preserve_area {
@@ -619,8 +675,7 @@ impl Deformer {
                 (s, 1.0)
             }
         });
-        self.bone_area
-            .iter()
+        area.iter()
             .zip(factor)
             .map(|(&[body, cap], (f_body, f_cap))| body * f_body + cap * f_cap)
             .sum()

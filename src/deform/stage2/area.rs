@@ -1,6 +1,7 @@
-//! §3.3.3 Keeping the area during Stage 2 (the needles' promise of §3.3.2): the area the
-//! silhouette encloses, and the projection of each global solution onto the linearised area
-//! constraint in the system's metric.
+//! §3.3.3 Keeping the area during Stage 2 (the needles' promise of §3.3.2): the area a joint
+//! area's triangles cover, and the projection of each global solution onto the linearised area
+//! constraint in the system's metric. Each joint area holds its own area, so a joint that loses
+//! some cannot make it up by bulging another one far away.
 
 use super::*;
 
@@ -22,24 +23,21 @@ impl AreaSolve {
 
 pub(super) const AREA_REUSE: usize = 4;
 
-/// The signed area the closed loops enclose at `x` (shoelace formula).
-pub(super) fn enclosed(loops: &[Vec<u32>], x: &[DVec2]) -> f64 {
-    loops
-        .iter()
-        .map(|l| {
-            (0..l.len())
-                .map(|k| x[l[k] as usize].perp_dot(x[l[(k + 1) % l.len()] as usize]))
-                .sum::<f64>()
-        })
-        .sum::<f64>()
-        * 0.5
-}
-
 impl JointSolver {
+    /// The area the triangles this solver moves cover at `x`, a crossed triangle counting
+    /// against it (as it does in the area the silhouette encloses).
+    pub(super) fn moving_area(&self, x: &[DVec2]) -> f64 {
+        0.5 * (0..self.tri_vertices.len())
+            .map(|k| self.upright(k, x))
+            .sum::<f64>()
+    }
+
     /// Moves the global step's solution `y` (in `rhs`) to the nearest point, in the system's own
-    /// metric, where the enclosed area, linearised at `x`, is `target`: with g the area's
-    /// gradient, y + λ·M⁻¹g for the λ that meets it. The matrix stays the factorised one; the
-    /// price is one more pair of triangular solves every `AREA_REUSE` iterations.
+    /// metric, where the moving triangles' area, linearised at `x`, is `target`: with g the
+    /// area's gradient, y + λ·M⁻¹g for the λ that meets it. The gradient is nonzero only at
+    /// silhouette vertices: an inner vertex moving within its triangles leaves their total as it
+    /// is. The matrix stays the factorised one; the price is one more pair of triangular solves
+    /// every `AREA_REUSE` iterations.
     pub(super) fn keep_area(
         &self,
         llt: &faer::sparse::linalg::solvers::Llt<usize, f64>,
@@ -50,17 +48,22 @@ impl JointSolver {
         cache: &mut AreaSolve,
     ) {
         grad.fill(0.0);
-        let any = !self.contour.is_empty();
-        for &(u, p, q) in &self.contour {
-            let u = u as usize;
-            let (p, q) = (x[p as usize], x[q as usize]);
-            grad[(2 * u, 0)] = 0.5 * self.loop_sign * (q.y - p.y);
-            grad[(2 * u + 1, 0)] = 0.5 * self.loop_sign * (p.x - q.x);
+        for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
+            let [a, b, c] = t.map(|v| x[v as usize]);
+            // The (doubled) area's gradient at each corner: the opposite side turned a right
+            // angle.
+            for (v, g) in t.iter().zip([b - c, c - a, a - b]) {
+                let u = self.unknown_of[*v as usize];
+                if u != u32::MAX {
+                    grad[(2 * u as usize, 0)] += 0.5 * sign * g.y;
+                    grad[(2 * u as usize + 1, 0)] -= 0.5 * sign * g.x;
+                }
+            }
         }
-        if !any {
+        if self.contour_nbrs.is_empty() {
             return;
         }
-        let mut predicted = self.loop_sign * enclosed(&self.loops, x);
+        let mut predicted = self.moving_area(x);
         for (k, &v) in self.unknowns.iter().enumerate() {
             let d = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             predicted += grad[(2 * k, 0)] * d.x + grad[(2 * k + 1, 0)] * d.y;

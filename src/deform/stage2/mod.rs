@@ -17,10 +17,12 @@
 //! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
 //! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
 //! also moved onto the linearised area constraint (with the same factor; its extra solve is
-//! redone only every few iterations), which keeps the area Stage 1 means to give the pose. If a fold is left
-//! anyway, the iterations are re-run without the area constraint and then with the folded
-//! neighbourhood relaxed; the best of Stage 1 and every settled state (fewest flipped triangles,
-//! then lowest energy) is returned.
+//! redone only every few iterations), which keeps the area Stage 1 means to give the joint area's
+//! triangles. Each joint area (a connected group of unknowns) is a solver of its own: they share
+//! no edge, so each converges and keeps its area apart. If a fold is left anyway, the iterations
+//! are re-run without the area constraint and then with the folded neighbourhood relaxed; the
+//! best of Stage 1 and every settled state (fewest flipped triangles, then lowest energy) is
+//! returned.
 //!
 //! The parts: `system` (the rows, the normal matrix and its factorisation, the energy, fitted
 //! directions, one global solve), `area` (the area constraint), `safe_step` (steps that never
@@ -32,7 +34,7 @@ mod safe_step;
 mod start;
 mod system;
 
-use area::{enclosed, AreaSolve};
+use area::AreaSolve;
 
 use super::{doubled_area, DeformError};
 use faer::linalg::solvers::Solve;
@@ -70,8 +72,9 @@ pub struct Stage2Params {
     pub tolerance: f64,
     /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
     pub untangle: bool,
-    /// Keep the area the silhouette encloses at its rest area (which the needles keep region by
-    /// region): squeezing the inside of a bend then bulges the joint instead of losing area.
+    /// Keep the area the joint area's triangles cover at their rest area (which the needles keep
+    /// region by region): squeezing the inside of a bend then bulges the joint instead of losing
+    /// area.
     pub keep_area: bool,
 }
 
@@ -92,6 +95,7 @@ impl Default for Stage2Params {
 pub struct Stage2Result {
     /// Positions of all vertices.
     pub positions: Vec<DVec2>,
+    /// The most iterations any joint area took (they are solved one after another).
     pub iterations: usize,
     pub converged: bool,
     /// Energy of the Stage 1 positions and of the result (never higher).
@@ -117,7 +121,16 @@ impl Stage2Result {
     }
 }
 
-/// The factorised joint-area problem for one rig on one mesh.
+/// How one joint area's solve went (its positions are written in place).
+#[derive(Clone, Copy, Debug)]
+pub struct Solved {
+    pub iterations: usize,
+    pub converged: bool,
+    pub energy_stage1: f64,
+    pub energy: f64,
+}
+
+/// The factorised problem of one joint area (a connected set of unknowns) on one mesh.
 pub struct JointSolver {
     /// Unknown index of each vertex, or `u32::MAX` if the vertex is fixed.
     unknown_of: Vec<u32>,
@@ -137,11 +150,6 @@ pub struct JointSolver {
     vtri: crate::mesh_index::Rows,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
-    /// The same as (unknown number, previous, next), in loop order.
-    contour: Vec<(u32, u32, u32)>,
-    /// The silhouette loops, and the sign that makes the area they enclose at rest positive.
-    loops: Vec<Vec<u32>>,
-    loop_sign: f64,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
     /// (vertex, coordinate, coefficient, unknown variable or `u32::MAX` if the vertex is fixed).
     lap_start: Vec<u32>,
@@ -177,41 +185,36 @@ impl JointSolver {
         self.unknowns.len()
     }
 
+    /// The triangles it moves (those with an unknown vertex).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.tri_vertices
+    }
+
     pub fn edges(&self) -> &[(u32, u32)] {
         &self.edges
     }
 
     /// Solves from the Stage 1 positions `stage1` (all vertices) with one target edge vector per
     /// `edges()` entry, in rest orientation (running from the edge's first to its second vertex).
-    /// `start` (all vertices; only the unknowns are read) is where the iterations begin, Stage 1
-    /// if `None`. The result is never worse than Stage 1.
-    /// `area` is what the silhouette should enclose (held when `keep_area` is set).
-    pub fn solve(
-        &self,
-        stage1: &[DVec2],
-        targets: &[DVec2],
-        start: Option<&[DVec2]>,
-        area: f64,
-    ) -> Stage2Result {
+    /// `x` (all vertices) holds where the iterations begin at this solver's unknowns and Stage 1
+    /// at the fixed vertices they touch; the result is written to the unknowns alone, so one
+    /// buffer serves every joint area of a pose. The result is never worse than Stage 1.
+    /// `area` is what this joint area's triangles should cover (held when `keep_area` is set).
+    pub fn solve(&self, stage1: &[DVec2], targets: &[DVec2], x: &mut [DVec2], area: f64) -> Solved {
         let energy_stage1 = self.energy(stage1, targets);
-        let mut result = Stage2Result {
-            positions: stage1.to_vec(),
+        let mut result = Solved {
             iterations: 0,
             converged: true,
             energy_stage1,
             energy: energy_stage1,
-            unknowns: 0,
-            joint_vertices: 0,
         };
         let Some(llt) = &self.llt else {
+            self.place(stage1, x);
             return result;
         };
-        let mut x = stage1.to_vec();
-        if let Some(w) = start.filter(|w| w.len() == stage1.len()) {
-            for &v in &self.unknowns {
-                if w[v as usize].is_finite() {
-                    x[v as usize] = w[v as usize];
-                }
+        for &v in &self.unknowns {
+            if !x[v as usize].is_finite() {
+                x[v as usize] = stage1[v as usize];
             }
         }
         let base = self.base(stage1);
@@ -222,20 +225,19 @@ impl JointSolver {
             area,
         };
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
-        let mut best = (self.inverted(stage1), energy_stage1, stage1.to_vec());
-        let start = x.clone();
+        let mut best = (self.inverted(stage1), energy_stage1, self.gather(stage1));
+        let start = self.gather(x);
         let mut keep_area = self.params.keep_area;
         for round in 0..=UNTANGLE_ROUNDS {
             let budget = self.params.max_iterations;
-            let (iterations, converged, energy) =
-                self.iterate(llt, &mut x, &goal, budget, keep_area);
+            let (iterations, converged, energy) = self.iterate(llt, x, &goal, budget, keep_area);
             result.iterations += iterations;
             result.converged = converged;
-            let inverted = self.inverted(&x);
+            let inverted = self.inverted(x);
             // Fewer inverted triangles always win, then lower energy: a fold-free result beats
             // a folded Stage 1 even at a higher energy.
             if energy.is_finite() && (inverted, energy) < (best.0, best.1) {
-                best = (inverted, energy, x.clone());
+                best = (inverted, energy, self.gather(x));
             }
             if inverted == 0 || round == UNTANGLE_ROUNDS || !self.params.untangle {
                 break;
@@ -244,16 +246,35 @@ impl JointSolver {
                 // Holding the area can hold a fold that the free iterations undo: try those
                 // from the same start first.
                 keep_area = false;
-                x.copy_from_slice(&start);
+                self.scatter(&start, x);
             } else {
                 // A fold the iterations settled into: relax the vertices around the flipped
                 // triangles towards their neighbours, then iterate again.
-                self.untangle(&mut x);
+                self.untangle(x);
             }
         }
+        self.scatter(&best.2, x);
         result.energy = best.1;
-        result.positions = best.2;
         result
+    }
+
+    /// Copies this solver's unknowns from `from` (all vertices) into `x`.
+    pub fn place(&self, from: &[DVec2], x: &mut [DVec2]) {
+        for &v in &self.unknowns {
+            x[v as usize] = from[v as usize];
+        }
+    }
+
+    /// The unknowns' positions in `x`, in unknown order.
+    fn gather(&self, x: &[DVec2]) -> Vec<DVec2> {
+        self.unknowns.iter().map(|&v| x[v as usize]).collect()
+    }
+
+    /// Puts positions in unknown order back at their vertices in `x`.
+    fn scatter(&self, values: &[DVec2], x: &mut [DVec2]) {
+        for (&v, &p) in self.unknowns.iter().zip(values) {
+            x[v as usize] = p;
+        }
     }
 
     /// Local–global iterations from `x` (updated in place); returns (iterations, converged, energy).
@@ -276,8 +297,8 @@ impl JointSolver {
         let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
         let units: Vec<DVec2> = targets.iter().map(|t| t.normalize_or_zero()).collect();
         let mut dirs = vec![DVec2::ZERO; targets.len()];
-        let mut step = vec![DVec2::ZERO; x.len()];
-        let mut share = vec![1.0; x.len()];
+        let mut step = vec![DVec2::ZERO; self.unknowns.len()];
+        let mut share = vec![1.0; self.unknowns.len()];
         // The steps that keep triangles upright, and the area they keep, do not always lower the
         // energy, so the iterations keep the lowest-energy state they pass through and stop once
         // it has not improved by the tolerance for a few iterations (or nothing moves any more).
@@ -298,7 +319,7 @@ impl JointSolver {
                 self.keep_area(llt, x, area_target, &mut rhs, &mut grad, &mut cache);
             }
             for (k, &v) in self.unknowns.iter().enumerate() {
-                step[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
+                step[k] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             }
             // Go only as far as keeps every upright triangle upright: a start without folds
             // then never gains one.
@@ -389,10 +410,10 @@ mod tests {
         let (s, rest) = solver(4);
         let mut x = rest.clone();
         // Throw one inner vertex far past its neighbours and another the other way.
-        let mut step = vec![DVec2::ZERO; x.len()];
-        step[5] = DVec2::new(35.0, 12.0);
-        step[10] = DVec2::new(-30.0, -25.0);
-        let mut share = vec![1.0; x.len()];
+        let mut step = vec![DVec2::ZERO; s.unknowns.len()];
+        step[s.unknown_of[5] as usize] = DVec2::new(35.0, 12.0);
+        step[s.unknown_of[10] as usize] = DVec2::new(-30.0, -25.0);
+        let mut share = vec![1.0; s.unknowns.len()];
         assert!(s.inverted(&x) == 0);
         let moved = s.safe_move(&mut x, &mut step, &mut share);
         assert_eq!(s.inverted(&x), 0);
@@ -423,9 +444,11 @@ mod tests {
             for (k, &v) in s.unknowns.iter().enumerate() {
                 y[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]);
             }
-            s.loop_sign * enclosed(&s.loops, &y)
+            s.moving_area(&y)
         };
-        let target = s.loop_sign * enclosed(&s.loops, &rest);
+        // Every triangle of the grid moves, so their area is the one its outline encloses.
+        let target = s.moving_area(&rest);
+        assert!((target - 1600.0).abs() < 1e-9, "{target}");
         let before = (area_of(&rhs) - target).abs();
         let (mut grad, mut cache) = (Mat::<f64>::zeros(n, 1), AreaSolve::new(n));
         s.keep_area(llt, &rest, target, &mut rhs, &mut grad, &mut cache);

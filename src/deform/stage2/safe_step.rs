@@ -5,14 +5,12 @@
 use super::*;
 
 impl JointSolver {
-    /// Moves the unknowns of `x` by `step`, each vertex as far as keeps every triangle that is
+    /// Moves the unknowns of `x` by `step` (by unknown number), each vertex as far as keeps every triangle that is
     /// upright at `x` upright: the vertices of a triangle that would flip or nearly flip have
     /// their share of the step halved until none does (all shares at 0 is the old, valid state).
     /// Returns the longest move.
     pub(super) fn safe_move(&self, x: &mut [DVec2], step: &mut [DVec2], share: &mut [f64]) -> f64 {
-        for &v in &self.unknowns {
-            share[v as usize] = 1.0;
-        }
+        share.fill(1.0);
         // The least (doubled, upright) area each triangle may keep after the step: shrinking to
         // a fiftieth in one step is as far as a triangle may go, and below 1% of its rest area it
         // may not shrink further at all, so that repeated squeezes cannot wear it down to
@@ -29,7 +27,10 @@ impl JointSolver {
             .collect();
         // True if triangle `k` would flip or nearly flip with these shares of the step.
         let too_far = |k: usize, share: &[f64]| {
-            let moved = |v: u32| x[v as usize] + step[v as usize] * share[v as usize];
+            let moved = |v: u32| match self.unknown_of[v as usize] {
+                u32::MAX => x[v as usize],
+                u => x[v as usize] + step[u as usize] * share[u as usize],
+            };
             let [a, b, c] = self.tri_vertices[k].map(moved);
             (b - a).perp_dot(c - a) * self.tri_sign[k] < least[k]
         };
@@ -52,10 +53,10 @@ impl JointSolver {
             for &k in &bad {
                 for &v in &self.tri_vertices[k] {
                     let u = self.unknown_of[v as usize];
-                    let s = &mut share[v as usize];
-                    if u == u32::MAX || *s <= 0.0 || cut_in[u as usize] == pass {
+                    if u == u32::MAX || share[u as usize] <= 0.0 || cut_in[u as usize] == pass {
                         continue;
                     }
+                    let s = &mut share[u as usize];
                     cut_in[u as usize] = pass;
                     *s = if pass < 12 && *s > 1e-3 {
                         *s * 0.5
@@ -74,8 +75,8 @@ impl JointSolver {
             bad.extend(around.iter().copied().filter(|&k| too_far(k, share)));
         }
         let mut moved = 0.0f64;
-        for &v in &self.unknowns {
-            let d = step[v as usize] * share[v as usize];
+        for (k, &v) in self.unknowns.iter().enumerate() {
+            let d = step[k] * share[k];
             moved = moved.max(d.length());
             x[v as usize] += d;
         }

@@ -128,25 +128,15 @@ impl JointSolver {
             }
         }
         let nbr = Rows::from_pairs(unknowns.len(), &pairs);
-        let mut contour = Vec::new();
+        let mut contour_nbrs = HashMap::new();
         for l in loops {
             let n = l.len();
             for k in 0..n {
-                let u = unknown_of[l[k] as usize];
-                if u != u32::MAX {
-                    contour.push((u, l[(k + n - 1) % n], l[(k + 1) % n]));
+                if unknown[l[k] as usize] {
+                    contour_nbrs.insert(l[k], (l[(k + n - 1) % n], l[(k + 1) % n]));
                 }
             }
         }
-        let contour_nbrs = contour
-            .iter()
-            .map(|&(u, p, q)| (unknowns[u as usize], (p, q)))
-            .collect();
-        let loop_sign = if enclosed(loops, rest) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
         let mut pairs = Vec::with_capacity(3 * moving.len());
         for (k, t) in moving.iter().enumerate() {
             for &v in t {
@@ -157,8 +147,6 @@ impl JointSolver {
         }
         let vtri = Rows::from_pairs(unknowns.len(), &pairs);
         let mut solver = JointSolver {
-            loops: loops.to_vec(),
-            loop_sign,
             unknown_of,
             unknowns,
             edges,
@@ -169,7 +157,6 @@ impl JointSolver {
             nbr,
             vtri,
             contour_nbrs,
-            contour,
             lap_start,
             lap_entries,
             edge_unknowns,
