@@ -110,6 +110,8 @@ const BAND_STEP: f64 = 0.25;
 const BAND_PER_RADIAN: f64 = 0.6;
 /// Setups kept at once; past it the cache starts again (a drag passes through a few).
 const SETUP_CACHE: usize = 24;
+/// Joint areas kept at once, for the same reason: a few per joint.
+const PART_CACHE: usize = 96;
 
 /// The whole-mesh comparisons: the skeleton as handles, or nothing held.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -122,7 +124,7 @@ enum Whole {
 /// vertices, and each joint area (each connected group of unknowns) as a problem of its own.
 struct Setup {
     blend: JointBlend,
-    parts: Vec<Part>,
+    parts: Vec<Rc<Part>>,
 }
 
 /// One joint area: its factorised system, its edges at rest and the rest area its triangles hold.
@@ -184,6 +186,9 @@ pub struct Deformer {
     /// The Stage 2 setups made so far, by band key: a pose re-uses the factorisation of any
     /// earlier pose whose joints bend as much, so dragging refactorises only when a band grows.
     setups: RefCell<HashMap<Vec<u8>, Rc<Setup>>>,
+    /// The joint areas made so far, by their vertices: when one joint's band grows, the others'
+    /// factorisations are re-used.
+    parts: RefCell<HashMap<Vec<u32>, Rc<Part>>>,
     params: DeformParams,
     /// The picture's size, which poses must stay within reach of.
     size: [u32; 2],
@@ -293,6 +298,7 @@ impl Deformer {
             whole: None,
             stage2_params: stage2,
             setups: RefCell::new(HashMap::new()),
+            parts: RefCell::new(HashMap::new()),
             params,
             size: [model.width, model.height],
             bone_area,
@@ -396,11 +402,21 @@ impl Deformer {
         let (area, blend) = self.joint_area(key);
         let mut parts = Vec::new();
         for group in connected_groups(&area, &self.edges) {
+            if let Some(p) = self.parts.borrow().get(&group) {
+                parts.push(p.clone());
+                continue;
+            }
             let mut unknown = vec![false; self.rest.len()];
             for &v in &group {
                 unknown[v as usize] = true;
             }
-            parts.push(self.part(&unknown)?);
+            let part = Rc::new(self.part(&unknown)?);
+            let mut cache = self.parts.borrow_mut();
+            if cache.len() >= PART_CACHE {
+                cache.clear();
+            }
+            cache.insert(group, part.clone());
+            parts.push(part);
         }
         let setup = Rc::new(Setup { blend, parts });
         let mut cache = self.setups.borrow_mut();
