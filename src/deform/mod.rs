@@ -52,6 +52,8 @@ pub struct DeformParams {
     /// the limb across that bone (at most half the bone). Joint triangles always belong to it.
     pub joint_area: f64,
     pub max_iterations: usize,
+    /// Stage 2 stops iterating a joint area once an iteration lowers the pose's energy by less
+    /// than this fraction of it.
     pub tolerance: f64,
     /// Relax folds that the iterations settle into and solve again.
     pub untangle: bool,
@@ -628,6 +630,10 @@ impl Deformer {
         let mut result = Stage2Result::unsolved(stage1);
         result.energy_stage1 = 0.0;
         result.energy = 0.0;
+        // Each joint area's energy where its iterations begin: an iteration of one joint area is
+        // followed by another only while it lowers the whole pose's energy by the tolerance, as
+        // in a solve of all of them together.
+        let mut begin = Vec::with_capacity(setup.parts.len());
         for (part, targets) in setup.parts.iter().zip(&targets) {
             let solver = &part.solver;
             // Each joint area starts from whichever guess leaves it the fewest crossed
@@ -652,8 +658,15 @@ impl Deformer {
                 }
             }
             solver.place(start.1, &mut x);
+            begin.push(start.0 .1);
+        }
+        let mut pose_energy: f64 = begin.iter().sum();
+        for ((part, targets), begin) in setup.parts.iter().zip(&targets).zip(&begin) {
+            let solver = &part.solver;
             let area = self.intended(&part.area, frames);
-            let solved = solver.solve(stage1, targets, &mut x, area);
+            let others = pose_energy - begin;
+            let solved = solver.solve(stage1, targets, &mut x, area, others);
+            pose_energy = others + solved.energy;
             // The slowest joint area is how long the pose took to converge.
             result.iterations = result.iterations.max(solved.iterations);
             result.converged &= solved.converged;

@@ -68,7 +68,8 @@ pub struct Stage2Params {
     /// Weight of the edge-length (local area) term.
     pub w_edge: f64,
     pub max_iterations: usize,
-    /// Stop when an iteration lowers the energy by less than this fraction.
+    /// Stop a joint area's iterations when one lowers the pose's energy by less than this fraction
+    /// of it.
     pub tolerance: f64,
     /// Relax and re-solve folds the iterations settle into (off only to time bare iterations).
     pub untangle: bool,
@@ -173,6 +174,8 @@ struct Goal<'a> {
     base: &'a [f64],
     /// The area the silhouette is held at.
     area: f64,
+    /// The energy of the rest of the pose, which the tolerance is also a fraction of.
+    others: f64,
 }
 
 impl JointSolver {
@@ -200,7 +203,17 @@ impl JointSolver {
     /// at the fixed vertices they touch; the result is written to the unknowns alone, so one
     /// buffer serves every joint area of a pose. The result is never worse than Stage 1.
     /// `area` is what this joint area's triangles should cover (held when `keep_area` is set).
-    pub fn solve(&self, stage1: &[DVec2], targets: &[DVec2], x: &mut [DVec2], area: f64) -> Solved {
+    /// The iterations stop once one lowers the energy by less than the tolerance times the whole
+    /// pose's: this joint area's so far plus `others`, the energy of the pose's other joint areas
+    /// (0 for a solver that is the whole problem).
+    pub fn solve(
+        &self,
+        stage1: &[DVec2],
+        targets: &[DVec2],
+        x: &mut [DVec2],
+        area: f64,
+        others: f64,
+    ) -> Solved {
         let energy_stage1 = self.energy(stage1, targets);
         let mut result = Solved {
             iterations: 0,
@@ -223,6 +236,11 @@ impl JointSolver {
             targets,
             base: &base,
             area,
+            others: if others.is_finite() {
+                others.max(0.0)
+            } else {
+                0.0
+            },
         };
         // Candidates are ranked by inverted triangles, then energy; Stage 1 is the fallback.
         let mut best = (self.inverted(stage1), energy_stage1, self.gather(stage1));
@@ -291,6 +309,7 @@ impl JointSolver {
             targets,
             base,
             area: area_target,
+            others,
         } = *goal;
         let n = 2 * self.unknowns.len();
         let mut rhs = Mat::<f64>::zeros(n, 1);
@@ -330,7 +349,9 @@ impl JointSolver {
             if !energy.is_finite() {
                 break;
             }
-            if energy < best.0 * (1.0 - self.params.tolerance) {
+            let improved =
+                !best.0.is_finite() || energy < best.0 - self.params.tolerance * (best.0 + others);
+            if improved {
                 stalled = 0;
             } else {
                 stalled += 1;
