@@ -12,7 +12,12 @@ preserve_area: boolean, w_laplacian: number, w_edge: number,
  * Length of the band each bone gives the joint area at a joint it shares, in half-widths of
  * the limb across that bone (at most half the bone). Joint triangles always belong to it.
  */
-joint_area: number, max_iterations: number, tolerance: number, 
+joint_area: number, max_iterations: number, 
+/**
+ * Stage 2 stops iterating a joint area once an iteration lowers the pose's energy by less
+ * than this fraction of it.
+ */
+tolerance: number, 
 /**
  * Relax folds that the iterations settle into and solve again.
  */
