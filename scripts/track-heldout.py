@@ -5,7 +5,8 @@ on against this one) or, with CLIP=jacks, doing jumping jacks (kept out of all t
 rendered by `skelanim animate` over BACKGROUND, tracked from squares (SIDE, 15 px) on the rig's
 joints, and measured at every frame after the first against the skeleton's own pose there
 (`animate --json`). Prints, per mode and radius, the mean and 95th-percentile error (target for
-the robust mode: ≤ 3 px and ≤ 8 px) and each joint's mean and worst error.
+the robust mode: ≤ 3 px and ≤ 8 px) and each joint's mean and worst error. CHARACTER=robot puts
+the clips on a second character drawn here instead of the sample.
 
 Run: cargo build --release && python3 scripts/track-heldout.py
 """
@@ -30,6 +31,11 @@ SIDE = int(os.environ.get("SIDE", "15"))
 # "run" or "jump" (the built-in motions, captured from the project's own drawn figures, put on the
 # sample: never tuned on).
 CLIP = os.environ.get("CLIP", "wave")
+# "sample" (the built-in character) or "robot" (a second character drawn here, with other colours
+# and proportions and the sample's bones, made to measure the tracker on a figure it was never
+# worked on; needs Pillow). The robot takes every clip but the wave, which is the sample's keys;
+# the built-in motions are put onto its rig by each bone's turn and length ratio (§4.2).
+CHARACTER = os.environ.get("CHARACTER", "sample")
 
 
 def turned(joints, bones, pivot, child, degrees):
@@ -114,6 +120,85 @@ def squats(rig):
     return [{"frame": 7 * k, "joints": p} for k, p in enumerate(poses)]
 
 
+# The robot's joints, in the sample's order: head top, neck, pelvis, left shoulder, elbow, hand,
+# right shoulder, elbow, hand, left hip, knee, foot, right hip, knee, foot.
+ROBOT_JOINTS = [[256, 48], [256, 142], [256, 300], [204, 168], [176, 238], [156, 306],
+                [308, 168], [336, 238], [356, 306], [234, 312], [228, 386], [224, 452],
+                [278, 312], [284, 386], [288, 452]]
+
+
+def robot(path, joints, bones):
+    """A boxy robot over a transparent backdrop: grey head with a visor, orange body with a
+    panel, teal arms with dark grey hands, purple legs with black boots, each limb drawn along
+    its bone."""
+    try:
+        from PIL import Image, ImageDraw
+    except ImportError:
+        sys.exit("track-heldout: CHARACTER=robot draws with Pillow (pip install pillow)")
+    img = Image.new("RGBA", (512, 512), (0, 0, 0, 0))
+    d = ImageDraw.Draw(img)
+    ink = (30, 30, 40, 255)
+
+    def limb(a, b, width, colour):
+        (x0, y0), (x1, y1) = joints[a], joints[b]
+        d.line([(x0, y0), (x1, y1)], fill=ink, width=width + 6)
+        for x, y in ((x0, y0), (x1, y1)):
+            r = (width + 6) / 2
+            d.ellipse([x - r, y - r, x + r, y + r], fill=ink)
+        d.line([(x0, y0), (x1, y1)], fill=colour, width=width)
+        for x, y in ((x0, y0), (x1, y1)):
+            r = width / 2
+            d.ellipse([x - r, y - r, x + r, y + r], fill=colour)
+
+    for a, b in ((9, 10), (10, 11), (12, 13), (13, 14)):
+        limb(a, b, 30, (120, 70, 160, 255))
+    for x, y in (joints[11], joints[14]):
+        d.rounded_rectangle([x - 26, y - 4, x + 22, y + 22], 8, fill=(20, 20, 20, 255))
+    d.rounded_rectangle([198, 150, 314, 322], 14, fill=(230, 130, 40, 255), outline=ink, width=4)
+    d.rectangle([224, 190, 288, 250], fill=(250, 200, 90, 255), outline=ink, width=3)
+    for k, c in enumerate([(200, 40, 40, 255), (40, 160, 60, 255), (40, 90, 200, 255)]):
+        d.ellipse([230 + 20 * k, 268, 244 + 20 * k, 282], fill=c, outline=ink)
+    for a, b in ((3, 4), (4, 5), (6, 7), (7, 8)):
+        limb(a, b, 24, (50, 170, 170, 255))
+    for x, y in (joints[5], joints[8]):
+        d.ellipse([x - 17, y - 17, x + 17, y + 17], fill=(90, 90, 100, 255), outline=ink, width=3)
+    d.rectangle([244, 120, 268, 156], fill=(150, 150, 160, 255), outline=ink, width=3)
+    d.rounded_rectangle([206, 40, 306, 128], 18, fill=(170, 175, 185, 255), outline=ink, width=4)
+    d.rounded_rectangle([222, 66, 290, 92], 8, fill=(40, 200, 230, 255), outline=ink, width=3)
+    img.save(path)
+
+
+def onto(frames, source_rest, target_rest, bones):
+    """Each frame of a motion put onto another rig of the same bones (§4.2, formulas 7–8): every
+    bone turned from its rest angle as the source's is and scaled by its length ratio, the root
+    (joint 1, the neck) moved as the source's, scaled by the two skeletons' sizes."""
+    size = lambda js: sum(math.dist(js[a], js[b]) for a, b in bones)
+    scale = size(target_rest) / size(source_rest)
+    out = []
+    for js in frames:
+        t = [None] * len(js)
+        t[1] = [target_rest[1][0] + (js[1][0] - source_rest[1][0]) * scale,
+                target_rest[1][1] + (js[1][1] - source_rest[1][1]) * scale]
+        pending = list(bones)
+        while pending:
+            for a, b in list(pending):
+                if t[a] is None and t[b] is not None:
+                    a, b = b, a
+                if t[a] is None:
+                    continue
+                pending.remove([a, b] if [a, b] in pending else [b, a])
+                turn = (math.atan2(js[b][1] - js[a][1], js[b][0] - js[a][0])
+                        - math.atan2(source_rest[b][1] - source_rest[a][1],
+                                     source_rest[b][0] - source_rest[a][0]))
+                ratio = math.dist(js[a], js[b]) / math.dist(source_rest[a], source_rest[b])
+                vx = target_rest[b][0] - target_rest[a][0]
+                vy = target_rest[b][1] - target_rest[a][1]
+                c, s = math.cos(turn), math.sin(turn)
+                t[b] = [t[a][0] + ratio * (c * vx - s * vy), t[a][1] + ratio * (s * vx + c * vy)]
+        out.append(t)
+    return out
+
+
 def run(*args):
     subprocess.run([CLI, *args], check=True, capture_output=True)
 
@@ -128,6 +213,15 @@ def main():
     run("sample", path("sample.png"))
     with open(rig_path) as f:
         rig = json.load(f)
+    sample_rest = rig["joints"]
+    if CHARACTER == "robot":
+        if CLIP == "wave":
+            sys.exit("track-heldout: the wave is the sample's own keys; pick another CLIP for the robot")
+        rig = {"joints": ROBOT_JOINTS, "bones": rig["bones"]}
+        rig_path = path("robot_rig.json")
+        with open(rig_path, "w") as f:
+            json.dump(rig, f)
+        robot(path("sample.png"), rig["joints"], rig["bones"])
     if CLIP == "jacks":
         twice = jacks(rig)
     elif CLIP == "kicks":
@@ -141,8 +235,11 @@ def main():
             motion = json.load(f)["frames"]
         # Played at half speed (a key every other frame, in-betweens between), out of rest over
         # 6 frames: at full speed the run's feet move up to 85 px a frame.
+        moved = [m["joints"] for m in motion]
+        if CHARACTER == "robot":
+            moved = onto(moved, sample_rest, rig["joints"], rig["bones"])
         twice = [{"frame": 0, "joints": rig["joints"]}] + [
-            {"frame": 6 + 2 * k, "joints": m["joints"]} for k, m in enumerate(motion)]
+            {"frame": 6 + 2 * k, "joints": js} for k, js in enumerate(moved)]
     else:
         with open(keys_path) as f:
             wave = json.load(f)["keys"]
