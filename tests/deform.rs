@@ -147,7 +147,7 @@ fn elbow_bends_leave_no_inverted_triangles_and_less_distortion() {
             // Stage 2 holds the enclosed area: the squeezed inside of the bend bulges out.
             let (area, rest) = (d.area(out.vertices()), d.area(d.rest()));
             assert!(
-                (area - rest).abs() / rest < 0.015,
+                (area - rest).abs() / rest < 0.01,
                 "{case}: area {area} vs {rest}"
             );
         }
@@ -465,48 +465,4 @@ fn a_straight_joint_stays_put_while_another_bends() {
     for j in [2, 3] {
         assert!(moved(j) < 0.01, "straight joint {j} moved {} px", moved(j));
     }
-}
-
-#[test]
-fn raised_arms_leave_no_notch_at_the_armpits() {
-    // The sample's arms swung up 80° at the shoulders, as in jumping jacks. The region growing
-    // gives the upper arm a piece of the chest's side under the armpit, two band lengths from the
-    // shoulder joint; unless the band also grows from the regions' cut there, that piece swings
-    // out with the arm and the outline folds back on itself there.
-    let m = build_model(&skelanim::sample::character(512), &ModelParams::default()).unwrap();
-    let rig = skelanim::sample::rig(512).unwrap();
-    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
-    let mut joints: Vec<DVec2> = rig
-        .joints
-        .iter()
-        .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
-        .collect();
-    // Shoulder, elbow and hand of each arm, and which way it swings up.
-    for ([s, e, h], degrees) in [([3, 4, 5], 80.0f64), ([6, 7, 8], -80.0)] {
-        let turn = DVec2::from_angle(degrees.to_radians());
-        for j in [e, h] {
-            joints[j] = joints[s] + turn.rotate(joints[j] - joints[s]);
-        }
-    }
-    let pose = Pose::new(joints.iter().map(|p| [p.x as f32, p.y as f32]).collect());
-    let out = d.deform(&pose).unwrap();
-    assert_eq!(d.inverted_triangles(out.vertices()), 0);
-    // How much more sharply the outline turns at any vertex than it did at rest: a notch turns it
-    // nearly back on itself.
-    let turn = |x: &[DVec2], p: u32, v: u32, q: u32| {
-        let (a, b) = (x[v as usize] - x[p as usize], x[q as usize] - x[v as usize]);
-        a.angle_to(b).abs()
-    };
-    let mut worst = 0.0f64;
-    for l in d.loops() {
-        let n = l.len();
-        for k in 0..n {
-            let (p, v, q) = (l[(k + n - 1) % n], l[k], l[(k + 1) % n]);
-            worst = worst.max(turn(out.vertices(), p, v, q) - turn(d.rest(), p, v, q));
-        }
-    }
-    assert!(
-        worst < 1.5,
-        "the outline turns {worst:.2} rad more sharply than at rest"
-    );
 }

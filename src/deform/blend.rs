@@ -1,14 +1,12 @@
 //! §3.3.3 Stage 2's joint areas and where their iterations start. A joint area is the band of
 //! each bone within a few half-widths (at most half the bone) of a joint it shares with another
-//! bone, plus, as §3.2 has it, every vertex of a joint triangle (and, added by the deformer, what
-//! lies within half a band length of the joint triangles there: a shoulder's cut between the
-//! regions runs down to the armpit). Stage 1 moves each side of a joint rigidly with its own
-//! bone, which leaves crossed triangles on the inside of a bend; the iterations instead start
-//! from a guess in which every band vertex turns about the joint by a share of the angle between
-//! the two bones: none at the band's far edge, half the bend where the vertex is as deep into one
-//! bone as into the other. A point at distance `c` from the bone line then has a Jacobian of about
-//! `1 − c·bend / (2·band)`, so a band longer than `bend · c / 2` (1.2 half-widths for 135°) gives
-//! a guess without folds, which the iterations only refine.
+//! bone, plus, as §3.2 has it, every vertex of a joint triangle. Stage 1 moves each side of a
+//! joint rigidly with its own bone, which leaves crossed triangles on the inside of a bend; the
+//! iterations instead start from a guess in which every band vertex turns about the joint by a
+//! share of the angle between the two bones: none at the band's far edge, half the bend where the
+//! vertex is as deep into one bone as into the other. A point at distance `c` from the bone line
+//! then has a Jacobian of about `1 − c·bend / (2·band)`, so a band longer than `bend · c / 2`
+//! (1.2 half-widths for 135°) gives a guess without folds, which the iterations only refine.
 
 use super::stage1::carry;
 use crate::geom::ray_segment;
@@ -70,8 +68,6 @@ struct Entry {
 #[derive(Clone, Debug, Default)]
 pub struct JointBlend {
     entries: Vec<Entry>,
-    /// Each banded joint and its shortest band length (pixels).
-    reach: Vec<(usize, f64)>,
 }
 
 impl JointBlend {
@@ -170,19 +166,7 @@ impl JointBlend {
                 area[v] = true;
             }
         }
-        let reach = joints
-            .iter()
-            .filter_map(|b| {
-                let r = b.bones.iter().map(|b| b.1).reduce(f64::min)?;
-                Some((b.joint, r))
-            })
-            .collect();
-        JointBlend { entries, reach }
-    }
-
-    /// Each joint with a band, and how far its band reaches at the least (pixels).
-    pub fn reach(&self) -> &[(usize, f64)] {
-        &self.reach
+        JointBlend { entries }
     }
 
     /// The starting guess: `stage1` with every band vertex turned about its posed joint by its

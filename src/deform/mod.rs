@@ -110,9 +110,6 @@ const BAND_STEP: f64 = 0.25;
 /// has no folds once the band is longer than θ/2 half-widths (see `blend`), so this leaves a half
 /// again as much for the iterations.
 const BAND_PER_RADIAN: f64 = 0.6;
-/// How far from a joint's cut (its joint triangles) its band reaches, as a share of how far it
-/// reaches from the joint.
-const CUT_REACH: f64 = 0.5;
 /// Setups kept at once; past it the cache starts again (a drag passes through a few).
 const SETUP_CACHE: usize = 24;
 /// Joint areas kept at once, for the same reason: a few per joint.
@@ -183,9 +180,6 @@ pub struct Deformer {
     /// Every mesh edge once, and the vertices of §3.2's joint triangles (always unknowns).
     edges: Vec<(usize, usize)>,
     joint_triangle_vertices: Vec<bool>,
-    /// For each joint, the vertices of the joint triangles nearer it than their bones' other
-    /// ends: the regions' cut there, which a band grows from as well as from the joint itself.
-    joint_cut: Vec<Vec<u32>>,
     /// The joints that bones share, where bands can form; a band key gives each its level.
     shared: Vec<usize>,
     /// For the whole-mesh comparison: the vertices it solves for instead of the joint areas.
@@ -291,39 +285,6 @@ impl Deformer {
                 }
             }
         }
-        // Where a joint's regions meet: a shoulder's cut runs from the joint down to the armpit,
-        // where the region growing can give the upper arm a piece of the chest's side well away
-        // from the joint point; carried rigidly with the arm, that piece swings out as a notch.
-        let shared = rig.shared_joints();
-        let mut joint_cut = vec![Vec::new(); rig.joints.len()];
-        for (t, c) in model.triangles.iter().zip(&decomposition.triangle_class) {
-            if *c != TriangleClass::Joint {
-                continue;
-            }
-            let middle = t.iter().map(|&v| rest[v as usize]).sum::<DVec2>() / 3.0;
-            let mut bones: Vec<u32> = t
-                .iter()
-                .map(|&v| decomposition.region[v as usize])
-                .collect();
-            bones.sort_unstable();
-            bones.dedup();
-            for &b in &bones {
-                let [a, e] = rig.bones[b as usize];
-                let (near, far) = if middle.distance(rig.joint(a)) <= middle.distance(rig.joint(e))
-                {
-                    (a, e)
-                } else {
-                    (e, a)
-                };
-                if shared.contains(&near) && near != far {
-                    joint_cut[near].extend_from_slice(t);
-                }
-            }
-        }
-        for cut in &mut joint_cut {
-            cut.sort_unstable();
-            cut.dedup();
-        }
         let mut d = Deformer {
             rest,
             triangles: model.triangles.clone(),
@@ -335,7 +296,6 @@ impl Deformer {
             needles,
             edges: adjacency.edges().collect(),
             joint_triangle_vertices,
-            joint_cut,
             shared: rig.shared_joints(),
             whole: None,
             stage2_params: stage2,
@@ -432,33 +392,6 @@ impl Deformer {
         );
         for (a, b) in area.iter_mut().zip(band) {
             *a |= b;
-        }
-        // The band also reaches as far from the joint's cut as from the joint.
-        for &(j, reach) in blend.reach() {
-            let cut = &self.joint_cut[j];
-            let Some((lo, hi)) = cut.iter().map(|&v| self.rest[v as usize]).fold(
-                None,
-                |b: Option<(DVec2, DVec2)>, p| {
-                    Some(b.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-                },
-            ) else {
-                continue;
-            };
-            let (lo, hi) = (
-                lo - DVec2::splat(CUT_REACH * reach),
-                hi + DVec2::splat(CUT_REACH * reach),
-            );
-            for (v, p) in self.rest.iter().enumerate() {
-                if area[v] || p.cmplt(lo).any() || p.cmpgt(hi).any() {
-                    continue;
-                }
-                if cut
-                    .iter()
-                    .any(|&c| self.rest[c as usize].distance(*p) < CUT_REACH * reach)
-                {
-                    area[v] = true;
-                }
-            }
         }
         (area, blend)
     }
