@@ -104,6 +104,27 @@ pub(crate) fn doubled_area(t: &[u32; 3], positions: &[DVec2]) -> f64 {
     (b - a).perp_dot(c - a)
 }
 
+/// The rest area `triangles` hold, by bone, along the bone and in its caps: every triangle's area
+/// shared evenly among its vertices, each counted in its region and on its side of the bone's
+/// ends (`in_cap`).
+fn area_by_bone<'a>(
+    triangles: impl Iterator<Item = &'a [u32; 3]>,
+    rest: &[DVec2],
+    region: &[u32],
+    in_cap: &[bool],
+    bones: usize,
+) -> Vec<[f64; 2]> {
+    let mut area = vec![[0.0; 2]; bones];
+    for t in triangles {
+        let a = doubled_area(t, rest).abs() / 6.0;
+        for &v in t {
+            let v = v as usize;
+            area[region[v] as usize][usize::from(in_cap[v])] += a;
+        }
+    }
+    area
+}
+
 /// Band lengths come in steps of this many half-widths of the limb.
 const BAND_STEP: f64 = 0.25;
 /// A joint bent by θ radians gets a band of `BAND_PER_RADIAN · θ` half-widths: the turning start
@@ -127,6 +148,9 @@ enum Whole {
 struct Setup {
     blend: JointBlend,
     parts: Vec<Rc<Part>>,
+    /// How many vertices its joint areas solve for, and how many of them are off the silhouette.
+    unknowns: usize,
+    joint_vertices: usize,
 }
 
 /// One joint area: its factorised system, its edges at rest and the rest area its triangles hold.
@@ -198,6 +222,8 @@ pub struct Deformer {
     /// area shared evenly among its vertices): what the area Stage 1 means to give a pose is
     /// made of.
     bone_area: Vec<[f64; 2]>,
+    /// Whether each vertex lies past its bone's ends at rest (in a cap).
+    in_cap: Vec<bool>,
     /// Each triangle's rest orientation (the sign of its area), for counting folds.
     rest_sign: Vec<f64>,
 }
@@ -262,19 +288,17 @@ impl Deformer {
             .zip(&decomposition.region)
             .map(|(p, &b)| rest_frames[b as usize].beyond_ends(*p))
             .collect();
-        let mut bone_area = vec![[0.0; 2]; rig.bones.len()];
+        let bone_area = area_by_bone(
+            model.triangles.iter(),
+            &rest,
+            &decomposition.region,
+            &in_cap,
+            rig.bones.len(),
+        );
         let rest_sign: Vec<f64> = model
             .triangles
             .iter()
-            .map(|t| {
-                let a = doubled_area(t, &rest);
-                for &v in t {
-                    let v = v as usize;
-                    let region = decomposition.region[v] as usize;
-                    bone_area[region][usize::from(in_cap[v])] += a.abs() / 6.0;
-                }
-                a.signum()
-            })
+            .map(|t| doubled_area(t, &rest).signum())
             .collect();
         // Every vertex of a joint triangle (§3.2) is always solved for; bands are added per pose.
         let mut joint_triangle_vertices = vec![false; rest.len()];
@@ -304,6 +328,7 @@ impl Deformer {
             params,
             size: [model.width, model.height],
             bone_area,
+            in_cap,
             rest_sign,
         };
         d.whole = whole.map(|w| d.whole_mesh_unknowns(w));
@@ -420,7 +445,12 @@ impl Deformer {
             cache.insert(group, part.clone());
             parts.push(part);
         }
-        let setup = Rc::new(Setup { blend, parts });
+        let setup = Rc::new(Setup {
+            blend,
+            unknowns: area.iter().filter(|&&u| u).count(),
+            joint_vertices: self.count_joint_vertices(&area),
+            parts,
+        });
         let mut cache = self.setups.borrow_mut();
         if cache.len() >= SETUP_CACHE {
             cache.clear();
@@ -455,15 +485,13 @@ impl Deformer {
                 }
             })
             .collect();
-        let mut area = vec![[0.0; 2]; self.rig.bones.len()];
-        for t in solver.triangles() {
-            let a = doubled_area(t, &self.rest).abs();
-            for &v in t {
-                let b = region[v as usize] as usize;
-                let cap = self.rest_frames[b].beyond_ends(self.rest[v as usize]);
-                area[b][usize::from(cap)] += a / 6.0;
-            }
-        }
+        let area = area_by_bone(
+            solver.triangles().iter(),
+            &self.rest,
+            region,
+            &self.in_cap,
+            self.rig.bones.len(),
+        );
         Ok(Part {
             solver,
             edge_rest,
@@ -672,16 +700,10 @@ impl Deformer {
             result.converged &= solved.converged;
             result.energy_stage1 += solved.energy_stage1;
             result.energy += solved.energy;
-            result.unknowns += solver.unknown_count();
-        }
-        let mut area = vec![false; self.rest.len()];
-        for part in &setup.parts {
-            for &v in part.solver.unknowns() {
-                area[v as usize] = true;
-            }
         }
         result.positions = x;
-        result.joint_vertices = self.count_joint_vertices(&area);
+        result.unknowns = setup.unknowns;
+        result.joint_vertices = setup.joint_vertices;
         result
     }
 

@@ -47,6 +47,10 @@ impl JointSolver {
         grad: &mut Mat<f64>,
         cache: &mut AreaSolve,
     ) {
+        if self.contour_nbrs.is_empty() {
+            // No silhouette vertex moves, so the area cannot change.
+            return;
+        }
         grad.fill(0.0);
         for (t, &sign) in self.tri_vertices.iter().zip(&self.tri_sign) {
             let [a, b, c] = t.map(|v| x[v as usize]);
@@ -59,9 +63,6 @@ impl JointSolver {
                     grad[(2 * u as usize + 1, 0)] -= 0.5 * sign * g.x;
                 }
             }
-        }
-        if self.contour_nbrs.is_empty() {
-            return;
         }
         let mut predicted = self.moving_area(x);
         for (k, &v) in self.unknowns.iter().enumerate() {

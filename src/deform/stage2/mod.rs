@@ -172,22 +172,13 @@ struct Goal<'a> {
     stage1: &'a [DVec2],
     targets: &'a [DVec2],
     base: &'a [f64],
-    /// The area the silhouette is held at.
+    /// The area the joint area's triangles are held at.
     area: f64,
     /// The energy of the rest of the pose, which the tolerance is also a fraction of.
     others: f64,
 }
 
 impl JointSolver {
-    /// The vertices solved for, by mesh index.
-    pub fn unknowns(&self) -> &[u32] {
-        &self.unknowns
-    }
-
-    pub fn unknown_count(&self) -> usize {
-        self.unknowns.len()
-    }
-
     /// The triangles it moves (those with an unknown vertex).
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.tri_vertices

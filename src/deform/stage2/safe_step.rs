@@ -5,10 +5,10 @@
 use super::*;
 
 impl JointSolver {
-    /// Moves the unknowns of `x` by `step` (by unknown number), each vertex as far as keeps every triangle that is
-    /// upright at `x` upright: the vertices of a triangle that would flip or nearly flip have
-    /// their share of the step halved until none does (all shares at 0 is the old, valid state).
-    /// Returns the longest move.
+    /// Moves the unknowns of `x` by `step` (both `step` and `share` by unknown number), each
+    /// vertex as far as keeps every triangle that is upright at `x` upright: the vertices of a
+    /// triangle that would flip or nearly flip have their share of the step halved until none
+    /// does (all shares at 0 is the old, valid state). Returns the longest move.
     pub(super) fn safe_move(&self, x: &mut [DVec2], step: &mut [DVec2], share: &mut [f64]) -> f64 {
         share.fill(1.0);
         // The least (doubled, upright) area each triangle may keep after the step: shrinking to
