@@ -169,10 +169,11 @@ impl JointBlend {
         JointBlend { entries }
     }
 
-    /// The starting guess: `stage1` with every band vertex turned about its posed joint by its
-    /// share of the angle from its own bone's placement to the other bone's, its distance from the
-    /// joint blended the same way.
-    pub fn start(
+    /// The starting guess, written into `x` (which holds Stage 1): every band vertex turned about
+    /// its posed joint by its share of the angle from its own bone's placement to the other
+    /// bone's, its distance from the joint blended the same way. Only band vertices change.
+    #[allow(clippy::too_many_arguments)]
+    pub fn start_into(
         &self,
         rest: &[DVec2],
         stage1: &[DVec2],
@@ -180,8 +181,8 @@ impl JointBlend {
         frames: &[BoneFrame],
         joints: &[DVec2],
         preserve_area: bool,
-    ) -> Vec<DVec2> {
-        let mut x = stage1.to_vec();
+        x: &mut [DVec2],
+    ) {
         for e in &self.entries {
             let v = e.vertex as usize;
             let centre = joints[e.joint as usize];
@@ -192,7 +193,7 @@ impl JointBlend {
                 rest[v],
                 preserve_area,
             ) - centre;
-            let turn = mine.angle_to(theirs);
+            let turn = mine.perp_dot(theirs).atan2(mine.dot(theirs));
             let length = mine.length() + (theirs.length() - mine.length()) * e.weight;
             let dir = DVec2::from_angle(turn * e.weight)
                 .rotate(mine.try_normalize().unwrap_or(frames[e.own as usize].dir));
@@ -201,6 +202,5 @@ impl JointBlend {
                 x[v] = p;
             }
         }
-        x
     }
 }

@@ -571,17 +571,26 @@ impl Deformer {
     /// stretched the way Stage 1 squashes and stretches its bones (evenly in a cap past a bone's
     /// end), so Stage 2 keeps Stage 1's area preservation instead of undoing it.
     fn edge_targets(&self, edge_rest: &[EdgeRest], frames: &[BoneFrame]) -> Vec<DVec2> {
+        // Each bone's rest axes and its scales along them, along the bone and in its caps: the
+        // same for every edge, so worked out once per pose.
+        let axes: Vec<(DVec2, [f64; 2], f64)> = self
+            .rest_frames
+            .iter()
+            .zip(frames)
+            .map(|(r, p)| {
+                let s = stretch(r, p);
+                let across = if self.params.preserve_area {
+                    1.0 / s
+                } else {
+                    1.0
+                };
+                (r.dir, [s, across], across)
+            })
+            .collect();
         let scaled = |e: DVec2, b: u32, cap: bool| {
-            let (r, p) = (&self.rest_frames[b as usize], &frames[b as usize]);
-            let s = stretch(r, p);
-            let across = if self.params.preserve_area {
-                1.0 / s
-            } else {
-                1.0
-            };
-            let along = if cap { across } else { s };
-            let (a, c) = (e.dot(r.dir), e.dot(r.dir.perp()));
-            r.dir * (a * along) + r.dir.perp() * (c * across)
+            let (dir, along, across) = axes[b as usize];
+            let (a, c) = (e.dot(dir), e.dot(dir.perp()));
+            dir * (a * along[usize::from(cap)]) + dir.perp() * (c * across)
         };
         edge_rest
             .iter()
@@ -644,20 +653,31 @@ impl Deformer {
             joints[i] = f.origin;
             joints[j] = f.origin + f.dir * f.length;
         }
-        let blended = setup.blend.start(
+        // One buffer for the whole pose: Stage 1 with the blend at the band vertices, then each
+        // joint area's chosen start at its unknowns. Joint areas share no vertex, and a vertex next
+        // to one joint area's unknowns is fixed (else it would be one of them), so every joint
+        // area reads Stage 1 around it whatever the others hold.
+        let mut x = stage1.to_vec();
+        setup.blend.start_into(
             &self.rest,
             stage1,
             &self.rest_frames,
             frames,
             &joints,
             self.params.preserve_area,
+            &mut x,
         );
         let warm = warm.filter(|w| w.len() == stage1.len());
         let mut turn: Option<Vec<f64>> = None;
-        let mut x = stage1.to_vec();
-        let mut result = Stage2Result::unsolved(stage1);
-        result.energy_stage1 = 0.0;
-        result.energy = 0.0;
+        let mut result = Stage2Result {
+            positions: Vec::new(),
+            iterations: 0,
+            converged: true,
+            energy_stage1: 0.0,
+            energy: 0.0,
+            unknowns: setup.unknowns,
+            joint_vertices: setup.joint_vertices,
+        };
         // Each joint area's energy where its iterations begin: an iteration of one joint area is
         // followed by another only while it lowers the whole pose's energy by the tolerance, as
         // in a solve of all of them together.
@@ -667,11 +687,11 @@ impl Deformer {
             // Each joint area starts from whichever guess leaves it the fewest crossed
             // triangles, then the lowest energy.
             let rank = |x: &[DVec2]| (solver.inverted(x), solver.energy(x, targets));
-            let mut start = (rank(&blended), blended.as_slice());
+            let blend = rank(&x);
             // The rotation field costs a solve, and it is worth one only where the blend leaves a
             // fold: over 150 random poses of the slender limb a fold-free blend lost to a
             // fold-free field 6 times in 120, by a little energy the iterations take off anyway.
-            let field = (start.0 .0 > 0).then(|| {
+            let field = (blend.0 > 0).then(|| {
                 let turn = turn.get_or_insert_with(|| {
                     let turns = self.bone_turns(frames);
                     let region = &self.decomposition.region;
@@ -679,13 +699,16 @@ impl Deformer {
                 });
                 solver.field_start(stage1, targets, turn)
             });
+            let mut start = (blend, None);
             for candidate in [field.as_deref(), warm].into_iter().flatten() {
                 let r = rank(candidate);
                 if r < start.0 {
-                    start = (r, candidate);
+                    start = (r, Some(candidate));
                 }
             }
-            solver.place(start.1, &mut x);
+            if let Some(other) = start.1 {
+                solver.place(other, &mut x);
+            }
             begin.push(start.0 .1);
         }
         let mut pose_energy: f64 = begin.iter().sum();
@@ -702,8 +725,6 @@ impl Deformer {
             result.energy += solved.energy;
         }
         result.positions = x;
-        result.unknowns = setup.unknowns;
-        result.joint_vertices = setup.joint_vertices;
         result
     }
 

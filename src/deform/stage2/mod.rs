@@ -16,9 +16,9 @@
 //! the slender limb, 890 instead of 978).
 //! The iterations start from a fold-free guess (see `blend`), and every step is cut back vertex
 //! by vertex wherever it would flip a triangle, so they never add a fold. Each global solution is
-//! also moved onto the linearised area constraint (with the same factor; its extra solve is
-//! redone only every few iterations), which keeps the area Stage 1 means to give the joint area's
-//! triangles. Each joint area (a connected group of unknowns) is a solver of its own: they share
+//! also moved onto the linearised area constraint (with the same factor: the area gradient is a
+//! second right-hand side of the same pair of triangular solves), which keeps the area Stage 1
+//! means to give the joint area's triangles. Each joint area (a connected group of unknowns) is a solver of its own: they share
 //! no edge, so each converges and keeps its area apart. If a fold is left anyway, the iterations
 //! are re-run without the area constraint and then with the folded neighbourhood relaxed; the
 //! best of Stage 1 and every settled state (fewest flipped triangles, then lowest energy) is
@@ -34,7 +34,7 @@ mod safe_step;
 mod start;
 mod system;
 
-use area::AreaSolve;
+use safe_step::StepScratch;
 
 use super::{doubled_area, DeformError};
 use faer::linalg::solvers::Solve;
@@ -143,6 +143,8 @@ pub struct JointSolver {
     triangles: Vec<[(u32, f64); 3]>,
     /// The same triangles by vertex, with the sign of their rest orientation.
     tri_vertices: Vec<[u32; 3]>,
+    /// Their vertices' unknown numbers (`u32::MAX` where fixed), so a step reads them directly.
+    tri_unknowns: Vec<[u32; 3]>,
     tri_sign: Vec<f64>,
     /// The smallest (doubled) area a step may squeeze each of them to: 1% of its rest area.
     tri_floor: Vec<f64>,
@@ -303,37 +305,49 @@ impl JointSolver {
             others,
         } = *goal;
         let n = 2 * self.unknowns.len();
-        let mut rhs = Mat::<f64>::zeros(n, 1);
+        // Column 0 takes the global step; column 1, while the area is held, the area gradient,
+        // so one pass of the triangular solves gives both the step and its area correction.
+        let keep_area = keep_area && self.moves_area();
+        let mut rhs = Mat::<f64>::zeros(n, if keep_area { 2 } else { 1 });
+        let mut grad = vec![0.0; if keep_area { n } else { 0 }];
         let lengths: Vec<f64> = targets.iter().map(|t| t.length()).collect();
         let units: Vec<DVec2> = targets.iter().map(|t| t.normalize_or_zero()).collect();
         let mut dirs = vec![DVec2::ZERO; targets.len()];
         let mut step = vec![DVec2::ZERO; self.unknowns.len()];
         let mut share = vec![1.0; self.unknowns.len()];
+        let mut scratch = StepScratch::default();
         // The steps that keep triangles upright, and the area they keep, do not always lower the
         // energy, so the iterations keep the lowest-energy state they pass through and stop once
         // it has not improved by the tolerance for a few iterations (or nothing moves any more).
         let mut best = (f64::INFINITY, Vec::with_capacity(self.unknowns.len()));
         let mut stalled = 0;
-        let mut grad = Mat::<f64>::zeros(n, 1);
-        let mut cache = AreaSolve::new(n);
         let mut iterations = 0;
         let mut converged = false;
         let mut upright = self.inverted(x) == 0;
         while iterations < max_iterations {
             iterations += 1;
             self.directions(x, targets, &units, stage1, upright, &mut dirs);
+            let area = if keep_area {
+                let area = self.area_gradient(x, &mut grad);
+                for (i, &g) in grad.iter().enumerate() {
+                    rhs[(i, 1)] = g;
+                }
+                area
+            } else {
+                0.0
+            };
             if !self.global_step(llt, base, &dirs, &lengths, &mut rhs) {
                 break;
             }
             if keep_area {
-                self.keep_area(llt, x, area_target, &mut rhs, &mut grad, &mut cache);
+                self.project_area(x, area_target, area, &grad, &mut rhs);
             }
             for (k, &v) in self.unknowns.iter().enumerate() {
                 step[k] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]) - x[v as usize];
             }
             // Go only as far as keeps every upright triangle upright: a start without folds
             // then never gains one.
-            let moved = self.safe_move(x, &mut step, &mut share);
+            let moved = self.safe_move(x, &mut step, &mut share, &mut scratch);
             // A step never turns an upright triangle over, so once all are, all stay.
             upright = upright || self.inverted(x) == 0;
             let energy = self.energy(x, targets);
@@ -427,7 +441,7 @@ mod tests {
         step[s.unknown_of[10] as usize] = DVec2::new(-30.0, -25.0);
         let mut share = vec![1.0; s.unknowns.len()];
         assert!(s.inverted(&x) == 0);
-        let moved = s.safe_move(&mut x, &mut step, &mut share);
+        let moved = s.safe_move(&mut x, &mut step, &mut share, &mut StepScratch::default());
         assert_eq!(s.inverted(&x), 0);
         assert!(moved > 0.0 && moved < 35.0f64.hypot(12.0), "{moved}");
         // And every moving triangle keeps at least a fiftieth of its area.
@@ -443,28 +457,36 @@ mod tests {
             panic!("no factorisation")
         };
         let n = 2 * s.unknowns.len();
-        // A proposed solution that shrinks the grid about its centre by 10%.
+        // A proposed solution that shrinks the grid about its centre by 10%, and beside it the
+        // area gradient at rest solved through the system, as the global step leaves them.
         let centre = DVec2::new(20.0, 20.0);
-        let mut rhs = Mat::<f64>::zeros(n, 1);
+        let mut solved = Mat::<f64>::zeros(n, 2);
+        let mut grad = vec![0.0; n];
+        let at_rest = s.area_gradient(&rest, &mut grad);
         for (k, &v) in s.unknowns.iter().enumerate() {
             let p = centre + (rest[v as usize] - centre) * 0.9;
-            rhs[(2 * k, 0)] = p.x;
-            rhs[(2 * k + 1, 0)] = p.y;
+            solved[(2 * k, 0)] = p.x;
+            solved[(2 * k + 1, 0)] = p.y;
+            solved[(2 * k, 1)] = grad[2 * k];
+            solved[(2 * k + 1, 1)] = grad[2 * k + 1];
         }
-        let area_of = |rhs: &Mat<f64>| {
-            let mut y = rest.clone();
+        {
+            let mut column = solved.col_mut(1).as_mat_mut();
+            llt.solve_in_place(column.as_mut());
+        }
+        let area_of = |y: &Mat<f64>| {
+            let mut at = rest.clone();
             for (k, &v) in s.unknowns.iter().enumerate() {
-                y[v as usize] = DVec2::new(rhs[(2 * k, 0)], rhs[(2 * k + 1, 0)]);
+                at[v as usize] = DVec2::new(y[(2 * k, 0)], y[(2 * k + 1, 0)]);
             }
-            s.moving_area(&y)
+            s.area_gradient(&at, &mut vec![0.0; n])
         };
         // Every triangle of the grid moves, so their area is the one its outline encloses.
-        let target = s.moving_area(&rest);
+        let target = at_rest;
         assert!((target - 1600.0).abs() < 1e-9, "{target}");
-        let before = (area_of(&rhs) - target).abs();
-        let (mut grad, mut cache) = (Mat::<f64>::zeros(n, 1), AreaSolve::new(n));
-        s.keep_area(llt, &rest, target, &mut rhs, &mut grad, &mut cache);
-        let after = (area_of(&rhs) - target).abs();
+        let before = (area_of(&solved) - target).abs();
+        s.project_area(&rest, target, at_rest, &grad, &mut solved);
+        let after = (area_of(&solved) - target).abs();
         // The area is linear in each coordinate, so what is left is second order: tiny.
         assert!(before > 50.0, "{before}");
         assert!(after < 0.02 * before, "{after} of {before}");

@@ -4,44 +4,73 @@
 
 use super::*;
 
+/// Buffers a flip-safe step reuses from one iteration to the next.
+#[derive(Default)]
+pub(super) struct StepScratch {
+    least: Vec<f64>,
+    bad: Vec<usize>,
+    around: Vec<usize>,
+    cut_in: Vec<u32>,
+    listed_in: Vec<u32>,
+}
+
 impl JointSolver {
     /// Moves the unknowns of `x` by `step` (both `step` and `share` by unknown number), each
     /// vertex as far as keeps every triangle that is upright at `x` upright: the vertices of a
     /// triangle that would flip or nearly flip have their share of the step halved until none
     /// does (all shares at 0 is the old, valid state). Returns the longest move.
-    pub(super) fn safe_move(&self, x: &mut [DVec2], step: &mut [DVec2], share: &mut [f64]) -> f64 {
+    pub(super) fn safe_move(
+        &self,
+        x: &mut [DVec2],
+        step: &mut [DVec2],
+        share: &mut [f64],
+        scratch: &mut StepScratch,
+    ) -> f64 {
         share.fill(1.0);
+        let StepScratch {
+            least,
+            bad,
+            around,
+            cut_in,
+            listed_in,
+        } = scratch;
+        // Where triangle `k` would be with these shares of the step, as its upright doubled area.
+        let after = |k: usize, share: &[f64]| {
+            let (t, us) = (&self.tri_vertices[k], &self.tri_unknowns[k]);
+            let at = |i: usize| {
+                let p = x[t[i] as usize];
+                match us[i] {
+                    u32::MAX => p,
+                    u => p + step[u as usize] * share[u as usize],
+                }
+            };
+            let a = at(0);
+            (at(1) - a).perp_dot(at(2) - a) * self.tri_sign[k]
+        };
         // The least (doubled, upright) area each triangle may keep after the step: shrinking to
         // a fiftieth in one step is as far as a triangle may go, and below 1% of its rest area it
         // may not shrink further at all, so that repeated squeezes cannot wear it down to
         // nothing. A triangle already crossed is not held (it may only come upright).
-        let least: Vec<f64> = (0..self.tri_vertices.len())
-            .map(|k| {
-                let before = self.upright(k, x);
-                if before > 0.0 {
-                    (0.02 * before).max(before.min(self.tri_floor[k]))
-                } else {
-                    f64::NEG_INFINITY
-                }
-            })
-            .collect();
-        // True if triangle `k` would flip or nearly flip with these shares of the step.
-        let too_far = |k: usize, share: &[f64]| {
-            let moved = |v: u32| match self.unknown_of[v as usize] {
-                u32::MAX => x[v as usize],
-                u => x[v as usize] + step[u as usize] * share[u as usize],
+        least.clear();
+        bad.clear();
+        for k in 0..self.tri_vertices.len() {
+            let before = self.upright(k, x);
+            let floor = if before > 0.0 {
+                (0.02 * before).max(before.min(self.tri_floor[k]))
+            } else {
+                f64::NEG_INFINITY
             };
-            let [a, b, c] = self.tri_vertices[k].map(moved);
-            (b - a).perp_dot(c - a) * self.tri_sign[k] < least[k]
-        };
-        let mut bad: Vec<usize> = (0..self.tri_vertices.len())
-            .filter(|&k| too_far(k, share))
-            .collect();
+            least.push(floor);
+            if after(k, share) < floor {
+                bad.push(k);
+            }
+        }
         // The round that last cut each unknown and last listed each triangle, so each is handled
         // once a round (cheaper than sorting and deduplicating the lists).
-        let mut cut_in = vec![0u32; self.unknowns.len()];
-        let mut listed_in = vec![0u32; self.tri_vertices.len()];
-        let mut around: Vec<usize> = Vec::new();
+        cut_in.clear();
+        cut_in.resize(self.unknowns.len(), 0);
+        listed_in.clear();
+        listed_in.resize(self.tri_vertices.len(), 0);
         // Halving a dozen times, then zeroing: each round after that stops at least one more
         // vertex, so the loop ends, at worst with every vertex back where it was.
         let mut pass = 0u32;
@@ -50,9 +79,8 @@ impl JointSolver {
             // Cut the shares of the offending triangles' vertices, then check again only the
             // triangles around the vertices that changed.
             around.clear();
-            for &k in &bad {
-                for &v in &self.tri_vertices[k] {
-                    let u = self.unknown_of[v as usize];
+            for &k in bad.iter() {
+                for &u in &self.tri_unknowns[k] {
                     if u == u32::MAX || share[u as usize] <= 0.0 || cut_in[u as usize] == pass {
                         continue;
                     }
@@ -63,7 +91,7 @@ impl JointSolver {
                     } else {
                         0.0
                     };
-                    for &t in self.triangles_of(v) {
+                    for &t in self.vtri.row(u as usize) {
                         if listed_in[t as usize] != pass {
                             listed_in[t as usize] = pass;
                             around.push(t as usize);
@@ -72,7 +100,12 @@ impl JointSolver {
                 }
             }
             bad.clear();
-            bad.extend(around.iter().copied().filter(|&k| too_far(k, share)));
+            bad.extend(
+                around
+                    .iter()
+                    .copied()
+                    .filter(|&k| after(k, share) < least[k]),
+            );
         }
         let mut moved = 0.0f64;
         for (k, &v) in self.unknowns.iter().enumerate() {

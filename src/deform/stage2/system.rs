@@ -146,12 +146,17 @@ impl JointSolver {
             }
         }
         let vtri = Rows::from_pairs(unknowns.len(), &pairs);
+        let tri_unknowns = moving
+            .iter()
+            .map(|t| t.map(|v| unknown_of[v as usize]))
+            .collect();
         let mut solver = JointSolver {
             unknown_of,
             unknowns,
             edges,
             triangles,
             tri_vertices: moving,
+            tri_unknowns,
             tri_sign,
             tri_floor,
             nbr,
@@ -356,14 +361,6 @@ impl JointSolver {
         }
         llt.solve_in_place(rhs.as_mut());
         true
-    }
-
-    /// The moving triangles around unknown vertex `v` (indices into `tri_vertices`).
-    pub(super) fn triangles_of(&self, v: u32) -> &[u32] {
-        match self.unknown_of[v as usize] {
-            u32::MAX => &[],
-            u => self.vtri.row(u as usize),
-        }
     }
 
     pub(super) fn neighbours(&self, v: u32) -> &[u32] {
