@@ -36,6 +36,7 @@ export function statusPanel(store: Store): void {
       if (sum.overlaps > 0) parts.push(`parts overlap (Depth tool)`);
     }
     status.textContent = parts.join(" · ");
+    status.title = status.textContent;
     if (sum?.rigged) {
       const pct = sum.area_ratio * 100;
       area.hidden = false;
