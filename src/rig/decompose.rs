@@ -1,9 +1,14 @@
 //! §3.2 Decomposition: every mesh vertex is attached to a bone by region growing over the mesh
 //! edges from the triangles each bone passes through (a geodesic Dijkstra, so a leg never takes
 //! vertices from the other leg across a gap), then triangles are classified interior/joint and
-//! vertices silhouette/interior/joint exactly as the paper defines them.
+//! vertices silhouette/interior/joint exactly as the paper defines them. "Nearest" is measured in
+//! each limb's own thickness (see `thickness`) rather than in pixels: a bone that starts inside a
+//! wider part (an arm inside the chest) otherwise took the side of that part as its own, and it
+//! swung out with the limb into a notch. A vertex deep in a limb's drawn body beside its bone is
+//! that limb's outright (an arm drawn over the chest keeps its inner half).
 
 use super::skeleton::BoneFrame;
+use super::thickness::thickness;
 use crate::geom::in_triangle;
 use crate::mesh_index::{Rows, TriangleGrid};
 use glam::DVec2;
@@ -94,6 +99,36 @@ pub fn decompose(
             heap.push(Reverse((d.to_bits(), v as u32, b)));
         }
     };
+    // How thick the shape is around each vertex, and around each bone (the median over its middle
+    // eight tenths, so a bone that starts inside a wider part takes the thickness of its own
+    // limb). A label spreads at a cost of length over the lesser of its bone's thickness and the
+    // shape's there: measured in its own limb's widths, a vertex goes to the limb it lies deepest
+    // in (the side of a chest under an arm that starts inside it goes to the chest, not the arm),
+    // and a wide body does not pour through a thin neck into the head.
+    let thick = thickness(vertices, adjacency, boundary);
+    let nearest = |p: DVec2| {
+        grid.candidates(p)
+            .iter()
+            .flat_map(|&t| triangles[t as usize])
+            .min_by(|&a, &b| {
+                vertices[a as usize]
+                    .distance(p)
+                    .total_cmp(&vertices[b as usize].distance(p))
+            })
+    };
+    let widths: Vec<f64> = bones
+        .iter()
+        .map(|bone| {
+            let mut w: Vec<f64> = (1..10)
+                .filter_map(|k| nearest(bone.point(bone.length * f64::from(k) / 10.0, 0.0)))
+                .map(|v| thick[v as usize])
+                .collect();
+            w.sort_by(f64::total_cmp);
+            w.get(w.len() / 2).copied().unwrap_or(0.0)
+        })
+        .collect();
+    // A spread cost per unit length; no thickness known (a bone off the shape) counts as a pixel.
+    let rate = |b: u32, v: usize| 1.0 / widths[b as usize].min(thick[v]).max(1.0);
     for (b, bone) in bones.iter().enumerate() {
         let mut seeds = seeds_of(bone, vertices, triangles, &grid);
         if seeds.is_empty() {
@@ -117,8 +152,28 @@ pub fn decompose(
             }
         }
         for v in seeds {
-            let d = bone.distance(vertices[v as usize]);
+            let d = bone.distance(vertices[v as usize]) * rate(b as u32, v as usize);
             push(v as usize, d, b as u32, &mut dist, &mut region, &mut heap);
+        }
+    }
+    // A vertex well within a limb's thickness of its bone (`CORE`), beside the bone (not past an
+    // end), is in that limb's drawn body: it belongs to the bone whatever the growth would say (an arm drawn
+    // over the chest keeps its inner half). Where such capsules overlap, the bone it is the
+    // fewest of its thicknesses from wins; the tiny distance orders them before all growth.
+    for (v, &p) in vertices.iter().enumerate() {
+        let mut best: Option<(f64, u32)> = None;
+        for (b, bone) in bones.iter().enumerate() {
+            let (along, across) = bone.local(p);
+            let w = widths[b];
+            if along > 0.0 && along < bone.length && w > 0.0 && across.abs() <= CORE * w {
+                let share = across.abs() / w;
+                if best.is_none_or(|(s, _)| share < s) {
+                    best = Some((share, b as u32));
+                }
+            }
+        }
+        if let Some((share, b)) = best {
+            push(v, 1e-9 * share, b, &mut dist, &mut region, &mut heap);
         }
     }
     while let Some(Reverse((bits, v, b))) = heap.pop() {
@@ -128,14 +183,9 @@ pub fn decompose(
         }
         for &u in adjacency.row(v) {
             let u = u as usize;
-            push(
-                u,
-                d + vertices[v].distance(vertices[u]),
-                b,
-                &mut dist,
-                &mut region,
-                &mut heap,
-            );
+            // The edge costs its length at the thinner of its two ends.
+            let cost = vertices[v].distance(vertices[u]) * rate(b, v).max(rate(b, u));
+            push(u, d + cost, b, &mut dist, &mut region, &mut heap);
         }
     }
     smooth_borders(&mut region, &dist, adjacency);
@@ -153,6 +203,11 @@ pub fn decompose(
     }
     classify(region, triangles, boundary)
 }
+
+/// The share of a limb's thickness, either side of its bone, that is surely that limb (its drawn
+/// core); the rest is left to the growth. At the whole thickness the outline of the sample's chest
+/// just under its arms fell inside the arms' cores.
+const CORE: f64 = 1.0;
 
 /// Passes of border smoothing after the growth.
 const SMOOTHING_PASSES: usize = 3;
@@ -299,5 +354,53 @@ mod tests {
         let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
         assert!(d.region.iter().all(|&r| r < 2));
         assert!(d.region.contains(&0) && d.region.contains(&1));
+    }
+
+    #[test]
+    fn the_chest_under_a_hanging_arm_is_the_chest_and_the_arm_is_the_arm() {
+        // The sample's upper arms start inside its chest: by plain distance the side of the chest
+        // under each arm was the arm's, and swung out with it into a notch when the arm rose.
+        let model = crate::template::build_model(
+            &crate::sample::character(512),
+            &crate::template::ModelParams::default(),
+        )
+        .unwrap();
+        let rig = crate::sample::rig(512).unwrap();
+        let mut b = vec![false; model.vertices.len()];
+        for l in &model.boundary {
+            for &v in l {
+                b[v as usize] = true;
+            }
+        }
+        let v: Vec<DVec2> = model
+            .vertices
+            .iter()
+            .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+            .collect();
+        let adj = Rows::adjacency(v.len(), &model.triangles);
+        let d = decompose(&v, &model.triangles, &b, &adj, &rig.rest_frames());
+        let (mut chest, mut arm) = (0, 0);
+        for (i, p) in v.iter().enumerate() {
+            // Below the left armpit (its crease is near (200, 224)): the chest's outline, and the
+            // chest within 20 px of it; then the left upper arm's middle.
+            let outline = b[i] && p.x > 198.0 && p.x < 212.0 && p.y > 226.0 && p.y < 245.0;
+            let inside = !b[i] && p.x > 210.0 && p.x < 228.0 && p.y > 212.0 && p.y < 232.0;
+            if outline || inside {
+                assert_eq!(
+                    d.region[i], 1,
+                    "chest side {p} went to bone {}",
+                    d.region[i]
+                );
+                chest += 1;
+            }
+            if p.distance(DVec2::new(181.0, 213.0)) < 8.0 {
+                assert_eq!(d.region[i], 3, "upper arm {p} went to bone {}", d.region[i]);
+                arm += 1;
+            }
+        }
+        assert!(
+            chest >= 4 && arm >= 1,
+            "{chest} chest and {arm} arm vertices checked"
+        );
     }
 }

@@ -8,6 +8,7 @@ pub mod ease;
 pub mod edits;
 pub mod posing;
 pub mod skeleton;
+pub mod thickness;
 pub mod tree;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};
