@@ -658,6 +658,14 @@ impl Tracker {
                 })
             };
             let allowed = |c: (i32, i32)| (!self.on_figure[j] || on_figure(c)) && on_bone(c);
+            // A joint is not sought more than the radius off the picture: out there nothing can
+            // be matched, and a motion carried on (a figure jumping out of the top) would run
+            // away by thousands of pixels and take its limbs with it.
+            let margin = r as f32;
+            let predicted = predicted.clamp(
+                Vec2::splat(-margin),
+                Vec2::new(img.width() as f32 + margin, img.height() as f32 + margin),
+            );
             let centre = round(predicted);
             let geometric =
                 |c: (i32, i32)| w_b * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
@@ -684,17 +692,23 @@ impl Tracker {
                 // Nothing near the prediction looks like the joint as well as it usually does. If
                 // something farther out (up to twice the radius) does, and better than the match,
                 // the prediction was wrong (a sudden move), not the joint hidden.
+                // Of the places that look like it, the nearest wins, by a pull that is worth the
+                // hidden cost at the edge of the wider search: a head's top edge, slightly redrawn,
+                // is not swapped for the like edge of its visor 46 px away.
                 let wide = (2 * r).min(MAX_RADIUS as i32);
-                let mut seen = (HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1), None);
+                let limit = HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1);
+                let pull = HIDDEN_COST / (wide * wide) as f32;
+                let mut seen = (f32::INFINITY, limit, None);
                 for c in disc(centre, wide) {
-                    if allowed(c) {
-                        let colour = w_a * template.distance(img, c, seen.0 / w_a);
-                        if colour < seen.0 {
-                            seen = (colour, Some(c));
+                    let far = pull * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
+                    if far < seen.0 && allowed(c) {
+                        let colour = w_a * template.distance(img, c, limit.min(seen.0 - far) / w_a);
+                        if colour < limit && colour + far < seen.0 {
+                            seen = (colour + far, colour, Some(c));
                         }
                     }
                 }
-                if let (colour, Some(c)) = seen {
+                if let (_, colour, Some(c)) = seen {
                     best = (colour + geometric(c), colour, c);
                 }
             }
