@@ -156,8 +156,8 @@ pub fn decompose(
             push(v as usize, d, b as u32, &mut dist, &mut region, &mut heap);
         }
     }
-    // A vertex well within a limb's thickness of its bone (`CORE`), beside the bone (not past an
-    // end), is in that limb's drawn body: it belongs to the bone whatever the growth would say (an arm drawn
+    // A vertex within a limb's thickness of its bone, beside the bone (not past an end), is in
+    // that limb's drawn body: it belongs to the bone whatever the growth would say (an arm drawn
     // over the chest keeps its inner half). Where such capsules overlap, the bone it is the
     // fewest of its thicknesses from wins; the tiny distance orders them before all growth.
     for (v, &p) in vertices.iter().enumerate() {
@@ -165,7 +165,7 @@ pub fn decompose(
         for (b, bone) in bones.iter().enumerate() {
             let (along, across) = bone.local(p);
             let w = widths[b];
-            if along > 0.0 && along < bone.length && w > 0.0 && across.abs() <= CORE * w {
+            if along > 0.0 && along < bone.length && w > 0.0 && across.abs() <= w {
                 let share = across.abs() / w;
                 if best.is_none_or(|(s, _)| share < s) {
                     best = Some((share, b as u32));
@@ -203,11 +203,6 @@ pub fn decompose(
     }
     classify(region, triangles, boundary)
 }
-
-/// The share of a limb's thickness, either side of its bone, that is surely that limb (its drawn
-/// core); the rest is left to the growth. At the whole thickness the outline of the sample's chest
-/// just under its arms fell inside the arms' cores.
-const CORE: f64 = 1.0;
 
 /// Passes of border smoothing after the growth.
 const SMOOTHING_PASSES: usize = 3;
