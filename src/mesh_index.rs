@@ -60,6 +60,15 @@ impl Rows {
     }
 }
 
+/// Marks the vertices of `n` that lie on any of `loops` (the silhouette's vertex loops).
+pub fn on_loops(n: usize, loops: &[Vec<u32>]) -> Vec<bool> {
+    let mut on = vec![false; n];
+    for &v in loops.iter().flatten() {
+        on[v as usize] = true;
+    }
+    on
+}
+
 /// Splits the marked vertices into the groups that mesh `edges` connect: one list of vertices per
 /// group, each in increasing order, the groups ordered by their first vertex.
 pub fn connected_groups(marked: &[bool], edges: &[(usize, usize)]) -> Vec<Vec<u32>> {

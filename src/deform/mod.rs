@@ -267,12 +267,7 @@ impl Deformer {
             .iter()
             .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
             .collect();
-        let mut silhouette = vec![false; rest.len()];
-        for l in &model.boundary {
-            for &v in l {
-                silhouette[v as usize] = true;
-            }
-        }
+        let silhouette = crate::mesh_index::on_loops(rest.len(), &model.boundary);
         let adjacency = Rows::adjacency(rest.len(), &model.triangles);
         let rest_frames = rig.rest_frames();
         let decomposition = decompose(

@@ -290,12 +290,7 @@ mod tests {
 
     fn mesh_of(poly: Vec<DVec2>, spacing: f64) -> (Vec<DVec2>, Vec<[u32; 3]>, Vec<bool>) {
         let m = triangulate(&[resample_closed(&poly, spacing)], spacing * spacing * 0.5).unwrap();
-        let mut b = vec![false; m.vertices.len()];
-        for l in &m.boundary {
-            for &v in l {
-                b[v as usize] = true;
-            }
-        }
+        let b = crate::mesh_index::on_loops(m.vertices.len(), &m.boundary);
         (m.vertices, m.triangles, b)
     }
 
@@ -361,19 +356,13 @@ mod tests {
         )
         .unwrap();
         let rig = crate::sample::rig(512).unwrap();
-        let mut b = vec![false; model.vertices.len()];
-        for l in &model.boundary {
-            for &v in l {
-                b[v as usize] = true;
-            }
-        }
-        let v: Vec<DVec2> = model
-            .vertices
+        let deformer = crate::deform::Deformer::new(&model, &rig, Default::default()).unwrap();
+        let (v, d) = (deformer.rest(), deformer.decomposition());
+        let b: Vec<bool> = d
+            .vertex_class
             .iter()
-            .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+            .map(|c| *c == VertexClass::Silhouette)
             .collect();
-        let adj = Rows::adjacency(v.len(), &model.triangles);
-        let d = decompose(&v, &model.triangles, &b, &adj, &rig.rest_frames());
         let (mut chest, mut arm) = (0, 0);
         for (i, p) in v.iter().enumerate() {
             // Below the left armpit (its crease is near (200, 224)): the chest's outline, and the

@@ -112,7 +112,7 @@ mod tests {
     use crate::template::mesh::triangulate;
 
     #[test]
-    fn a_wide_body_is_thick_to_its_edge_and_a_thin_neck_stays_thin() {
+    fn a_wide_body_is_thick_nearly_to_its_edge_and_a_thin_neck_stays_thin() {
         // A 120-wide body with a 20-wide neck on top.
         let p = |x: f64, y: f64| DVec2::new(x, y);
         let poly = vec![
@@ -126,12 +126,7 @@ mod tests {
             p(0.0, 180.0),
         ];
         let m = triangulate(&[resample_closed(&poly, 4.0)], 8.0).unwrap();
-        let mut b = vec![false; m.vertices.len()];
-        for l in &m.boundary {
-            for &v in l {
-                b[v as usize] = true;
-            }
-        }
+        let b = crate::mesh_index::on_loops(m.vertices.len(), &m.boundary);
         let adj = Rows::adjacency(m.vertices.len(), &m.triangles);
         let t = thickness(&m.vertices, &adj, &b);
         for (v, q) in m.vertices.iter().enumerate() {
