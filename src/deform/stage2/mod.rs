@@ -151,6 +151,8 @@ pub struct JointSolver {
     /// Neighbours of each unknown (rows by unknown number), and the moving triangles around it.
     nbr: crate::mesh_index::Rows,
     vtri: crate::mesh_index::Rows,
+    /// The rim of the moving triangles, for the area they cover.
+    rim: Vec<area::RimEdge>,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
@@ -448,6 +450,43 @@ mod tests {
         for k in 0..s.tri_vertices.len() {
             assert!(s.upright(k, &x) >= 0.02 * s.upright(k, &rest) - 1e-9);
         }
+    }
+
+    #[test]
+    fn the_rim_gives_the_moving_triangles_area_and_its_gradient_even_folded() {
+        let (s, rest) = solver(5);
+        // Shake every vertex and throw one inner vertex across its neighbours, folding some.
+        let mut x: Vec<DVec2> = rest
+            .iter()
+            .enumerate()
+            .map(|(i, p)| *p + DVec2::new((i as f64 * 1.3).sin(), (i as f64 * 0.9).cos()) * 2.0)
+            .collect();
+        x[12] += DVec2::new(17.0, 9.0);
+        assert!(s.inverted(&x) > 0);
+        let by_triangle = |x: &[DVec2]| -> f64 {
+            (0..s.tri_vertices.len())
+                .map(|k| 0.5 * s.upright(k, x))
+                .sum()
+        };
+        let n = 2 * s.unknowns.len();
+        let mut grad = vec![0.0; n];
+        let area = s.area_gradient(&x, &mut grad);
+        assert!((area - by_triangle(&x)).abs() < 1e-9, "{area}");
+        let h = 1e-5;
+        for (k, &v) in s.unknowns.iter().enumerate() {
+            for c in 0..2 {
+                let (mut up, mut down) = (x.clone(), x.clone());
+                up[v as usize][c] += h;
+                down[v as usize][c] -= h;
+                let slope = (by_triangle(&up) - by_triangle(&down)) / (2.0 * h);
+                assert!(
+                    (slope - grad[2 * k + c]).abs() < 1e-6,
+                    "vertex {v}: {slope}"
+                );
+            }
+        }
+        // Only the silhouette's unknowns can change it.
+        assert!(s.rim.len() < s.tri_vertices.len());
     }
 
     #[test]

@@ -68,7 +68,7 @@ impl JointSolver {
             .copied()
             .collect();
         let rest_area: Vec<f64> = moving.iter().map(|t| doubled_area(t, rest)).collect();
-        let tri_sign = rest_area.iter().map(|a| a.signum()).collect();
+        let tri_sign: Vec<f64> = rest_area.iter().map(|a| a.signum()).collect();
         let tri_floor = rest_area.iter().map(|a| 0.01 * a.abs()).collect();
         let triangles = moving
             .iter()
@@ -150,6 +150,7 @@ impl JointSolver {
             .iter()
             .map(|t| t.map(|v| unknown_of[v as usize]))
             .collect();
+        let rim = JointSolver::rim_of(&moving, &tri_sign, &unknown_of);
         let mut solver = JointSolver {
             unknown_of,
             unknowns,
@@ -159,6 +160,7 @@ impl JointSolver {
             tri_unknowns,
             tri_sign,
             tri_floor,
+            rim,
             nbr,
             vtri,
             contour_nbrs,
