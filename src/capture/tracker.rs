@@ -363,6 +363,31 @@ fn disc(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
     })
 }
 
+/// The wider second look of the robust mode: of the places within `wide` of `predicted` whose
+/// colour cost (`colour_at`, which may stop counting past the bound it is given) is under
+/// `limit`, the one with the least colour cost plus a pull towards the prediction worth the
+/// hidden cost at the edge of the disc; so the nearest place that looks like the joint wins over
+/// one that looks a little better far off. Returns its colour cost and place.
+fn nearest_likeness(
+    predicted: Vec2,
+    wide: i32,
+    limit: f32,
+    colour_at: impl Fn((i32, i32), f32) -> f32,
+) -> Option<(f32, (i32, i32))> {
+    let pull = HIDDEN_COST / (wide * wide).max(1) as f32;
+    let mut seen = (f32::INFINITY, None);
+    for c in disc(round(predicted), wide) {
+        let far = pull * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
+        if far < seen.0 {
+            let colour = colour_at(c, limit.min(seen.0 - far));
+            if colour < limit && colour + far < seen.0 {
+                seen = (colour + far, Some((colour, c)));
+            }
+        }
+    }
+    seen.1
+}
+
 fn round(p: Vec2) -> (i32, i32) {
     (p.x.round() as i32, p.y.round() as i32)
 }
@@ -697,18 +722,14 @@ impl Tracker {
                 // is not swapped for the like edge of its visor 46 px away.
                 let wide = (2 * r).min(MAX_RADIUS as i32);
                 let limit = HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1);
-                let pull = HIDDEN_COST / (wide * wide) as f32;
-                let mut seen = (f32::INFINITY, limit, None);
-                for c in disc(centre, wide) {
-                    let far = pull * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
-                    if far < seen.0 && allowed(c) {
-                        let colour = w_a * template.distance(img, c, limit.min(seen.0 - far) / w_a);
-                        if colour < limit && colour + far < seen.0 {
-                            seen = (colour + far, colour, Some(c));
-                        }
+                let colour_at = |c: (i32, i32), bound: f32| {
+                    if allowed(c) {
+                        w_a * template.distance(img, c, bound / w_a)
+                    } else {
+                        f32::INFINITY
                     }
-                }
-                if let (_, colour, Some(c)) = seen {
+                };
+                if let Some((colour, c)) = nearest_likeness(predicted, wide, limit, colour_at) {
                     best = (colour + geometric(c), colour, c);
                 }
             }
@@ -905,6 +926,33 @@ pub(crate) mod tests {
                     .map(|(j, g)| Vec2::new(j[0], j[1]).distance(*g))
             })
             .collect()
+    }
+
+    #[test]
+    fn the_wider_look_takes_the_nearest_likeness_not_the_best_far_off() {
+        // The robot's run: its head's top edge, slightly redrawn, matches at 0.003 six pixels
+        // from the prediction; the like edge of its visor matches better, 0.0015, 46 px away.
+        let predicted = Vec2::new(100.0, 50.0);
+        let near = (106, 50);
+        let visor = (100, 96);
+        let cost = |near_cost: f32| {
+            move |c: (i32, i32), _bound: f32| match c {
+                c if c == near => near_cost,
+                c if c == visor => 0.0015,
+                _ => 1.0,
+            }
+        };
+        let found = nearest_likeness(predicted, 48, 0.004, cost(0.003));
+        assert_eq!(found, Some((0.003, near)));
+        // Without a near likeness the far one is the joint (a sudden move), and nothing under
+        // the limit is no find at all (the joint is hidden).
+        assert_eq!(
+            nearest_likeness(predicted, 48, 0.004, cost(0.02)),
+            Some((0.0015, visor))
+        );
+        assert_eq!(nearest_likeness(predicted, 48, 0.001, cost(0.02)), None);
+        // Nothing past the wider disc is looked at.
+        assert_eq!(nearest_likeness(predicted, 40, 0.004, cost(0.02)), None);
     }
 
     #[test]
