@@ -113,7 +113,8 @@ def squats(rig):
         p = turned(p, bones, 4, 5, 20)
         p = turned(p, bones, 6, 7, -arms)
         p = turned(p, bones, 7, 8, -20)
-        # The body drops with the bent knees; the feet stay on the ground.
+        # Everything but the feet drops 22 px with the bent knees. The bent legs still lift the
+        # feet about 26 px off the ground: the clip was measured like this, so it stays so.
         return [[x, y + (22 if j not in (11, 14) else 0)] for j, (x, y) in enumerate(p)]
 
     poses = [rest, squat(0, 70), rest, squat(8, 100), rest]
