@@ -485,7 +485,7 @@ mod tests {
                 );
             }
         }
-        // Only the silhouette's unknowns can change it.
+        // The inner edges cancel: the rim is shorter than the list of moving triangles.
         assert!(s.rim.len() < s.tri_vertices.len());
     }
 
