@@ -36,6 +36,9 @@ CLIP = os.environ.get("CLIP", "wave")
 # worked on; needs Pillow). The robot takes every clip but the wave, which is the sample's keys;
 # the built-in motions are put onto its rig by each bone's turn and length ratio (§4.2).
 CHARACTER = os.environ.get("CHARACTER", "sample")
+# The tracker runs, as mode:radius pairs (RUNS=robust:24 for the default alone).
+RUNS = [(m, int(r)) for m, r in (run.split(":") for run in os.environ.get(
+    "RUNS", "robust:16,robust:24,robust:32,paper:16").split(","))]
 
 
 def turned(joints, bones, pivot, child, degrees):
@@ -256,7 +259,7 @@ def main():
     with open(path("init.json"), "w") as f:
         json.dump({"rects": [{"x": x, "y": y, "w": SIDE, "h": SIDE} for x, y in rig["joints"]],
                    "bones": rig["bones"]}, f)
-    for mode, radius in [("robust", 16), ("robust", 24), ("robust", 32), ("paper", 16)]:
+    for mode, radius in RUNS:
         out = path(f"track-{mode}-{radius}.json")
         run("track", path("wave.gif"), "--init", path("init.json"), "--mode", mode,
             "--radius", str(radius), "--json", out)

@@ -33,22 +33,31 @@ pub(crate) struct Limb {
 
 impl Limb {
     /// The strip from `parent` to `joint`, at least `across` pixels either side of the bone and
-    /// widened (up to half the bone's length) until it takes in an outline: a strip inside a
-    /// plain limb (a spine inside a plain shirt) lines up at any angle it stays inside at. None
-    /// for a bone too short to read an angle from, or a limb too plain.
+    /// widened (up to half the bone's length) until it is not plain and its two edges both look
+    /// unlike its middle line, so that it takes in the limb's outline on both sides, which turns
+    /// with the bone. A strip inside a plain limb (a spine inside a plain shirt) lines up at any
+    /// angle it stays inside at; one inside a wide part that is not plain lines up by what is
+    /// inside, which need not turn with the bone: the robot's head strip (±7 px inside a wide
+    /// head, over a collar that the raised arms reshape) fitted best 0.1 rad off, and the head's
+    /// top slid 15–30 px along its flat edge in jumping jacks. At the widest, the widest strip
+    /// that is not plain; None for a bone too short to read an angle from, or a limb too plain.
     pub(crate) fn cut(img: &RgbaImage, parent: Vec2, joint: Vec2, across: f32) -> Option<Limb> {
         let length = (joint - parent).length();
         if !(length >= SHORTEST && across.is_finite() && across >= 1.0) {
             return None;
         }
         let mut across = across;
+        let mut widest = None;
         loop {
             let limb = Self::cut_at(img, parent, joint, across);
             if pixels::spread(&limb.rgb, &[]) >= PLAIN_SPREAD {
-                return Some(limb);
+                if limb.edges_off_middle() {
+                    return Some(limb);
+                }
+                widest = Some(limb);
             }
             if across >= length / 2.0 {
-                return None;
+                return widest;
             }
             across = (across * 1.5).min(length / 2.0);
         }
@@ -78,6 +87,26 @@ impl Limb {
             rgb,
             row: (2 * steps_across + 1) as usize,
         }
+    }
+
+    /// Whether the strip's outermost samples on each side differ from its middle line (RMS over
+    /// the bone, levels) by as much as a plain patch may spread: its edges are off the limb.
+    fn edges_off_middle(&self) -> bool {
+        let (middle, last) = (self.row / 2, self.row - 1);
+        let off = |edge: usize| {
+            let rows = self.rgb.chunks(self.row);
+            let n = rows.len().max(1) as f32;
+            let sum: f32 = rows
+                .map(|r| {
+                    (0..3)
+                        .map(|c| (r[edge][c] - r[middle][c]).powi(2))
+                        .sum::<f32>()
+                        / 3.0
+                })
+                .sum();
+            (sum / n).sqrt()
+        };
+        self.row > 1 && off(0) >= PLAIN_SPREAD && off(last) >= PLAIN_SPREAD
     }
 
     /// The mean squared colour difference (per channel) of the strip laid from `parent` along
@@ -178,6 +207,44 @@ mod tests {
         // 0.55 rad (30 px at the joint) from the predicted angle, inside the span.
         let found = limb.best_angle(&bar(-0.15), parent, 0.4, 55.0, 0.7, 1.0 / 65025.0);
         assert!((found + 0.15).abs() < 0.03, "found {found}");
+    }
+
+    /// A grey box 40 px wide and 80 px tall standing on (70, 120) and turned by `angle` from
+    /// upright, with a dark band across it (a visor), on white.
+    fn head(angle: f32) -> RgbaImage {
+        let base = Vec2::new(70.0, 120.0);
+        let up = Vec2::from_angle(-std::f32::consts::FRAC_PI_2 + angle);
+        RgbaImage::from_fn(140, 140, |x, y| {
+            let d = Vec2::new(x as f32, y as f32) - base;
+            let (along, across) = (d.dot(up), d.perp_dot(up));
+            if !(0.0..=80.0).contains(&along) || across.abs() > 20.0 {
+                image::Rgba([255, 255, 255, 255])
+            } else if (50.0..=60.0).contains(&along) {
+                image::Rgba([30, 30, 60, 255])
+            } else {
+                image::Rgba([150, 150, 150, 255])
+            }
+        })
+    }
+
+    #[test]
+    fn a_strip_inside_a_wide_part_widens_past_its_outline_and_finds_its_turn() {
+        let parent = Vec2::new(70.0, 120.0);
+        let top = parent + Vec2::new(0.0, -78.0);
+        // Cut ±7 px wide, the strip is not plain (it crosses the band) but lies inside the box.
+        assert!(!Limb::cut_at(&head(0.0), parent, top, 7.0).edges_off_middle());
+        let limb = Limb::cut(&head(0.0), parent, top, 7.0).expect("a long bone");
+        assert!(limb.edges_off_middle());
+        let widest = limb.at.iter().map(|a| a.1.abs()).fold(0.0, f32::max);
+        assert!(widest > 20.0, "{widest}");
+        // Turned by 0.12 rad (9 px at the top), from a prediction of no turn.
+        let upright = -std::f32::consts::FRAC_PI_2;
+        let found = limb.best_angle(&head(0.12), parent, upright, 78.0, 0.4, 1.0 / 65025.0);
+        assert!(
+            (found - upright - 0.12).abs() < 0.03,
+            "found {}",
+            found - upright
+        );
     }
 
     #[test]

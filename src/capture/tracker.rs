@@ -25,15 +25,17 @@
 //! than the joint usually gives is sought again out to twice the radius. Grown templates are
 //! compared every other pixel.
 //!
-//! On clips of the sample (`scripts/track-heldout.py`, 28–32 frames), mean / 95th percentile at
-//! r = 16 and r = 32, the worst of three backdrops (the default, r = 24, is about as good as
-//! r = 32): waving twice 1.3 / 4.4 and 1.1 / 3.1 px; jumping jacks
-//! (arms overhead at 15–30 px a frame) 2.4 / 6.8 and 2.1 / 5.9 px; kicks with punches 3.4 / 12.5
-//! and 2.2 / 5.7 px; squats 4.9 / 18 and 4.4 / 20.6 px, where the shins shorten by a third and
-//! the shoes past them grow by as much (the paper's needles), which no fixed-size template
-//! follows. The kicks and squats were made after the limb strips and measured once before being
-//! worked on (kicks 12.3 / 54.9 px at r = 16; squats 116 / 345 px at r = 16, the head lost where
-//! the pull towards its overshooting prediction held it, and 4.0 / 20.4 px at r = 32).
+//! Joints are tracked from the rig's hub out (the joint with the most bones: a figure's neck),
+//! so the head, which is the first to leave the picture, is a leaf rather than the joint every
+//! other one hangs from.
+//!
+//! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
+//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 4.0, kicks
+//! 2.1 / 6.1, walk 1.2 / 3.2, squats 3.6 / 14.2 (the shins shorten by a third and the shoes past
+//! them grow by as much, the paper's needles, which no fixed-size template follows), run
+//! 18.7 / 59.4 and jump 13.8 / 80 (not met: fast legs in side view); a second character (a boxy
+//! robot) jacks 3.6 / 13.0, kicks 2.5 / 8.0, walk 1.8 / 7.8, squats 6.0 / 14.8, run 4.5 / 10.6,
+//! jump 5.3 / 33.9 (its raised arms lost at the top of the jump).
 
 use super::background::plain_border;
 use super::limb::Limb;
@@ -461,8 +463,12 @@ impl Tracker {
         let current: Vec<Template> = (0..n)
             .map(|j| Template::cut(reference, round(start[j]), half[j]))
             .collect();
-        // Parents first, so a joint can be predicted from where its parent has just been found.
-        let tree = crate::rig::tree::walk(n, &init.bones, 0..n);
+        // Parents first, so a joint can be predicted from where its parent has just been found,
+        // from the figure's hub out: the joint every other one hangs from is then the one least
+        // likely to be hidden or leave the picture (a head rising out of the top took every
+        // joint with it when the tree began there).
+        let starts = crate::rig::tree::hub_first(n, &init.bones);
+        let tree = crate::rig::tree::walk(n, &init.bones, starts);
         let history: Vec<Vec<Vec2>> = start.iter().map(|&p| vec![p]).collect();
         let seen: Vec<(Vec2, f32)> = (0..n)
             .map(|j| (start[j], bone_angle(tree.parent[j], &start, j)))

@@ -40,9 +40,91 @@ pub fn walk(n: usize, bones: &[[usize; 2]], starts: impl IntoIterator<Item = usi
     JointTree { order, parent }
 }
 
+/// Where to walk a rig from, for a tracker that finds each joint from its parent: its hub, the
+/// joint with the most bones if it branches (a figure's neck or hips, ties to the one fewest
+/// bones from its farthest joint, then the lowest number), else its first joint (a chain, as
+/// an arm marked from the shoulder). A figure walked from its middle does not hang every joint
+/// from its head, which is the first to be hidden or leave the picture.
+pub fn hub_first(n: usize, bones: &[[usize; 2]]) -> Vec<usize> {
+    let mut next: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for &[a, b] in bones {
+        if a < n && b < n && a != b {
+            next[a].push(b);
+            next[b].push(a);
+        }
+    }
+    let eccentricity = |s: usize| {
+        let mut depth = vec![usize::MAX; n];
+        depth[s] = 0;
+        let mut queue = std::collections::VecDeque::from([s]);
+        let mut most = 0;
+        while let Some(j) = queue.pop_front() {
+            most = most.max(depth[j]);
+            for &k in &next[j] {
+                if depth[k] == usize::MAX {
+                    depth[k] = depth[j] + 1;
+                    queue.push_back(k);
+                }
+            }
+        }
+        most
+    };
+    let hub = (0..n)
+        .filter(|&j| next[j].len() >= 3)
+        .min_by_key(|&j| (std::cmp::Reverse(next[j].len()), eccentricity(j), j));
+    hub.into_iter().chain(0..n).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_figure_is_walked_from_its_hub_and_a_chain_from_its_first_joint() {
+        // The sample's bones: head 0, neck 1, hips 2, arms from the neck, legs from the hips.
+        let bones = [
+            [0, 1],
+            [1, 2],
+            [1, 3],
+            [3, 4],
+            [4, 5],
+            [1, 6],
+            [6, 7],
+            [7, 8],
+            [2, 9],
+            [9, 10],
+            [10, 11],
+            [2, 12],
+            [12, 13],
+            [13, 14],
+        ];
+        // The neck has four bones, the hips three: the walk starts at the neck.
+        let t = walk(15, &bones, hub_first(15, &bones));
+        assert_eq!(t.order[0], 1);
+        assert_eq!(t.parent[1], None);
+        assert_eq!(t.parent[0], Some((1, 0)));
+        // Of two hubs with as many bones, the one fewer bones from its farthest joint: 0 with
+        // two short arms, joined through 3 to 4, which has a short arm and a long one (0 is five
+        // bones from the long arm's end, 4 is three from everything).
+        let two = [
+            [0, 1],
+            [0, 2],
+            [0, 3],
+            [3, 4],
+            [4, 5],
+            [4, 7],
+            [7, 8],
+            [8, 9],
+        ];
+        assert_eq!(hub_first(10, &two)[0], 4);
+        let t = walk(
+            7,
+            &[[1, 0], [0, 2], [2, 3]],
+            hub_first(4, &[[1, 0], [0, 2], [2, 3]]),
+        );
+        // A chain (an arm marked from the shoulder) starts at its first joint.
+        assert_eq!(t.order, vec![0, 1, 2, 3]);
+    }
 
     #[test]
     fn parents_come_first_and_each_start_begins_its_own_tree() {
