@@ -234,52 +234,84 @@ pub(crate) fn border_colour(img: &RgbaImage) -> [u8; 3] {
 pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let tol2 = tolerance * tolerance;
-    let raw = img.as_raw();
-    let is_bg = |i: usize| {
-        let p = &raw[i * 4..i * 4 + 3];
-        let d: f32 = (0..3)
-            .map(|c| {
-                let d = f32::from(p[c]) - f32::from(colour[c]);
-                d * d
-            })
-            .sum();
-        d <= tol2
+    // Each pixel's state: FOREGROUND (unlike the colour), OPEN (like it, not reached yet) or
+    // REACHED (like it and joined to the border). Worked out in one pass first, so the fill
+    // below only reads bytes: the tracker keys out every frame it tracks, and the per-pixel
+    // colour test inside the fill was a quarter of its time.
+    const FOREGROUND: u8 = 1;
+    const OPEN: u8 = 2;
+    const REACHED: u8 = 0;
+    // Squared distances are whole numbers, so comparing with the tolerance's whole part is the
+    // same test (a NaN or negative tolerance keys out nothing).
+    let limit = if tol2 >= 0.0 {
+        tol2.min(1e9).floor() as i32
+    } else {
+        -1
     };
-    let mut fg = vec![1u8; w * h];
-    let mut stack: Vec<usize> = Vec::new();
-    let seed = |i: usize, fg: &mut Vec<u8>, stack: &mut Vec<usize>| {
-        if fg[i] == 1 && is_bg(i) {
-            fg[i] = 0;
-            stack.push(i);
+    let [r, g, b] = colour.map(i32::from);
+    let mut state = vec![FOREGROUND; w * h];
+    for (s, p) in state.iter_mut().zip(img.as_raw().chunks_exact(4)) {
+        let (dr, dg, db) = (
+            i32::from(p[0]) - r,
+            i32::from(p[1]) - g,
+            i32::from(p[2]) - b,
+        );
+        if dr * dr + dg * dg + db * db <= limit {
+            *s = OPEN;
         }
-    };
+    }
+    if w == 0 || h == 0 {
+        return Mask {
+            width: w,
+            height: h,
+            data: state,
+        };
+    }
+    let mut stack: Vec<usize> = Vec::new();
     for x in 0..w {
-        seed(x, &mut fg, &mut stack);
-        seed((h - 1) * w + x, &mut fg, &mut stack);
+        stack.extend([x, (h - 1) * w + x]);
     }
     for y in 0..h {
-        seed(y * w, &mut fg, &mut stack);
-        seed(y * w + w - 1, &mut fg, &mut stack);
+        stack.extend([y * w, y * w + w - 1]);
     }
+    // Scanline fill: each open pixel taken runs left and right along its row, and the row
+    // above and below get one seed per open run beside it.
     while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        if x > 0 {
-            seed(i - 1, &mut fg, &mut stack);
+        if state[i] != OPEN {
+            continue;
         }
-        if x + 1 < w {
-            seed(i + 1, &mut fg, &mut stack);
+        let row = i - i % w;
+        let (mut l, mut r) = (i, i);
+        while l > row && state[l - 1] == OPEN {
+            l -= 1;
         }
-        if y > 0 {
-            seed(i - w, &mut fg, &mut stack);
+        while r + 1 < row + w && state[r + 1] == OPEN {
+            r += 1;
         }
-        if y + 1 < h {
-            seed(i + w, &mut fg, &mut stack);
+        state[l..=r].fill(REACHED);
+        let y = row / w;
+        for next in [y.checked_sub(1), (y + 1 < h).then_some(y + 1)]
+            .into_iter()
+            .flatten()
+        {
+            let shift = next * w;
+            let mut in_run = false;
+            for x in (l - row)..=(r - row) {
+                let open = state[shift + x] == OPEN;
+                if open && !in_run {
+                    stack.push(shift + x);
+                }
+                in_run = open;
+            }
         }
+    }
+    for v in &mut state {
+        *v = u8::from(*v != REACHED);
     }
     Mask {
         width: w,
         height: h,
-        data: fg,
+        data: state,
     }
 }
 
@@ -338,6 +370,63 @@ pub fn largest_component(m: &Mask) -> (Mask, usize, usize) {
 mod tests {
     use super::*;
     use image::Rgba;
+
+    #[test]
+    fn the_scanline_fill_reaches_what_a_pixel_by_pixel_fill_reaches() {
+        // Rings, a comb whose teeth open on the border and on each other, and noise: every
+        // shape a run-based fill could miss (runs that meet below, pockets open only sideways).
+        let img = RgbaImage::from_fn(61, 47, |x, y| {
+            let (dx, dy) = (x as i32 - 30, y as i32 - 23);
+            let ring = (dx * dx + dy * dy) / 40 % 3 == 1;
+            let comb = y > 5 && y < 40 && x % 6 == 2 && (y % 11 != 0 || x > 40);
+            let noise = (x * 37 + y * 91) % 17 == 0;
+            if ring || comb || noise {
+                Rgba([30, 90, 200, 255])
+            } else {
+                Rgba([250, 250, 245, 255])
+            }
+        });
+        let colour = [250, 250, 245];
+        let m = key_out(&img, colour, 30.0);
+        // The plain fill: a pixel at a time from every border pixel, four neighbours each.
+        let (w, h) = (61usize, 47usize);
+        let like = |i: usize| {
+            let p = img.as_raw();
+            (0..3)
+                .map(|c| (f32::from(p[4 * i + c]) - f32::from(colour[c])).powi(2))
+                .sum::<f32>()
+                <= 900.0
+        };
+        let mut reached = vec![false; w * h];
+        let mut stack: Vec<usize> = (0..w)
+            .flat_map(|x| [x, (h - 1) * w + x])
+            .chain((0..h).flat_map(|y| [y * w, y * w + w - 1]))
+            .collect();
+        while let Some(i) = stack.pop() {
+            if reached[i] || !like(i) {
+                continue;
+            }
+            reached[i] = true;
+            let (x, y) = (i % w, i / w);
+            if x > 0 {
+                stack.push(i - 1);
+            }
+            if x + 1 < w {
+                stack.push(i + 1);
+            }
+            if y > 0 {
+                stack.push(i - w);
+            }
+            if y + 1 < h {
+                stack.push(i + w);
+            }
+        }
+        let expected: Vec<u8> = reached.iter().map(|&r| u8::from(!r)).collect();
+        assert_eq!(m.data, expected);
+        // Some of the backdrop's colour is enclosed (inside the rings) and stays foreground.
+        let enclosed = (0..w * h).filter(|&i| like(i) && !reached[i]).count();
+        assert!(enclosed > 20, "{enclosed}");
+    }
 
     #[test]
     fn keyed_background_keeps_enclosed_white_and_largest_piece() {
