@@ -238,6 +238,8 @@ pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask 
     // REACHED (like it and joined to the border). Worked out in one pass first, so the fill
     // below only reads bytes: the tracker keys out every frame it tracks, and the per-pixel
     // colour test inside the fill was a quarter of its time.
+    // (OPEN is the only state with its second bit set, so eight states hold none when their
+    // word has no such bit.)
     const FOREGROUND: u8 = 1;
     const OPEN: u8 = 2;
     const REACHED: u8 = 0;
@@ -294,14 +296,38 @@ pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask 
             .into_iter()
             .flatten()
         {
-            let shift = next * w;
+            let (start, end) = (next * w + (l - row), next * w + (r - row) + 1);
             let mut in_run = false;
-            for x in (l - row)..=(r - row) {
-                let open = state[shift + x] == OPEN;
+            let mut k = start;
+            while k < end {
+                // Eight at a time where they are all open or all not (most of a backdrop and
+                // most of a figure): this scan is most of the fill's time.
+                if let Some(Ok(bytes)) = state
+                    .get(k..k + 8)
+                    .filter(|_| k + 8 <= end)
+                    .map(<[u8; 8]>::try_from)
+                {
+                    let word = u64::from_ne_bytes(bytes);
+                    if word == u64::from_ne_bytes([OPEN; 8]) {
+                        if !in_run {
+                            stack.push(k);
+                            in_run = true;
+                        }
+                        k += 8;
+                        continue;
+                    }
+                    if word & u64::from_ne_bytes([OPEN; 8]) == 0 {
+                        in_run = false;
+                        k += 8;
+                        continue;
+                    }
+                }
+                let open = state[k] == OPEN;
                 if open && !in_run {
-                    stack.push(shift + x);
+                    stack.push(k);
                 }
                 in_run = open;
+                k += 1;
             }
         }
     }
