@@ -55,9 +55,12 @@ pub(crate) fn between(img: &RgbaImage, q: Vec2) -> [f32; 3] {
             at(img, x0.saturating_add(1), y0.saturating_add(1)),
         ]
     };
-    [0, 1, 2].map(|k| {
+    let blend = |k: usize| {
         (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy
-    })
+    };
+    // Written out rather than `[0, 1, 2].map`, which was not inlined here: a call per read, and
+    // the tracker reads a few hundred thousand of these a frame.
+    [blend(0), blend(1), blend(2)]
 }
 
 /// How much `colours` spread about their mean: the RMS over the three channels, each colour
