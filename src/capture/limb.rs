@@ -177,20 +177,34 @@ impl Limb {
 mod tests {
     use super::*;
 
-    /// A grey bar 12 px wide from (50, 60) at `angle`, 60 px long, on white.
-    fn bar(angle: f32) -> RgbaImage {
-        let start = Vec2::new(50.0, 60.0);
-        let dir = Vec2::from_angle(angle);
+    /// A part `half` px either side of the line from `start` along `dir` for `length` px,
+    /// coloured by `fill` at each distance along it, on white.
+    fn part(
+        start: Vec2,
+        dir: Vec2,
+        (length, half): (f32, f32),
+        fill: impl Fn(f32) -> [u8; 3],
+    ) -> RgbaImage {
         RgbaImage::from_fn(140, 140, |x, y| {
             let d = Vec2::new(x as f32, y as f32) - start;
-            let along = d.dot(dir);
-            let across = d.perp_dot(dir).abs();
-            if (0.0..=60.0).contains(&along) && across <= 6.0 {
-                image::Rgba([90, 90, 90, 255])
+            let (along, across) = (d.dot(dir), d.perp_dot(dir).abs());
+            if (0.0..=length).contains(&along) && across <= half {
+                let [r, g, b] = fill(along);
+                image::Rgba([r, g, b, 255])
             } else {
                 image::Rgba([255, 255, 255, 255])
             }
         })
+    }
+
+    /// A grey bar 12 px wide from (50, 60) at `angle`, 60 px long, on white.
+    fn bar(angle: f32) -> RgbaImage {
+        part(
+            Vec2::new(50.0, 60.0),
+            Vec2::from_angle(angle),
+            (60.0, 6.0),
+            |_| [90, 90, 90],
+        )
     }
 
     #[test]
@@ -212,17 +226,12 @@ mod tests {
     /// A grey box 40 px wide and 80 px tall standing on (70, 120) and turned by `angle` from
     /// upright, with a dark band across it (a visor), on white.
     fn head(angle: f32) -> RgbaImage {
-        let base = Vec2::new(70.0, 120.0);
         let up = Vec2::from_angle(-std::f32::consts::FRAC_PI_2 + angle);
-        RgbaImage::from_fn(140, 140, |x, y| {
-            let d = Vec2::new(x as f32, y as f32) - base;
-            let (along, across) = (d.dot(up), d.perp_dot(up));
-            if !(0.0..=80.0).contains(&along) || across.abs() > 20.0 {
-                image::Rgba([255, 255, 255, 255])
-            } else if (50.0..=60.0).contains(&along) {
-                image::Rgba([30, 30, 60, 255])
+        part(Vec2::new(70.0, 120.0), up, (80.0, 20.0), |along| {
+            if (50.0..=60.0).contains(&along) {
+                [30, 30, 60]
             } else {
-                image::Rgba([150, 150, 150, 255])
+                [150, 150, 150]
             }
         })
     }

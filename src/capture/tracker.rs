@@ -33,9 +33,9 @@
 //! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 4.0, kicks
 //! 2.1 / 6.1, walk 1.2 / 3.2, squats 3.6 / 14.2 (the shins shorten by a third and the shoes past
 //! them grow by as much, the paper's needles, which no fixed-size template follows), run
-//! 18.7 / 59.4 and jump 13.8 / 80 (not met: fast legs in side view); a second character (a boxy
-//! robot) jacks 3.6 / 13.0, kicks 2.5 / 8.0, walk 1.8 / 7.8, squats 6.0 / 14.8, run 4.5 / 10.6,
-//! jump 5.3 / 33.9 (its raised arms lost at the top of the jump).
+//! 18.7 / 59.4 and jump 13.8 / 80 (not met); a second character (a boxy robot) jacks
+//! 3.6 / 13.0, kicks 2.5 / 8.0, walk 1.8 / 7.8, squats 6.0 / 14.8, run 4.5 / 10.6, jump
+//! 5.3 / 33.9 (its shoulders and arms over 20 px off at the top of the jump).
 
 use super::background::plain_border;
 use super::limb::Limb;

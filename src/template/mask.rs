@@ -243,6 +243,7 @@ pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask 
     const FOREGROUND: u8 = 1;
     const OPEN: u8 = 2;
     const REACHED: u8 = 0;
+    const ALL_OPEN: u64 = u64::from_ne_bytes([OPEN; 8]);
     // Squared distances are whole numbers, so comparing with the tolerance's whole part is the
     // same test (a NaN or negative tolerance keys out nothing).
     let limit = if tol2 >= 0.0 {
@@ -302,13 +303,11 @@ pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask 
             while k < end {
                 // Eight at a time where they are all open or all not (most of a backdrop and
                 // most of a figure): this scan is most of the fill's time.
-                if let Some(Ok(bytes)) = state
-                    .get(k..k + 8)
-                    .filter(|_| k + 8 <= end)
-                    .map(<[u8; 8]>::try_from)
+                if let Some(Ok(bytes)) =
+                    (k + 8 <= end).then(|| <[u8; 8]>::try_from(&state[k..k + 8]))
                 {
                     let word = u64::from_ne_bytes(bytes);
-                    if word == u64::from_ne_bytes([OPEN; 8]) {
+                    if word == ALL_OPEN {
                         if !in_run {
                             stack.push(k);
                             in_run = true;
@@ -316,7 +315,7 @@ pub(crate) fn key_out(img: &RgbaImage, colour: [u8; 3], tolerance: f32) -> Mask 
                         k += 8;
                         continue;
                     }
-                    if word & u64::from_ne_bytes([OPEN; 8]) == 0 {
+                    if word & ALL_OPEN == 0 {
                         in_run = false;
                         k += 8;
                         continue;
