@@ -63,9 +63,9 @@ pub(crate) fn between(img: &RgbaImage, q: Vec2) -> [f32; 3] {
     [blend(0), blend(1), blend(2)]
 }
 
-/// How much `colours` spread about their mean: the RMS over the three channels, each colour
-/// weighted by `weight` (all alike where it is empty). A plain patch spreads little.
-pub(crate) fn spread(colours: &[[f32; 3]], weight: &[f32]) -> f32 {
+/// How much `colours` spread about their mean: the RMS over the first three channels, each
+/// colour weighted by `weight` (all alike where it is empty). A plain patch spreads little.
+pub(crate) fn spread<const N: usize>(colours: &[[f32; N]], weight: &[f32]) -> f32 {
     let w = |k: usize| weight.get(k).copied().unwrap_or(1.0);
     let total: f32 = (0..colours.len()).map(w).sum();
     if total <= 0.0 {

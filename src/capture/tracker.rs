@@ -123,9 +123,10 @@ const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 #[derive(Clone)]
 struct Template {
     half: (i32, i32),
-    rgb: Vec<[f32; 3]>,
-    /// Per-pixel weights with a mean of 1 (robust mode: the middle, where the joint is, counts
-    /// more than the background at the edges), or empty for the paper's plain mean.
+    /// RGB and a fourth lane of 0, so a pixel's difference is one four-lane operation.
+    rgb: Vec<[f32; 4]>,
+    /// Per-pixel weights with a mean of 1: all 1 for the paper's plain mean, or (robust mode)
+    /// more in the middle, where the joint is, than at the edges, the background.
     weight: Vec<f32>,
 }
 
@@ -173,19 +174,21 @@ fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
     }
 }
 
+/// A colour as a template's four lanes.
+fn lanes([r, g, b]: [f32; 3]) -> [f32; 4] {
+    [r, g, b, 0.0]
+}
+
 impl Template {
     fn cut(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> Template {
         let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
         for dy in -half.1..=half.1 {
             for dx in -half.0..=half.0 {
-                rgb.push(pixels::at(img, centre.0 + dx, centre.1 + dy));
+                rgb.push(lanes(pixels::at(img, centre.0 + dx, centre.1 + dy)));
             }
         }
-        Template {
-            half,
-            rgb,
-            weight: Vec::new(),
-        }
+        let weight = vec![1.0; rgb.len()];
+        Template { half, rgb, weight }
     }
 
     /// The rectangle around `centre` turned by `angle`, sampled bilinearly: the template of a
@@ -195,10 +198,10 @@ impl Template {
         let mut rgb = Vec::with_capacity(((2 * half.0 + 1) * (2 * half.1 + 1)) as usize);
         for dy in -half.1..=half.1 {
             for dx in -half.0..=half.0 {
-                rgb.push(pixels::between(
+                rgb.push(lanes(pixels::between(
                     img,
                     centre + turn.rotate(Vec2::new(dx as f32, dy as f32)),
-                ));
+                )));
             }
         }
         Template {
@@ -213,7 +216,7 @@ impl Template {
             .rgb
             .iter()
             .zip(&other.rgb)
-            .map(|(a, b)| [0, 1, 2].map(|c| w * a[c] + (1.0 - w) * b[c]))
+            .map(|(a, b)| [0, 1, 2, 3].map(|c| w * a[c] + (1.0 - w) * b[c]))
             .collect();
         Template {
             half: self.half,
@@ -234,37 +237,45 @@ impl Template {
             && centre.1 - hh >= 0
             && centre.0 + hw < img.width() as i32
             && centre.1 + hh < img.height() as i32;
-        let mut sum = 0.0f32;
         // The pixels read: every `stride`-th of each row and column, both ends included.
         let total = (2 * hw as usize / stride + 1) * (2 * hh as usize / stride + 1);
         let cap = limit * 3.0 * total as f32;
         let row = img.width() as usize * 4;
         let raw = img.as_raw();
         let width = (2 * hw + 1) as usize;
+        // Four running sums, one per byte of a pixel (the fourth, alpha against 0, is dropped):
+        // the same operation on all four lanes, which the compiler makes one vector operation.
+        let mut sum = [0.0f32; 4];
         for dy in (-hh..=hh).step_by(stride) {
             let base = (dy + hh) as usize * width;
-            for dx in (-hw..=hw).step_by(stride) {
-                let k = base + (dx + hw) as usize;
-                let p = if inside {
-                    let i = (centre.1 + dy) as usize * row + (centre.0 + dx) as usize * 4;
-                    [
-                        f32::from(raw[i]),
-                        f32::from(raw[i + 1]),
-                        f32::from(raw[i + 2]),
-                    ]
-                } else {
-                    pixels::at(img, centre.0 + dx, centre.1 + dy)
-                };
-                let t = self.rgb[k];
-                let (a, b, c) = (p[0] - t[0], p[1] - t[1], p[2] - t[2]);
-                let w = self.weight.get(k).copied().unwrap_or(1.0);
-                sum += w * (a * a + b * b + c * c);
+            let colours = self.rgb[base..base + width].iter().step_by(stride);
+            let weights = self.weight[base..base + width].iter().step_by(stride);
+            if inside {
+                let start = (centre.1 + dy) as usize * row + (centre.0 - hw) as usize * 4;
+                let pixels = raw[start..start + width * 4]
+                    .chunks_exact(4)
+                    .step_by(stride);
+                for ((p, t), &w) in pixels.zip(colours).zip(weights) {
+                    for c in 0..4 {
+                        let d = f32::from(p[c]) - t[c];
+                        sum[c] += w * d * d;
+                    }
+                }
+            } else {
+                let dxs = (-hw..=hw).step_by(stride);
+                for ((dx, t), &w) in dxs.zip(colours).zip(weights) {
+                    let p = pixels::at(img, centre.0 + dx, centre.1 + dy);
+                    for c in 0..3 {
+                        let d = p[c] - t[c];
+                        sum[c] += w * d * d;
+                    }
+                }
             }
-            if sum > cap {
+            if sum[0] + sum[1] + sum[2] > cap {
                 return f32::INFINITY;
             }
         }
-        sum / (3.0 * total as f32)
+        (sum[0] + sum[1] + sum[2]) / (3.0 * total as f32)
     }
 }
 
@@ -869,6 +880,53 @@ pub fn track_from(
 pub(crate) mod tests {
     use super::*;
     use crate::capture::Rect;
+
+    #[test]
+    fn the_colour_cost_is_the_weighted_mean_squared_difference_inside_at_edges_and_sparse() {
+        // A busy picture with alpha that varies (the fourth lane must not count).
+        let img = RgbaImage::from_fn(40, 30, |x, y| {
+            image::Rgba([
+                (x * 37 % 251) as u8,
+                (y * 53 % 241) as u8,
+                ((x * y) % 199) as u8,
+                (x * 11 % 256) as u8,
+            ])
+        });
+        let other = RgbaImage::from_fn(40, 30, |x, y| {
+            image::Rgba([(x * 7) as u8, (y * 5) as u8, 90, 255])
+        });
+        // Written out: every `stride`-th pixel of the rectangle, the edge repeated outside.
+        let expected = |t: &Template, centre: (i32, i32), stride: usize| {
+            let (hw, hh) = t.half;
+            let (mut sum, mut count) = (0.0f64, 0usize);
+            for dy in (-hh..=hh).step_by(stride) {
+                for dx in (-hw..=hw).step_by(stride) {
+                    let k = ((dy + hh) * (2 * hw + 1) + dx + hw) as usize;
+                    let p = pixels::at(&img, centre.0 + dx, centre.1 + dy);
+                    let w = f64::from(t.weight[k]);
+                    sum += (0..3)
+                        .map(|c| w * f64::from(p[c] - t.rgb[k][c]).powi(2))
+                        .sum::<f64>();
+                    count += 1;
+                }
+            }
+            sum / (3.0 * count as f64)
+        };
+        for (half, stride) in [((3, 2), 1), ((12, 11), 2)] {
+            let plain = Template::cut(&other, (20, 15), half);
+            let weighted = Template::cut_turned(&other, Vec2::new(20.0, 15.0), half, 0.3);
+            for t in [&plain, &weighted] {
+                for centre in [(20, 15), (1, 2), (38, 28), (-3, 15), (20, 40)] {
+                    let got = f64::from(t.distance(&img, centre, f32::INFINITY));
+                    let want = expected(t, centre, stride);
+                    assert!((got - want).abs() <= 1e-4 * want, "{got} {want} at {centre:?}");
+                    // Past a limit it gives up; under it, it does not.
+                    assert_eq!(t.distance(&img, centre, (want * 0.5) as f32), f32::INFINITY);
+                    assert!(t.distance(&img, centre, (want * 1.01) as f32).is_finite());
+                }
+            }
+        }
+    }
 
     /// A two-bone arm on a striped background swinging over `n` frames: a red shoulder, a green
     /// elbow and a blue hand, each a disc of radius 7 with a dark ring, joined by grey bars. Returns
