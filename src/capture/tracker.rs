@@ -22,20 +22,21 @@
 //! distance from its parent near the bone's length. Each match is then corrected against the
 //! reference template alone, turned to the bone's angle at the match and pulled towards the
 //! limb, so the mixed template's memory of last frame's error does not drift; a match much worse
-//! than the joint usually gives is sought again out to twice the radius. Grown templates are
-//! compared every other pixel.
+//! than the joint usually gives is sought again out to twice the radius, though not past the
+//! turn its limb's strip was sought over. Grown templates are compared every other pixel.
 //!
 //! Joints are tracked from the rig's hub out (the joint with the most bones: a figure's neck),
 //! so the head, which is the first to leave the picture, is a leaf rather than the joint every
 //! other one hangs from.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 4.0, kicks
-//! 2.1 / 6.1, walk 1.2 / 3.2, squats 3.6 / 14.2 (the shins shorten by a third and the shoes past
+//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 4.1, kicks
+//! 2.2 / 6.2, walk 1.2 / 3.2, squats 3.6 / 14.5 (the shins shorten by a third and the shoes past
 //! them grow by as much, the paper's needles, which no fixed-size template follows), run
-//! 18.7 / 59.4 and jump 13.8 / 80 (not met); a second character (a boxy robot) jacks
-//! 3.6 / 13.0, kicks 2.5 / 8.0, walk 1.8 / 7.8, squats 6.0 / 14.8, run 4.5 / 10.6, jump
-//! 5.3 / 33.9 (its shoulders and arms over 20 px off at the top of the jump).
+//! 17.8 / 55 (the hips slide inwards along the shirt's hem while the hands pass over them) and
+//! jump 13.8 / 81 (not met); a second character (a boxy robot) jacks 3.6 / 13.1, kicks 2.5 / 8.0,
+//! walk 1.9 / 8.0, squats 4.7 / 14.0, run 2.9 / 9.7, jump 5.2 / 30 (its shoulders, whose look
+//! changes as the arms rise, up to 30 px off at the top of the jump).
 
 use super::background::plain_border;
 use super::limb::Limb;
@@ -660,6 +661,7 @@ impl Tracker {
             // bone laid there. The span searched takes in the bone as it was last frame (a swing
             // that stops or turns back) and the radius beyond, or `MIN_SPAN` beyond if more (a
             // limb that sets off fast, a punch from rest).
+            let mut swept = None;
             let predicted = match (self.parent[j], &self.limbs[j]) {
                 (Some((p, _)), Some(limb)) => {
                     let rel = predicted - now[p];
@@ -667,6 +669,7 @@ impl Tracker {
                     let turn = Vec2::from_angle(self.last_rel[j].to_angle()).angle_to(rel);
                     let span = turn.abs() + (r as f32 / length.max(1.0)).max(MIN_SPAN);
                     let a = limb.best_angle(img, now[p], rel.to_angle(), length, span, w_a);
+                    swept = Some((now[p], rel, span));
                     now[p] + Vec2::from_angle(a) * length
                 }
                 _ => predicted,
@@ -739,8 +742,16 @@ impl Tracker {
                 // is not swapped for the like edge of its visor 46 px away.
                 let wide = (2 * r).min(MAX_RADIUS as i32);
                 let limit = HIDDEN_COST.min(REFOUND * self.typical[j]).min(best.1);
+                // A joint with a limb is not looked for past the turn its strip was sought
+                // over: out there its bone would swing further in a frame than any limb was
+                // expected to (a shoulder whose look has changed, taken for the other one).
+                let in_sweep = |c: (i32, i32)| {
+                    swept.is_none_or(|(p, rel, span): (Vec2, Vec2, f32)| {
+                        rel.angle_to(Vec2::new(c.0 as f32, c.1 as f32) - p).abs() <= span
+                    })
+                };
                 let colour_at = |c: (i32, i32), bound: f32| {
-                    if allowed(c) {
+                    if allowed(c) && in_sweep(c) {
                         w_a * template.distance(img, c, bound / w_a)
                     } else {
                         f32::INFINITY
@@ -919,7 +930,10 @@ pub(crate) mod tests {
                 for centre in [(20, 15), (1, 2), (38, 28), (-3, 15), (20, 40)] {
                     let got = f64::from(t.distance(&img, centre, f32::INFINITY));
                     let want = expected(t, centre, stride);
-                    assert!((got - want).abs() <= 1e-4 * want, "{got} {want} at {centre:?}");
+                    assert!(
+                        (got - want).abs() <= 1e-4 * want,
+                        "{got} {want} at {centre:?}"
+                    );
                     // Past a limit it gives up; under it, it does not.
                     assert_eq!(t.distance(&img, centre, (want * 0.5) as f32), f32::INFINITY);
                     assert!(t.distance(&img, centre, (want * 1.01) as f32).is_finite());
@@ -1017,6 +1031,68 @@ pub(crate) mod tests {
         assert_eq!(nearest_likeness(predicted, 48, 0.001, cost(0.02)), None);
         // Nothing past the wider disc is looked at.
         assert_eq!(nearest_likeness(predicted, 40, 0.004, cost(0.02)), None);
+    }
+
+    #[test]
+    fn the_wider_look_does_not_swing_a_bone_past_its_strips_sweep() {
+        // A root (red) and a child (green), joined by a grey bar 40 px long. From frame 1 the
+        // child's colours change (a poor match where it is) and a like part (the child as it
+        // was, a stub of bar on its left) stands 40 px above the root: 57 px from the child,
+        // inside the wider look, on the bone's length but 90° round from it.
+        let (root, child, like) = (
+            Vec2::new(60.0, 100.0),
+            Vec2::new(100.0, 100.0),
+            Vec2::new(60.0, 60.0),
+        );
+        let frame = |changed: bool| {
+            RgbaImage::from_fn(180, 160, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                let disc = |c: Vec2, colour: [u8; 3]| {
+                    let d = p.distance(c);
+                    (d < 5.0)
+                        .then_some(colour)
+                        .or((d < 7.0).then_some([30, 30, 30]))
+                };
+                let bar = |a: Vec2, b: Vec2| {
+                    p.y >= a.y - 3.0 && p.y <= a.y + 3.0 && p.x >= a.x && p.x <= b.x
+                };
+                let green = if changed {
+                    [200, 200, 60]
+                } else {
+                    [40, 200, 60]
+                };
+                let c = disc(root, [220, 40, 40])
+                    .or(disc(child, green))
+                    .or(changed.then(|| disc(like, [40, 200, 60])).flatten())
+                    .or(
+                        (bar(root, child) || (changed && bar(like - Vec2::new(20.0, 0.0), like)))
+                            .then_some([130, 130, 130]),
+                    )
+                    .unwrap_or([240, 232, 216]);
+                image::Rgba([c[0], c[1], c[2], 255])
+            })
+        };
+        let frames = [frame(false), frame(true), frame(true)];
+        let init = Init {
+            rects: [root, child]
+                .iter()
+                .map(|p| Rect::square(p.x, p.y, 15.0))
+                .collect(),
+            bones: vec![[0, 1]],
+        };
+        let t = track(
+            &frames,
+            &init,
+            TrackParams {
+                radius: 32,
+                mode: Mode::Robust,
+            },
+        )
+        .unwrap();
+        for f in &t.frames[1..] {
+            let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+            assert!(found.distance(child) < 3.0, "the child went to {found}");
+        }
     }
 
     #[test]
