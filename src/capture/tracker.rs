@@ -30,13 +30,12 @@
 //! other one hangs from.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 4.1, kicks
-//! 2.2 / 6.2, walk 1.2 / 3.2, squats 3.6 / 14.5 (the shins shorten by a third and the shoes past
-//! them grow by as much, the paper's needles, which no fixed-size template follows), run
-//! 17.8 / 55 (the hips slide inwards along the shirt's hem while the hands pass over them) and
-//! jump 13.8 / 81 (not met); a second character (a boxy robot) jacks 3.6 / 13.1, kicks 2.5 / 8.0,
-//! walk 1.9 / 8.0, squats 4.7 / 14.0, run 2.9 / 9.7, jump 5.2 / 30 (its shoulders, whose look
-//! changes as the arms rise, up to 30 px off at the top of the jump).
+//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 3.9, kicks
+//! 1.7 / 4.4, walk 1.2 / 3.5, jump 2.3 / 4.9, squats 3.0 / 15.5 (the shins shorten by a third and
+//! the shoes past them grow by as much, the paper's needles, which no fixed-size template
+//! follows) and run 13.3 / 43 (not met); a second character (a boxy robot) jacks 3.6 / 13.1,
+//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.0, run 3.1 / 9.5, jump 5.2 / 34 (its
+//! shoulders, whose look changes as the arms rise, up to 30 px off at the top of the jump).
 
 use super::background::plain_border;
 use super::limb::Limb;
@@ -639,18 +638,41 @@ impl Tracker {
             let own = constant_acceleration(&history[j]);
             let predicted = match (params.mode, self.parent[j]) {
                 (Mode::Robust, Some((p, _))) => {
-                    // The joint moves with its parent, its bone turning on as it has been
-                    // turning (constant angular acceleration) and keeping its length: bones
-                    // change length slowly, so a hidden joint swings on with its limb.
+                    // The joint moves with its parent, keeping its bone's angle to the parent's
+                    // bone and its length (bones change length slowly, so a hidden joint swings
+                    // on with its limb): a hip turns with the spine. Where its limb's strip can
+                    // tell the bone's angle, the bone also turns on as it has been turning
+                    // against its parent's (constant angular acceleration); where nothing can (a
+                    // plain strip, a hip inside the shirt), carrying on a turn that a plain
+                    // template matched anywhere along only feeds it, and the hips turned up into
+                    // the shirt while the figure fell.
                     let rel: Vec<Vec2> = history[j]
                         .iter()
                         .zip(&history[p])
                         .map(|(a, b)| *a - *b)
                         .collect();
+                    let turned = |rel: &[Vec2]| match self.limbs[j] {
+                        Some(_) => swing_on(rel),
+                        None => rel.last().copied().unwrap_or_default(),
+                    };
+                    let swing = match self.parent[p] {
+                        Some((q, _)) => {
+                            // Each past bone in its parent bone's frame, and back into the
+                            // parent bone's frame now.
+                            let relative: Vec<Vec2> = rel
+                                .iter()
+                                .zip(history[p].iter().zip(&history[q]))
+                                .map(|(r, (a, b))| {
+                                    Vec2::from_angle(-(*a - *b).to_angle()).rotate(*r)
+                                })
+                                .collect();
+                            Vec2::from_angle((now[p] - now[q]).to_angle()).rotate(turned(&relative))
+                        }
+                        None => turned(&rel),
+                    };
                     // Its length drawn a little back towards the bone's first length (times
                     // the figure's scale since): a plain joint (a knee in plain trousers) would
                     // otherwise slide along its limb a little every frame and never come back.
-                    let swing = swing_on(&rel);
                     let length = swing.length();
                     let goal = self.scale * self.rest_length[j];
                     now[p] + swing.normalize_or_zero() * (length + LENGTH_RETURN * (goal - length))
@@ -768,9 +790,11 @@ impl Tracker {
                 // the bone's angle there (the predicted angle turned it wrong when the
                 // prediction was off), a few times over while the match still moves.
                 let (c0, a0) = self.reference.joints[j];
-                // Towards the limb, or where the joint was (a root's prediction is only its
-                // motion carried on, which overshoots where it turns back).
-                let toward = match (&self.limbs[j], self.history[j].last()) {
+                // Towards where its parent and bone put it, or for the root where it was (its
+                // prediction is only its motion carried on, which overshoots where it turns
+                // back). Pulled towards where it was, a joint on a moving figure is held back:
+                // a hip without a strip lagged the falling figure by the anchor's reach a frame.
+                let toward = match (self.parent[j], self.history[j].last()) {
                     (None, Some(&last)) => (last, ANCHOR_PULL),
                     _ => (predicted, LIMB_PULL),
                 };
@@ -1092,6 +1116,56 @@ pub(crate) mod tests {
         for f in &t.frames[1..] {
             let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
             assert!(found.distance(child) < 3.0, "the child went to {found}");
+        }
+    }
+
+    #[test]
+    fn a_joint_nothing_places_moves_with_its_parent_on_a_falling_figure() {
+        // A red disc atop a wide plain blue band, and a joint 40 px down inside the band: its
+        // strip and its rectangle are plain (it fits anywhere up and down the band), so only its
+        // parent and its bone place it. The figure falls 6 px a frame.
+        let fall = 6.0;
+        let frame = |t: usize| {
+            let top = Vec2::new(80.0, 30.0 + fall * t as f32);
+            RgbaImage::from_fn(160, 260, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                let d = p.distance(top);
+                let c = if d < 5.0 {
+                    [220, 40, 40]
+                } else if d < 7.0 {
+                    [30, 30, 30]
+                } else if (p.x - top.x).abs() < 34.0 && p.y > top.y && p.y < top.y + 140.0 {
+                    [60, 90, 200]
+                } else {
+                    [240, 232, 216]
+                };
+                image::Rgba([c[0], c[1], c[2], 255])
+            })
+        };
+        let frames: Vec<RgbaImage> = (0..12).map(frame).collect();
+        let init = Init {
+            rects: vec![
+                Rect::square(80.0, 30.0, 15.0),
+                Rect::square(80.0, 70.0, 15.0),
+            ],
+            bones: vec![[0, 1]],
+        };
+        let t = track(
+            &frames,
+            &init,
+            TrackParams {
+                radius: 24,
+                mode: Mode::Robust,
+            },
+        )
+        .unwrap();
+        for (k, f) in t.frames.iter().enumerate() {
+            let truth = Vec2::new(80.0, 70.0 + fall * k as f32);
+            let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+            assert!(
+                found.distance(truth) < 2.0,
+                "frame {k}: {found}, not {truth}"
+            );
         }
     }
 
