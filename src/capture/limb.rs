@@ -129,7 +129,8 @@ impl Limb {
 
     /// The bone's angle within `span` radians of `angle` that lays the strip from `parent`
     /// (at `length`) best, at the lowest `w_a`·colour difference plus a slight pull towards
-    /// `angle`: sought a pixel at the joint apart, every other one first.
+    /// `angle`: sought a pixel at the joint apart, every other one first. With it, the colour
+    /// difference there (`w_a`·the mean squared difference per channel).
     pub(crate) fn best_angle(
         &self,
         img: &RgbaImage,
@@ -138,7 +139,7 @@ impl Limb {
         length: f32,
         span: f32,
         w_a: f32,
-    ) -> f32 {
+    ) -> (f32, f32) {
         let step = 1.0 / length.max(SHORTEST);
         let span = span.max(step);
         let cost = |a: f32, limit: f32| {
@@ -169,7 +170,14 @@ impl Limb {
                 best = (c, a);
             }
         }
-        best.1
+        let colour = w_a
+            * self.distance(
+                img,
+                parent,
+                Vec2::from_angle(best.1) * length,
+                f32::INFINITY,
+            );
+        (best.1, colour)
     }
 }
 
@@ -219,7 +227,7 @@ mod tests {
         .expect("a long bone");
         // The bar turned back by 0.35 rad while the prediction went on by 0.2: the truth is
         // 0.55 rad (30 px at the joint) from the predicted angle, inside the span.
-        let found = limb.best_angle(&bar(-0.15), parent, 0.4, 55.0, 0.7, 1.0 / 65025.0);
+        let (found, _) = limb.best_angle(&bar(-0.15), parent, 0.4, 55.0, 0.7, 1.0 / 65025.0);
         assert!((found + 0.15).abs() < 0.03, "found {found}");
     }
 
@@ -248,7 +256,7 @@ mod tests {
         assert!(widest > 20.0, "{widest}");
         // Turned by 0.12 rad (9 px at the top), from a prediction of no turn.
         let upright = -std::f32::consts::FRAC_PI_2;
-        let found = limb.best_angle(&head(0.12), parent, upright, 78.0, 0.4, 1.0 / 65025.0);
+        let (found, _) = limb.best_angle(&head(0.12), parent, upright, 78.0, 0.4, 1.0 / 65025.0);
         assert!(
             (found - upright - 0.12).abs() < 0.03,
             "found {}",

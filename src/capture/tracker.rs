@@ -23,7 +23,10 @@
 //! reference template alone, turned to the bone's angle at the match and pulled towards the
 //! limb, so the mixed template's memory of last frame's error does not drift; a match much worse
 //! than the joint usually gives is sought again out to twice the radius, though not past the
-//! turn its limb's strip was sought over. Grown templates are compared every other pixel.
+//! turn its limb's strip was sought over. A strip that fits far worse than it usually does is
+//! sought all round at its bone's own length, and where it fits as it usually does again, the
+//! joint is sought there with the reference template alone (a head back in the picture after a
+//! jump). Grown templates are compared every other pixel.
 //!
 //! Joints are tracked from the rig's hub out (the joint with the most bones: a figure's neck),
 //! so the head, which is the first to leave the picture, is a leaf rather than the joint every
@@ -31,7 +34,7 @@
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
 //! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 3.9, kicks
-//! 1.7 / 4.4, walk 1.2 / 3.5, jump 2.3 / 4.9, squats 3.0 / 15.5 (the shins shorten by a third and
+//! 1.7 / 4.4, walk 1.2 / 3.5, jump 1.0 / 3.4, squats 3.0 / 15.5 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
 //! follows) and run 13.3 / 43 (not met); a second character (a boxy robot) jacks 3.6 / 13.1,
 //! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.0, run 3.1 / 9.5, jump 5.2 / 34 (its
@@ -111,6 +114,14 @@ const ANCHOR_ROUNDS: usize = 3;
 /// of its bone's last length (or `LENGTH_SLACK` pixels, whichever is more).
 const LENGTH_BAND: f32 = 0.25;
 const LENGTH_SLACK: f32 = 3.0;
+/// A limb strip that fits this many times worse than it usually does (`w_a`·colour difference,
+/// a running mean at `TYPICAL_RATE`), and worse than the floor, may have lost its limb; it is
+/// taken as found again elsewhere only within `REFOUND` times its usual fit (or the floor). The
+/// usual fit differs by a hundred times between limbs (a plain sleeve, a robot's arm reshaped at
+/// the shoulder), so no one level would do.
+const STRIP_LOST: f32 = 4.0;
+const STRIP_LOST_FLOOR: f32 = 0.01;
+const STRIP_FOUND_FLOOR: f32 = 0.005;
 /// The least angle (radians) a bone's strip is sought beyond where the bone was last frame.
 const MIN_SPAN: f32 = 0.4;
 /// The share of the way back to its first length (times the figure's scale) a bone's predicted
@@ -356,6 +367,8 @@ pub struct Tracker {
     hidden: Vec<u32>,
     /// A running mean of each joint's colour cost while it is seen.
     typical: Vec<f32>,
+    /// The same of its limb strip's fit.
+    strip_typical: Vec<f32>,
     /// Whether each joint was marked on the figure (not on a plain backdrop), so that it is
     /// sought only on the figure.
     on_figure: Vec<bool>,
@@ -526,6 +539,7 @@ impl Tracker {
             scale: 1.0,
             hidden: vec![0; n],
             typical: vec![HIDDEN_COST / REFOUND / 2.0; n],
+            strip_typical: vec![STRIP_FOUND_FLOOR / REFOUND; n],
             last: seen,
             last_image: vec![image; n],
             order: tree.order,
@@ -623,6 +637,8 @@ impl Tracker {
         let mut now = vec![Vec2::ZERO; n];
         let mut confidence = vec![0.0f32; n];
         let mut colours = vec![0.0f32; n];
+        // Each limb strip's fit (0 for a joint without one).
+        let mut fits = vec![0.0f32; n];
         for &j in &self.order {
             // A joint hidden for a while is sought farther out and with less trust in the
             // prediction, so it is found again when it comes out from behind the other limb.
@@ -684,13 +700,35 @@ impl Tracker {
             // that stops or turns back) and the radius beyond, or `MIN_SPAN` beyond if more (a
             // limb that sets off fast, a punch from rest).
             let mut swept = None;
+            // Whether the limb was found again far from where the bone was: what the joint
+            // last looked like is then the lost place's look.
+            let mut refound = false;
             let predicted = match (self.parent[j], &self.limbs[j]) {
                 (Some((p, _)), Some(limb)) => {
                     let rel = predicted - now[p];
-                    let length = rel.length();
+                    let mut length = rel.length();
                     let turn = Vec2::from_angle(self.last_rel[j].to_angle()).angle_to(rel);
-                    let span = turn.abs() + (r as f32 / length.max(1.0)).max(MIN_SPAN);
-                    let a = limb.best_angle(img, now[p], rel.to_angle(), length, span, w_a);
+                    let mut span = turn.abs() + (r as f32 / length.max(1.0)).max(MIN_SPAN);
+                    let (mut a, fit) =
+                        limb.best_angle(img, now[p], rel.to_angle(), length, span, w_a);
+                    fits[j] = fit;
+                    let usual = self.strip_typical[j];
+                    if fit > (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
+                        // The limb looks like itself at no angle near: its bone may have lost
+                        // its angle and length (a head that left the picture came back tilted
+                        // and short, and its template, turned with it, fitted the round of the
+                        // hair). Sought all round at its own length, it is kept where it fits
+                        // as well as it usually does.
+                        let own = self.scale * self.rest_length[j];
+                        let full = std::f32::consts::PI;
+                        let (b, again) =
+                            limb.best_angle(img, now[p], rel.to_angle(), own, full, w_a);
+                        if again <= (REFOUND * usual).max(STRIP_FOUND_FLOOR) {
+                            (a, length, span) = (b, own, full);
+                            fits[j] = again;
+                            refound = true;
+                        }
+                    }
                     swept = Some((now[p], rel, span));
                     now[p] + Vec2::from_angle(a) * length
                 }
@@ -706,14 +744,21 @@ impl Tracker {
                     let (c1, a1) = self.last[j];
                     let half = self.half[j];
                     let first = Template::cut_turned(&self.reference.image, c0, half, angle - a0);
-                    let recent = Template::cut_turned(&self.last_image[j], c1, half, angle - a1);
-                    first.mix(&recent, FIRST_WEIGHT)
+                    if refound {
+                        first
+                    } else {
+                        let recent =
+                            Template::cut_turned(&self.last_image[j], c1, half, angle - a1);
+                        first.mix(&recent, FIRST_WEIGHT)
+                    }
                 }
             };
             // Robust mode: a joint with a parent is sought only at a distance from it within
             // `LENGTH_BAND` of its bone's last length (bones change length slowly: a joint that
             // jumps off its bone has matched another part of the limb, a leg crossing the other).
             let bone = match (params.mode, self.parent[j]) {
+                // (Or, for a limb just found again, of the bone laid there.)
+                (Mode::Robust, Some((p, _))) if refound => Some((now[p], predicted - now[p])),
                 (Mode::Robust, Some((p, _))) => Some((now[p], self.last_rel[j])),
                 _ => None,
             };
@@ -850,6 +895,7 @@ impl Tracker {
                     self.last_rel[j] = self.parent[j].map_or(Vec2::ZERO, |(p, _)| now[j] - now[p]);
                     self.hidden[j] = 0;
                     self.typical[j] += TYPICAL_RATE * (colours[j] - self.typical[j]);
+                    self.strip_typical[j] += TYPICAL_RATE * (fits[j] - self.strip_typical[j]);
                 }
                 Mode::Robust => self.hidden[j] += 1,
             }
@@ -1167,6 +1213,62 @@ pub(crate) mod tests {
                 "frame {k}: {found}, not {truth}"
             );
         }
+    }
+
+    #[test]
+    fn a_bone_that_has_lost_its_angle_and_length_is_found_again_by_its_strip() {
+        // A neck (red) with a body below it ending in a hip (blue) and a round head above it
+        // (skin, outlined, with a dark crown at its top, the joint), standing still.
+        let neck = Vec2::new(100.0, 120.0);
+        let (head, hip, crown) = (
+            neck - Vec2::new(0.0, 28.0),
+            neck + Vec2::new(0.0, 60.0),
+            neck - Vec2::new(0.0, 50.0),
+        );
+        let img = RgbaImage::from_fn(200, 220, |x, y| {
+            let p = Vec2::new(x as f32, y as f32);
+            let h = p.distance(head);
+            let c = if h < 20.0 && p.y < head.y - 12.0 {
+                [90, 60, 30]
+            } else if h < 20.0 {
+                [245, 205, 170]
+            } else if h < 22.0 {
+                [30, 30, 30]
+            } else if p.distance(neck) < 6.0 {
+                [220, 40, 40]
+            } else if p.distance(hip) < 6.0 {
+                [40, 60, 220]
+            } else if (p.x - 100.0).abs() < 5.0 && p.y > head.y && p.y < hip.y {
+                [120, 120, 120]
+            } else {
+                [240, 232, 216]
+            };
+            image::Rgba([c[0], c[1], c[2], 255])
+        });
+        let init = Init {
+            rects: [neck, crown, hip]
+                .iter()
+                .map(|p| Rect::square(p.x, p.y, 15.0))
+                .collect(),
+            bones: vec![[0, 1], [0, 2]],
+        };
+        let params = TrackParams {
+            radius: 24,
+            mode: Mode::Robust,
+        };
+        let mut tracker = Tracker::new(&img, &init, params).unwrap();
+        for _ in 0..3 {
+            tracker.step(&img);
+        }
+        // As a head that left the top of the picture came back: its bone tilted by 0.6 rad and
+        // a fifth short, 30 px from the crown, past the search radius and the strip's sweep.
+        let lost = neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 - 0.6) * 40.0;
+        tracker.history[1] = vec![lost; 3];
+        tracker.last_rel[1] = lost - neck;
+        tracker.last[1].0 = lost;
+        let f = tracker.step(&img);
+        let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+        assert!(found.distance(crown) < 2.0, "{found}, not {crown}");
     }
 
     #[test]
