@@ -37,8 +37,9 @@
 //! 1.7 / 4.4, walk 1.2 / 3.5, jump 1.0 / 3.4, squats 3.0 / 15.5 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
 //! follows) and run 13.3 / 43 (not met); a second character (a boxy robot) jacks 3.6 / 13.1,
-//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.0, run 3.1 / 9.5, jump 5.2 / 34 (its
-//! shoulders, whose look changes as the arms rise, up to 30 px off at the top of the jump).
+//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.0, run 3.1 / 9.6, jump 5.2 / 34 (at the top
+//! of the jump its shoulders, whose look changes as the arms rise, are up to 45 px off, and its
+//! head's top, out of the picture, is taken for its visor's like edge, 49 px down, for 20 frames).
 
 use super::background::plain_border;
 use super::limb::Limb;
