@@ -1057,9 +1057,25 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn arm_init(truth: &[Vec2; 3]) -> Init {
+        squares(truth, &[[0, 1], [1, 2]])
+    }
+
+    /// 15 px squares on `joints`, joined by `bones`.
+    fn squares(joints: &[Vec2], bones: &[[usize; 2]]) -> Init {
         Init {
-            rects: truth.iter().map(|p| Rect::square(p.x, p.y, 15.0)).collect(),
-            bones: vec![[0, 1], [1, 2]],
+            rects: joints
+                .iter()
+                .map(|p| Rect::square(p.x, p.y, 15.0))
+                .collect(),
+            bones: bones.to_vec(),
+        }
+    }
+
+    /// The robust mode at `radius`.
+    fn robust(radius: u32) -> TrackParams {
+        TrackParams {
+            radius,
+            mode: Mode::Robust,
         }
     }
 
@@ -1144,22 +1160,7 @@ pub(crate) mod tests {
             })
         };
         let frames = [frame(false), frame(true), frame(true)];
-        let init = Init {
-            rects: [root, child]
-                .iter()
-                .map(|p| Rect::square(p.x, p.y, 15.0))
-                .collect(),
-            bones: vec![[0, 1]],
-        };
-        let t = track(
-            &frames,
-            &init,
-            TrackParams {
-                radius: 32,
-                mode: Mode::Robust,
-            },
-        )
-        .unwrap();
+        let t = track(&frames, &squares(&[root, child], &[[0, 1]]), robust(32)).unwrap();
         for f in &t.frames[1..] {
             let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
             assert!(found.distance(child) < 3.0, "the child went to {found}");
@@ -1190,22 +1191,8 @@ pub(crate) mod tests {
             })
         };
         let frames: Vec<RgbaImage> = (0..12).map(frame).collect();
-        let init = Init {
-            rects: vec![
-                Rect::square(80.0, 30.0, 15.0),
-                Rect::square(80.0, 70.0, 15.0),
-            ],
-            bones: vec![[0, 1]],
-        };
-        let t = track(
-            &frames,
-            &init,
-            TrackParams {
-                radius: 24,
-                mode: Mode::Robust,
-            },
-        )
-        .unwrap();
+        let init = squares(&[Vec2::new(80.0, 30.0), Vec2::new(80.0, 70.0)], &[[0, 1]]);
+        let t = track(&frames, &init, robust(24)).unwrap();
         for (k, f) in t.frames.iter().enumerate() {
             let truth = Vec2::new(80.0, 70.0 + fall * k as f32);
             let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
@@ -1246,18 +1233,8 @@ pub(crate) mod tests {
             };
             image::Rgba([c[0], c[1], c[2], 255])
         });
-        let init = Init {
-            rects: [neck, crown, hip]
-                .iter()
-                .map(|p| Rect::square(p.x, p.y, 15.0))
-                .collect(),
-            bones: vec![[0, 1], [0, 2]],
-        };
-        let params = TrackParams {
-            radius: 24,
-            mode: Mode::Robust,
-        };
-        let mut tracker = Tracker::new(&img, &init, params).unwrap();
+        let init = squares(&[neck, crown, hip], &[[0, 1], [0, 2]]);
+        let mut tracker = Tracker::new(&img, &init, robust(24)).unwrap();
         for _ in 0..3 {
             tracker.step(&img);
         }
