@@ -36,10 +36,11 @@
 //! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 3.9, kicks
 //! 1.7 / 4.4, walk 1.2 / 3.5, jump 1.0 / 3.4, squats 3.0 / 15.5 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
-//! follows) and run 13.3 / 43 (not met); a second character (a boxy robot) jacks 3.6 / 13.1,
-//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.0, run 3.1 / 9.6, jump 5.2 / 34 (at the top
-//! of the jump its shoulders, whose look changes as the arms rise, are up to 45 px off, and its
-//! head's top, out of the picture, is taken for its visor's like edge, 49 px down, for 20 frames).
+//! follows) and run 10.6 / 37 (not met); a second character (a boxy robot) jacks 3.4 / 13.0,
+//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.4, run 3.3 / 9.7, jump 4.8 / 31 (at the top
+//! of the jump its shoulders, whose look changes as the arms rise, slide down into the torso, up
+//! to 45 px off, and its head's top, out of the picture, is taken for its visor's like edge, 49 px
+//! down, for 7 frames).
 
 use super::background::plain_border;
 use super::limb::Limb;
@@ -119,7 +120,9 @@ const LENGTH_SLACK: f32 = 3.0;
 /// a running mean at `TYPICAL_RATE`), and worse than the floor, may have lost its limb; it is
 /// taken as found again elsewhere only within `REFOUND` times its usual fit (or the floor). The
 /// usual fit differs by a hundred times between limbs (a plain sleeve, a robot's arm reshaped at
-/// the shoulder), so no one level would do.
+/// the shoulder), so no one level would do. A fit past `STRIP_LOST` times the usual one does not
+/// count towards it: a head out of the picture for a dozen frames had raised its usual fit to the
+/// lost one's, so the strip was not sought again when the head came back.
 const STRIP_LOST: f32 = 4.0;
 const STRIP_LOST_FLOOR: f32 = 0.01;
 const STRIP_FOUND_FLOOR: f32 = 0.005;
@@ -896,7 +899,12 @@ impl Tracker {
                     self.last_rel[j] = self.parent[j].map_or(Vec2::ZERO, |(p, _)| now[j] - now[p]);
                     self.hidden[j] = 0;
                     self.typical[j] += TYPICAL_RATE * (colours[j] - self.typical[j]);
-                    self.strip_typical[j] += TYPICAL_RATE * (fits[j] - self.strip_typical[j]);
+                    // A strip that has lost its limb does not count towards how it usually fits,
+                    // or it would soon fit as it usually does and never be sought again.
+                    let usual = self.strip_typical[j];
+                    if fits[j] <= (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
+                        self.strip_typical[j] += TYPICAL_RATE * (fits[j] - usual);
+                    }
                 }
                 Mode::Robust => self.hidden[j] += 1,
             }
@@ -1247,6 +1255,81 @@ pub(crate) mod tests {
         let f = tracker.step(&img);
         let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
         assert!(found.distance(crown) < 2.0, "{found}, not {crown}");
+    }
+
+    #[test]
+    fn a_strip_lost_for_several_frames_is_still_sought_when_its_limb_is_back() {
+        // The neck, head and hip of the test above. While the head is out of the picture, the
+        // crown's look shows where the lost bone ends (as a visor's edge looked like the head's
+        // top) and the rest of the head is the backdrop's, so the joint is matched there while
+        // its strip fits nowhere; then the whole head is back.
+        let neck = Vec2::new(100.0, 120.0);
+        let (head, hip, crown) = (
+            neck - Vec2::new(0.0, 28.0),
+            neck + Vec2::new(0.0, 60.0),
+            neck - Vec2::new(0.0, 50.0),
+        );
+        let tilt = 0.6;
+        let lost = neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 - tilt) * 40.0;
+        let colour = |p: Vec2, whole: bool| {
+            let h = p.distance(head);
+            if whole && h < 20.0 && p.y < head.y - 12.0 {
+                [90, 60, 30]
+            } else if whole && h < 20.0 {
+                [245, 205, 170]
+            } else if whole && h < 22.0 {
+                [30, 30, 30]
+            } else if p.distance(neck) < 6.0 {
+                [220, 40, 40]
+            } else if p.distance(hip) < 6.0 {
+                [40, 60, 220]
+            } else if (p.x - 100.0).abs() < 5.0 && p.y > head.y && p.y < hip.y {
+                [120, 120, 120]
+            } else {
+                [240, 232, 216]
+            }
+        };
+        let figure = |whole: bool| {
+            RgbaImage::from_fn(200, 220, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                let d = p - lost;
+                let c = if !whole && d.x.abs() <= 9.0 && d.y.abs() <= 9.0 {
+                    colour(crown + d, true)
+                } else {
+                    colour(p, whole)
+                };
+                image::Rgba([c[0], c[1], c[2], 255])
+            })
+        };
+        let (whole, gone) = (figure(true), figure(false));
+        let init = squares(&[neck, crown, hip], &[[0, 1], [0, 2]]);
+        let mut tracker = Tracker::new(&whole, &init, robust(24)).unwrap();
+        for _ in 0..3 {
+            tracker.step(&whole);
+        }
+        // Lost as in the test above, where the crown's look now is.
+        tracker.history[1] = vec![lost; 3];
+        tracker.last_rel[1] = lost - neck;
+        tracker.last[1].0 = lost;
+        let usual = tracker.strip_typical[1];
+        for _ in 0..8 {
+            let f = tracker.step(&gone);
+            let at = Vec2::new(f.joints[1][0], f.joints[1][1]);
+            assert!(
+                at.distance(lost) < 3.0,
+                "{at}: the decoy is not where the joint is"
+            );
+        }
+        // Its strip's usual fit is still the limb's, so the strip is sought all round as soon
+        // as the head is back, and the joint found there.
+        assert!(
+            tracker.strip_typical[1] < 2.0 * usual,
+            "{} from {usual}",
+            tracker.strip_typical[1]
+        );
+        let f = tracker.step(&whole);
+        let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+        assert!(found.distance(crown) < 6.0, "{found}, not {crown}");
     }
 
     #[test]
