@@ -37,7 +37,7 @@
 //! 1.7 / 4.4, walk 1.2 / 3.5, jump 1.0 / 3.4, squats 3.0 / 15.5 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
 //! follows) and run 10.6 / 37 (not met); a second character (a boxy robot) jacks 3.4 / 13.0,
-//! kicks 2.5 / 8.1, walk 1.8 / 7.7, squats 4.6 / 14.4, run 3.3 / 9.7, jump 4.8 / 31 (at the top
+//! kicks 2.5 / 8.1, walk 1.8 / 7.8, squats 4.6 / 14.4, run 2.8 / 9.1, jump 4.8 / 31 (at the top
 //! of the jump its shoulders, whose look changes as the arms rise, slide down into the torso, up
 //! to 45 px off, and its head's top, out of the picture, is taken for its visor's like edge, 49 px
 //! down, for 7 frames).
@@ -397,17 +397,27 @@ fn disc(centre: (i32, i32), r: i32) -> impl Iterator<Item = (i32, i32)> {
 /// colour cost (`colour_at`, which may stop counting past the bound it is given) is under
 /// `limit`, the one with the least colour cost plus a pull towards the prediction worth the
 /// hidden cost at the edge of the disc; so the nearest place that looks like the joint wins over
-/// one that looks a little better far off. Returns its colour cost and place.
+/// one that looks a little better far off. `near` is the first look's match (colour cost and
+/// place), ranked the same way: a place farther out is taken only where it beats that match by
+/// more than its pull (a robot's neck, whose surroundings changed as the arms rose, matched
+/// 1.5 times worse than usual where it was, and was taken for the like grey of the head's
+/// bottom 27 px up). Returns the colour cost and place found, or None to keep the first look's.
 fn nearest_likeness(
     predicted: Vec2,
     wide: i32,
     limit: f32,
+    near: Option<(f32, (i32, i32))>,
     colour_at: impl Fn((i32, i32), f32) -> f32,
 ) -> Option<(f32, (i32, i32))> {
     let pull = HIDDEN_COST / (wide * wide).max(1) as f32;
-    let mut seen = (f32::INFINITY, None);
+    let far_of =
+        |c: (i32, i32)| pull * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
+    let mut seen = (
+        near.map_or(f32::INFINITY, |(colour, c)| colour + far_of(c)),
+        None,
+    );
     for c in disc(round(predicted), wide) {
-        let far = pull * Vec2::new(c.0 as f32, c.1 as f32).distance_squared(predicted);
+        let far = far_of(c);
         if far < seen.0 {
             let colour = colour_at(c, limit.min(seen.0 - far));
             if colour < limit && colour + far < seen.0 {
@@ -828,7 +838,11 @@ impl Tracker {
                         f32::INFINITY
                     }
                 };
-                if let Some((colour, c)) = nearest_likeness(predicted, wide, limit, colour_at) {
+                // A first match that is only poor, not hidden, is a candidate too; a hidden one
+                // gives way to any likeness farther out (a joint coming out from behind a limb).
+                let near = (best.1 <= HIDDEN_COST).then_some((best.1, best.2));
+                if let Some((colour, c)) = nearest_likeness(predicted, wide, limit, near, colour_at)
+                {
                     best = (colour + geometric(c), colour, c);
                 }
             }
@@ -1115,17 +1129,36 @@ pub(crate) mod tests {
                 _ => 1.0,
             }
         };
-        let found = nearest_likeness(predicted, 48, 0.004, cost(0.003));
+        let found = nearest_likeness(predicted, 48, 0.004, None, cost(0.003));
         assert_eq!(found, Some((0.003, near)));
         // Without a near likeness the far one is the joint (a sudden move), and nothing under
         // the limit is no find at all (the joint is hidden).
         assert_eq!(
-            nearest_likeness(predicted, 48, 0.004, cost(0.02)),
+            nearest_likeness(predicted, 48, 0.004, None, cost(0.02)),
             Some((0.0015, visor))
         );
-        assert_eq!(nearest_likeness(predicted, 48, 0.001, cost(0.02)), None);
+        assert_eq!(
+            nearest_likeness(predicted, 48, 0.001, None, cost(0.02)),
+            None
+        );
         // Nothing past the wider disc is looked at.
-        assert_eq!(nearest_likeness(predicted, 40, 0.004, cost(0.02)), None);
+        assert_eq!(
+            nearest_likeness(predicted, 40, 0.004, None, cost(0.02)),
+            None
+        );
+        // The first look's match, 1.5 times worse than usual beside the prediction, stands
+        // against the better one 46 px off, whose pull is worth more than the difference; one
+        // as good 10 px off beats it.
+        let first = Some((0.02, (101, 50)));
+        assert_eq!(
+            nearest_likeness(predicted, 48, 0.03, first, cost(1.0)),
+            None
+        );
+        let close = |c: (i32, i32), _bound: f32| if c == (100, 60) { 0.0015 } else { 1.0 };
+        assert_eq!(
+            nearest_likeness(predicted, 48, 0.03, first, close),
+            Some((0.0015, (100, 60)))
+        );
     }
 
     #[test]
