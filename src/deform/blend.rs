@@ -16,11 +16,18 @@ use glam::DVec2;
 /// The band around a wide joint (a torso where the arms meet) is capped at this many band lengths
 /// from the joint, so a shoulder does not take in the whole chest.
 const CAP: f64 = 2.0;
+/// The two sides of a joint whose distances to the silhouette differ by more than this are not
+/// the same limb's (see [`half_width`]).
+const ACROSS: f64 = 3.0;
 
-/// How wide a limb is at a joint, across bone `dir`: the distance from the joint to the silhouette
-/// along both perpendiculars, whichever is further (so a joint drawn off the limb's middle still
-/// gets a band long enough for the wider side); the nearest silhouette point if neither ray meets
-/// it (a joint outside the shape).
+/// How wide a limb is at a joint, across bone `dir`, from the distances from the joint to the
+/// silhouette along both perpendiculars: their mean (the limb's half-width, wherever across it
+/// the joint was drawn), unless one is more than `ACROSS` times the other, when that ray has run on
+/// into another part of the figure and the nearer one is the limb's (a robot's arm hanging
+/// against its torso: 15 px to the arm's outer edge, 150 px through the torso). With the further
+/// one the shoulder's band took in the torso's top, and to keep the joint area's area Stage 2
+/// pulled it down into a V between the neck and the raised arms. The nearest silhouette point if
+/// neither ray meets it (a joint outside the shape).
 fn half_width(rest: &[DVec2], loops: &[Vec<u32>], centre: DVec2, dir: DVec2) -> f64 {
     let hit = |ray: DVec2| {
         let mut best = f64::INFINITY;
@@ -36,7 +43,8 @@ fn half_width(rest: &[DVec2], loops: &[Vec<u32>], centre: DVec2, dir: DVec2) -> 
     };
     let (left, right) = (hit(dir.perp()), hit(-dir.perp()));
     match (left.is_finite(), right.is_finite()) {
-        (true, true) => left.max(right),
+        (true, true) if left.max(right) > ACROSS * left.min(right) => left.min(right),
+        (true, true) => 0.5 * (left + right),
         (true, false) => left,
         (false, true) => right,
         (false, false) => loops
@@ -202,5 +210,43 @@ impl JointBlend {
                 x[v] = p;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed outline through `points`, as the mesh's vertices and one loop.
+    fn outline(points: &[[f64; 2]]) -> (Vec<DVec2>, Vec<Vec<u32>>) {
+        let rest = points.iter().map(|&[x, y]| DVec2::new(x, y)).collect();
+        (rest, vec![(0..points.len() as u32).collect()])
+    }
+
+    #[test]
+    fn a_limb_is_as_wide_as_itself_wherever_the_joint_is_drawn_across_it() {
+        // A limb 40 px wide along x; a joint 5 px off its middle.
+        let (rest, loops) = outline(&[[0.0, 0.0], [200.0, 0.0], [200.0, 40.0], [0.0, 40.0]]);
+        let w = half_width(&rest, &loops, DVec2::new(100.0, 15.0), DVec2::X);
+        assert!((w - 20.0).abs() < 1e-9, "{w}");
+    }
+
+    #[test]
+    fn an_arm_against_the_body_is_as_wide_as_the_arm() {
+        // A body 100 px wide with an arm 30 px wide hanging against its left side (one outline),
+        // the shoulder in the arm's middle: across the arm, 15 px to its outer edge and 115 px
+        // through the body to the body's far side.
+        let (rest, loops) = outline(&[
+            [120.0, 105.0],
+            [150.0, 105.0],
+            [150.0, 100.0],
+            [250.0, 100.0],
+            [250.0, 300.0],
+            [150.0, 300.0],
+            [150.0, 260.0],
+            [120.0, 260.0],
+        ]);
+        let w = half_width(&rest, &loops, DVec2::new(135.0, 150.0), DVec2::Y);
+        assert!((w - 15.0).abs() < 1e-9, "{w}");
     }
 }
