@@ -33,14 +33,14 @@
 //! other one hangs from.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.4 / 3.9, kicks
-//! 1.7 / 4.4, walk 1.2 / 3.5, jump 1.0 / 3.4, squats 3.0 / 15.5 (the shins shorten by a third and
+//! mean / 95th percentile: the sample waving 0.9 / 2.3 px, jumping jacks 1.1 / 2.8, kicks
+//! 1.5 / 4.1, walk 1.3 / 3.5, jump 1.1 / 3.4, squats 2.9 / 15.7 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
-//! follows) and run 10.6 / 37 (not met); a second character (a boxy robot) jacks 3.4 / 13.0,
-//! kicks 2.5 / 8.1, walk 1.8 / 7.8, squats 4.6 / 14.4, run 2.8 / 9.1, jump 4.8 / 31 (at the top
-//! of the jump its shoulders, whose look changes as the arms rise, slide down into the torso, up
-//! to 45 px off, and its head's top, out of the picture, is taken for its visor's like edge, 49 px
-//! down, for 7 frames).
+//! follows) and run 13.6 / 46 (not met: the hands pass over the hips and the legs cross); a
+//! second character (a boxy robot) jacks 2.4 / 10.6, kicks 2.3 / 7.4, walk 2.0 / 8.3, squats
+//! 3.5 / 13.3, run 2.6 / 9.0, jump 11.4 / 42 (at the top of the jump a shoulder, whose look
+//! changes as the arms rise, is taken for a corner of the visor and its arm is lost for 17
+//! frames, and the head's top, back in the picture, for the visor's like top edge, 26 px down).
 
 use super::background::plain_border;
 use super::limb::Limb;
