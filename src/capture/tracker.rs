@@ -1244,112 +1244,109 @@ pub(crate) mod tests {
         }
     }
 
-    #[test]
-    fn a_bone_that_has_lost_its_angle_and_length_is_found_again_by_its_strip() {
-        // A neck (red) with a body below it ending in a hip (blue) and a round head above it
-        // (skin, outlined, with a dark crown at its top, the joint), standing still.
-        let neck = Vec2::new(100.0, 120.0);
-        let (head, hip, crown) = (
-            neck - Vec2::new(0.0, 28.0),
-            neck + Vec2::new(0.0, 60.0),
-            neck - Vec2::new(0.0, 50.0),
-        );
-        let img = RgbaImage::from_fn(200, 220, |x, y| {
-            let p = Vec2::new(x as f32, y as f32);
-            let h = p.distance(head);
-            let c = if h < 20.0 && p.y < head.y - 12.0 {
-                [90, 60, 30]
-            } else if h < 20.0 {
-                [245, 205, 170]
-            } else if h < 22.0 {
-                [30, 30, 30]
-            } else if p.distance(neck) < 6.0 {
-                [220, 40, 40]
-            } else if p.distance(hip) < 6.0 {
-                [40, 60, 220]
-            } else if (p.x - 100.0).abs() < 5.0 && p.y > head.y && p.y < hip.y {
-                [120, 120, 120]
-            } else {
-                [240, 232, 216]
-            };
-            image::Rgba([c[0], c[1], c[2], 255])
-        });
-        let init = squares(&[neck, crown, hip], &[[0, 1], [0, 2]]);
-        let mut tracker = Tracker::new(&img, &init, robust(24)).unwrap();
-        for _ in 0..3 {
-            tracker.step(&img);
-        }
-        // As a head that left the top of the picture came back: its bone tilted by 0.6 rad and
-        // a fifth short, 30 px from the crown, past the search radius and the strip's sweep.
-        let lost = neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 - 0.6) * 40.0;
-        tracker.history[1] = vec![lost; 3];
-        tracker.last_rel[1] = lost - neck;
-        tracker.last[1].0 = lost;
-        let f = tracker.step(&img);
-        let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
-        assert!(found.distance(crown) < 2.0, "{found}, not {crown}");
+    /// A neck (red) with a body below it ending in a hip (blue) and a round head above it (skin,
+    /// outlined, with a dark crown at its top, the joint), standing still; and where a head that
+    /// left the top of the picture came back: its bone tilted by 0.6 rad and a fifth short, 30 px
+    /// from the crown, past the search radius and the strip's sweep.
+    struct Standing {
+        neck: Vec2,
+        head: Vec2,
+        hip: Vec2,
+        crown: Vec2,
+        lost: Vec2,
     }
 
-    #[test]
-    fn a_strip_lost_for_several_frames_is_still_sought_when_its_limb_is_back() {
-        // The neck, head and hip of the test above. While the head is out of the picture, the
-        // crown's look shows where the lost bone ends (as a visor's edge looked like the head's
-        // top) and the rest of the head is the backdrop's, so the joint is matched there while
-        // its strip fits nowhere; then the whole head is back.
-        let neck = Vec2::new(100.0, 120.0);
-        let (head, hip, crown) = (
-            neck - Vec2::new(0.0, 28.0),
-            neck + Vec2::new(0.0, 60.0),
-            neck - Vec2::new(0.0, 50.0),
-        );
-        let tilt = 0.6;
-        let lost = neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 - tilt) * 40.0;
-        let colour = |p: Vec2, whole: bool| {
-            let h = p.distance(head);
-            if whole && h < 20.0 && p.y < head.y - 12.0 {
+    impl Standing {
+        fn new() -> Self {
+            let neck = Vec2::new(100.0, 120.0);
+            Standing {
+                neck,
+                head: neck - Vec2::new(0.0, 28.0),
+                hip: neck + Vec2::new(0.0, 60.0),
+                crown: neck - Vec2::new(0.0, 50.0),
+                lost: neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 - 0.6) * 40.0,
+            }
+        }
+
+        /// The colour at `p`, with the head or (`whole` false) without it.
+        fn colour(&self, p: Vec2, whole: bool) -> [u8; 3] {
+            let h = p.distance(self.head);
+            if whole && h < 20.0 && p.y < self.head.y - 12.0 {
                 [90, 60, 30]
             } else if whole && h < 20.0 {
                 [245, 205, 170]
             } else if whole && h < 22.0 {
                 [30, 30, 30]
-            } else if p.distance(neck) < 6.0 {
+            } else if p.distance(self.neck) < 6.0 {
                 [220, 40, 40]
-            } else if p.distance(hip) < 6.0 {
+            } else if p.distance(self.hip) < 6.0 {
                 [40, 60, 220]
-            } else if (p.x - 100.0).abs() < 5.0 && p.y > head.y && p.y < hip.y {
+            } else if (p.x - 100.0).abs() < 5.0 && p.y > self.head.y && p.y < self.hip.y {
                 [120, 120, 120]
             } else {
                 [240, 232, 216]
             }
-        };
-        let figure = |whole: bool| {
+        }
+
+        /// The whole figure, or the head out of the picture with the crown's look where the
+        /// lost bone ends (as a visor's edge looked like the head's top).
+        fn image(&self, whole: bool) -> RgbaImage {
             RgbaImage::from_fn(200, 220, |x, y| {
                 let p = Vec2::new(x as f32, y as f32);
-                let d = p - lost;
+                let d = p - self.lost;
                 let c = if !whole && d.x.abs() <= 9.0 && d.y.abs() <= 9.0 {
-                    colour(crown + d, true)
+                    self.colour(self.crown + d, true)
                 } else {
-                    colour(p, whole)
+                    self.colour(p, whole)
                 };
                 image::Rgba([c[0], c[1], c[2], 255])
             })
-        };
-        let (whole, gone) = (figure(true), figure(false));
-        let init = squares(&[neck, crown, hip], &[[0, 1], [0, 2]]);
-        let mut tracker = Tracker::new(&whole, &init, robust(24)).unwrap();
-        for _ in 0..3 {
-            tracker.step(&whole);
         }
-        // Lost as in the test above, where the crown's look now is.
-        tracker.history[1] = vec![lost; 3];
-        tracker.last_rel[1] = lost - neck;
-        tracker.last[1].0 = lost;
+
+        /// A tracker that has followed the standing figure for three frames.
+        fn tracked(&self) -> Tracker {
+            let img = self.image(true);
+            let init = squares(&[self.neck, self.crown, self.hip], &[[0, 1], [0, 2]]);
+            let mut tracker = Tracker::new(&img, &init, robust(24)).unwrap();
+            for _ in 0..3 {
+                tracker.step(&img);
+            }
+            tracker
+        }
+
+        /// Puts the head's bone where it was lost.
+        fn lose(&self, tracker: &mut Tracker) {
+            tracker.history[1] = vec![self.lost; 3];
+            tracker.last_rel[1] = self.lost - self.neck;
+            tracker.last[1].0 = self.lost;
+        }
+    }
+
+    #[test]
+    fn a_bone_that_has_lost_its_angle_and_length_is_found_again_by_its_strip() {
+        let figure = Standing::new();
+        let mut tracker = figure.tracked();
+        figure.lose(&mut tracker);
+        let f = tracker.step(&figure.image(true));
+        let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+        let crown = figure.crown;
+        assert!(found.distance(crown) < 2.0, "{found}, not {crown}");
+    }
+
+    #[test]
+    fn a_strip_lost_for_several_frames_is_still_sought_when_its_limb_is_back() {
+        // While the head is out of the picture the joint is matched at the crown's look where
+        // the lost bone ends, while its strip fits nowhere; then the whole head is back.
+        let figure = Standing::new();
+        let (whole, gone) = (figure.image(true), figure.image(false));
+        let mut tracker = figure.tracked();
+        figure.lose(&mut tracker);
         let usual = tracker.strip_typical[1];
         for _ in 0..8 {
             let f = tracker.step(&gone);
             let at = Vec2::new(f.joints[1][0], f.joints[1][1]);
             assert!(
-                at.distance(lost) < 3.0,
+                at.distance(figure.lost) < 3.0,
                 "{at}: the decoy is not where the joint is"
             );
         }
@@ -1362,6 +1359,7 @@ pub(crate) mod tests {
         );
         let f = tracker.step(&whole);
         let found = Vec2::new(f.joints[1][0], f.joints[1][1]);
+        let crown = figure.crown;
         assert!(found.distance(crown) < 6.0, "{found}, not {crown}");
     }
 
