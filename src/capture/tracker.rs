@@ -37,10 +37,11 @@
 //! 1.5 / 4.1, walk 1.3 / 3.5, jump 1.1 / 3.4, squats 2.9 / 15.7 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
 //! follows) and run 13.6 / 46 (not met: the hands pass over the hips and the legs cross); a
-//! second character (a boxy robot) jacks 2.4 / 10.6, kicks 2.3 / 7.4, walk 2.0 / 8.3, squats
-//! 3.5 / 13.3, run 2.6 / 9.0, jump 11.4 / 42 (at the top of the jump a shoulder, whose look
-//! changes as the arms rise, is taken for a corner of the visor and its arm is lost for 17
-//! frames, and the head's top, back in the picture, for the visor's like top edge, 26 px down).
+//! second character (a boxy robot, its arms drawn against its body) jacks 2.2 / 10.8, kicks
+//! 2.0 / 6.1, walk 1.5 / 6.4, squats 3.5 / 12.5, run 2.4 / 7.0, jump 2.1 / 10.5. What is left on
+//! the robot is mostly its hips, drawn under the torso's bottom: their rectangles hold the
+//! torso's edge and the legs' tops, which move with the legs as they spread, while the hips stay
+//! put inside the torso (6–10 px off through jacks, squats and the jump).
 
 use super::background::plain_border;
 use super::limb::Limb;

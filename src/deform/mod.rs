@@ -203,6 +203,9 @@ pub struct Deformer {
     needles: Needles,
     /// Every mesh edge once, and the vertices of §3.2's joint triangles (always unknowns).
     edges: Vec<(usize, usize)>,
+    /// The edges Stage 2's edge term holds to length: all but those between parts that only
+    /// touch (`rig::touching`).
+    stage2_edges: Vec<(usize, usize)>,
     joint_triangle_vertices: Vec<bool>,
     /// The joints that bones share, where bands can form; a band key gives each its level.
     shared: Vec<usize>,
@@ -304,6 +307,20 @@ impl Deformer {
                 }
             }
         }
+        let edges: Vec<(usize, usize)> = adjacency.edges().collect();
+        let touching = crate::rig::touching::touching_edges(
+            &rest,
+            &adjacency,
+            &silhouette,
+            &decomposition.region,
+            rig,
+            &edges,
+        );
+        let stage2_edges = edges
+            .iter()
+            .zip(touching)
+            .filter_map(|(&e, touching)| (!touching).then_some(e))
+            .collect();
         let mut d = Deformer {
             rest,
             triangles: model.triangles.clone(),
@@ -313,7 +330,8 @@ impl Deformer {
             rest_frames,
             decomposition,
             needles,
-            edges: adjacency.edges().collect(),
+            stage2_edges,
+            edges,
             joint_triangle_vertices,
             shared: rig.shared_joints(),
             whole: None,
@@ -458,7 +476,7 @@ impl Deformer {
     fn part(&self, unknown: &[bool]) -> Result<Part, DeformError> {
         let solver = JointSolver::new(
             &self.rest,
-            self.edges.iter().copied(),
+            self.stage2_edges.iter().copied(),
             &self.triangles,
             &self.loops,
             unknown,
@@ -481,7 +499,7 @@ impl Deformer {
             })
             .collect();
         let area = area_by_bone(
-            solver.triangles().iter(),
+            solver.held_triangles().iter(),
             &self.rest,
             region,
             &self.in_cap,

@@ -9,6 +9,7 @@ pub mod edits;
 pub mod posing;
 pub mod skeleton;
 pub mod thickness;
+pub mod touching;
 pub mod tree;
 
 pub use decompose::{Decomposition, TriangleClass, VertexClass};

@@ -24,6 +24,12 @@
 //! best of Stage 1 and every settled state (fewest flipped triangles, then lowest energy) is
 //! returned.
 //!
+//! Edges between two parts that only touch in the picture (an arm drawn against the body, see
+//! `rig::touching`) are left out of the edge term, and the triangles on them out of the area
+//! held: pulling them back to length bent the arm, the shoulders and the neck out of shape (a
+//! robot raising its arms had its neck drawn to a spike), and holding their area squeezed the
+//! torso to make up for their stretch.
+//!
 //! The parts: `system` (the rows, the normal matrix and its factorisation, the energy, fitted
 //! directions, one global solve), `area` (the area constraint), `safe_step` (steps that never
 //! fold, fold counting and untangling), `start` (the rotation-field start); this file holds the
@@ -151,8 +157,10 @@ pub struct JointSolver {
     /// Neighbours of each unknown (rows by unknown number), and the moving triangles around it.
     nbr: crate::mesh_index::Rows,
     vtri: crate::mesh_index::Rows,
-    /// The rim of the moving triangles, for the area they cover.
+    /// The rim of the moving triangles whose area is held, for the area they cover, and those
+    /// triangles.
     rim: Vec<area::RimEdge>,
+    held: Vec<[u32; 3]>,
     /// Neighbours along the silhouette of each silhouette vertex Stage 2 moves.
     contour_nbrs: HashMap<u32, (u32, u32)>,
     /// RSI Laplacian rows (target 0), entries `lap_start[r]..lap_start[r + 1]` of `lap_entries`:
@@ -186,6 +194,11 @@ impl JointSolver {
     /// The triangles it moves (those with an unknown vertex).
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.tri_vertices
+    }
+
+    /// The moving triangles whose area is held (those whose every edge is held to length).
+    pub fn held_triangles(&self) -> &[[u32; 3]] {
+        &self.held
     }
 
     pub fn edges(&self) -> &[(u32, u32)] {
@@ -413,6 +426,12 @@ mod tests {
     }
 
     fn solver(n: u32) -> (JointSolver, Vec<DVec2>) {
+        solver_without(n, None)
+    }
+
+    /// The grid's solver with one edge left out of the edge term (as between parts that only
+    /// touch).
+    fn solver_without(n: u32, left_out: Option<(usize, usize)>) -> (JointSolver, Vec<DVec2>) {
         let (rest, tris, loops, unknown) = grid(n);
         let mut edges: Vec<(usize, usize)> = tris
             .iter()
@@ -421,6 +440,7 @@ mod tests {
             .collect();
         edges.sort_unstable();
         edges.dedup();
+        edges.retain(|&e| Some(e) != left_out);
         let s = JointSolver::new(
             &rest,
             edges.into_iter(),
@@ -487,6 +507,23 @@ mod tests {
         }
         // The inner edges cancel: the rim is shorter than the list of moving triangles.
         assert!(s.rim.len() < s.tri_vertices.len());
+    }
+
+    #[test]
+    fn a_triangle_on_an_edge_left_out_of_the_edge_term_is_left_out_of_the_area_held() {
+        // The inner edge between vertices 6 and 12 of a 5×5 grid (a cell's diagonal).
+        let (whole, rest) = solver(5);
+        let (cut, _) = solver_without(5, Some((6, 12)));
+        assert_eq!(cut.edges().len(), whole.edges().len() - 1);
+        // Both triangles on it (one cell of 10 × 10 px) still move and are kept upright, but their
+        // area is not held.
+        assert_eq!(cut.triangles().len(), whole.triangles().len());
+        assert_eq!(cut.held_triangles().len(), whole.held_triangles().len() - 2);
+        let on_it = |t: &[u32; 3]| t.contains(&6) && t.contains(&12);
+        assert!(cut.held_triangles().iter().all(|t| !on_it(t)));
+        let area = |s: &JointSolver| s.area_gradient(&rest, &mut vec![0.0; 2 * s.unknowns.len()]);
+        assert!((area(&whole) - 1600.0).abs() < 1e-9);
+        assert!((area(&cut) - 1500.0).abs() < 1e-9, "{}", area(&cut));
     }
 
     #[test]

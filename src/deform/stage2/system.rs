@@ -150,7 +150,22 @@ impl JointSolver {
             .iter()
             .map(|t| t.map(|v| unknown_of[v as usize]))
             .collect();
-        let rim = JointSolver::rim_of(&moving, &tri_sign, &unknown_of);
+        // The area held is that of the triangles all of whose edges are held to length: one that
+        // joins two parts that only touch stretches as they part, and holding it would squeeze
+        // the rest of the joint area to make up for it.
+        let (held, held_sign): (Vec<[u32; 3]>, Vec<f64>) = moving
+            .iter()
+            .zip(&tri_sign)
+            .filter(|(t, _)| {
+                (0..3).all(|k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let moves = unknown[a as usize] || unknown[b as usize];
+                    !moves || edge_index.contains_key(&(a.min(b), a.max(b)))
+                })
+            })
+            .map(|(t, &s)| (*t, s))
+            .unzip();
+        let rim = JointSolver::rim_of(&held, &held_sign, &unknown_of);
         let mut solver = JointSolver {
             unknown_of,
             unknowns,
@@ -161,6 +176,7 @@ impl JointSolver {
             tri_sign,
             tri_floor,
             rim,
+            held,
             nbr,
             vtri,
             contour_nbrs,
