@@ -1,6 +1,7 @@
 //! Two-stage deformation on shapes made here: area under squash and stretch (Fig. 3), elbow bends
 //! without inverted triangles, with less joint distortion than Stage 1 and close to the rest area
-//! (§3.3), in-betweens, fine tuning and overlaps (§3.4–3.5).
+//! (§3.3), arms drawn against the body that rise without pulling it out of shape (§3.2), in-betweens,
+//! fine tuning and overlaps (§3.4–3.5).
 
 use glam::DVec2;
 use image::{Rgba, RgbaImage};
@@ -465,4 +466,67 @@ fn a_straight_joint_stays_put_while_another_bends() {
     for j in [2, 3] {
         assert!(moved(j) < 0.01, "straight joint {j} moved {} px", moved(j));
     }
+}
+
+/// A figure drawn in one colour with its arms hanging from its shoulders against its body (each
+/// arm's root overlapping the torso's side, the arm leaving it lower down), a neck and a head,
+/// rigged neck-first with a clavicle to each shoulder.
+fn arms_against_the_body() -> (Model, Rig) {
+    let limb = |x: f32, y: f32, a: (f32, f32), b: (f32, f32)| {
+        let (v, p) = ((b.0 - a.0, b.1 - a.1), (x - a.0, y - a.1));
+        let u = ((p.0 * v.0 + p.1 * v.1) / (v.0 * v.0 + v.1 * v.1)).clamp(0.0, 1.0);
+        (p.0 - u * v.0).hypot(p.1 - u * v.1) < 15.0
+    };
+    let m = model_of(
+        600,
+        330,
+        |x, y| {
+            let torso = (300.0..400.0).contains(&x) && (100.0..300.0).contains(&y);
+            let neck = (340.0..360.0).contains(&x) && (70.0..101.0).contains(&y);
+            let head = ((x - 350.0).powi(2) + (y - 40.0).powi(2)).sqrt() < 32.0;
+            let arms = limb(x, y, (300.0, 118.0), (262.0, 285.0))
+                || limb(x, y, (400.0, 118.0), (438.0, 285.0));
+            torso || neck || head || arms
+        },
+        8.0,
+    );
+    let rig = Rig {
+        joints: vec![
+            [350.0, 12.0],
+            [350.0, 90.0],
+            [350.0, 290.0],
+            [300.0, 118.0],
+            [262.0, 285.0],
+            [400.0, 118.0],
+            [438.0, 285.0],
+        ],
+        bones: vec![[1, 0], [1, 2], [1, 3], [3, 4], [1, 5], [5, 6]],
+    };
+    (m, rig)
+}
+
+#[test]
+fn arms_drawn_against_the_body_rise_without_pulling_the_torso_out_of_shape() {
+    let (m, rig) = arms_against_the_body();
+    let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+    // Both arms raised to the horizontal about their shoulders.
+    let mut joints = rig.joints.clone();
+    joints[4] = [129.0, 118.0];
+    joints[6] = [571.0, 118.0];
+    let frames = d.pose_frames(&Pose::new(joints)).unwrap();
+    let stage1 = d.stage1(&frames);
+    let r = d.stage2(&frames, &stage1, None);
+    assert_eq!(d.inverted_triangles(&r.positions), 0);
+    // Stage 1 leaves the torso below the shoulders where it was (the triangles between the arms'
+    // inner sides and the torso stretch); Stage 2 bends the shoulders and leaves the torso's
+    // sides there instead of pulling them out towards the arms (by 29 px when it held the
+    // stretched edges to length; 4 px now).
+    let moved = d
+        .rest()
+        .iter()
+        .zip(stage1.iter().zip(&r.positions))
+        .filter(|(p, _)| (300.0..400.0).contains(&p.x) && (160.0..300.0).contains(&p.y))
+        .map(|(_, (a, b))| a.distance(*b))
+        .fold(0.0, f64::max);
+    assert!(moved < 8.0, "the torso's side moved {moved:.1} px");
 }
