@@ -1,7 +1,7 @@
 //! Two-stage deformation on shapes made here: area under squash and stretch (Fig. 3), elbow bends
 //! without inverted triangles, with less joint distortion than Stage 1 and close to the rest area
-//! (§3.3), arms drawn against the body that rise without pulling it out of shape (§3.2), in-betweens,
-//! fine tuning and overlaps (§3.4–3.5).
+//! (§3.3), arms drawn against the body that rise without pulling it out of shape (§3.2),
+//! in-betweens, fine tuning and overlaps (§3.4–3.5).
 
 use glam::DVec2;
 use image::{Rgba, RgbaImage};
