@@ -39,25 +39,25 @@ impl Limb {
     /// angle it stays inside at; one inside a wide part that is not plain lines up by what is
     /// inside, which need not turn with the bone: the robot's head strip (±7 px inside a wide
     /// head, over a collar that the raised arms reshape) fitted best 0.1 rad off, and the head's
-    /// top slid 15–30 px along its flat edge in jumping jacks. At the widest, the widest strip
-    /// that is not plain; None for a bone too short to read an angle from, or a limb too plain.
+    /// top slid 15–30 px along its flat edge in jumping jacks. None where even at half the bone's
+    /// length across no strip takes in an outline on both sides, as for a bone too short to read
+    /// an angle from or a limb too plain: what such a strip lines up by need not turn with the
+    /// bone either. The widest strip that was not plain was kept before, and a robot's hip, 25 px
+    /// into the torso's bottom, was turned by its strip of torso, edge and leg tops as the legs
+    /// spread, and shortened by a quarter (jumping jacks, mean / p95 2.2 / 10.8 px, now 1.0 / 3.4).
     pub(crate) fn cut(img: &RgbaImage, parent: Vec2, joint: Vec2, across: f32) -> Option<Limb> {
         let length = (joint - parent).length();
         if !(length >= SHORTEST && across.is_finite() && across >= 1.0) {
             return None;
         }
         let mut across = across;
-        let mut widest = None;
         loop {
             let limb = Self::cut_at(img, parent, joint, across);
-            if pixels::spread(&limb.rgb, &[]) >= PLAIN_SPREAD {
-                if limb.edges_off_middle() {
-                    return Some(limb);
-                }
-                widest = Some(limb);
+            if pixels::spread(&limb.rgb, &[]) >= PLAIN_SPREAD && limb.edges_off_middle() {
+                return Some(limb);
             }
             if across >= length / 2.0 {
-                return widest;
+                return None;
             }
             across = (across * 1.5).min(length / 2.0);
         }
@@ -271,5 +271,27 @@ mod tests {
         assert!(Limb::cut(&img, p, p + Vec2::new(4.0, 0.0), 10.0).is_none());
         assert!(Limb::cut(&img, p, p + Vec2::new(40.0, 0.0), f32::NAN).is_none());
         assert!(Limb::cut(&img, p, p + Vec2::new(40.0, 0.0), 0.0).is_none());
+    }
+
+    #[test]
+    fn a_short_bone_inside_a_part_whose_strip_meets_one_outline_gets_no_strip() {
+        // A hip 30 px into a wide orange torso, near its bottom edge with a purple leg below: the
+        // strip, widened to half the bone's length, takes in the edge and the leg on one side
+        // only, so what it lines up by is the leg's, not the bone's.
+        let img = RgbaImage::from_fn(200, 200, |_, y| match y {
+            0..=111 => image::Rgba([230, 130, 40, 255]),
+            112..=114 => image::Rgba([30, 30, 40, 255]),
+            _ => image::Rgba([120, 70, 160, 255]),
+        });
+        let (pelvis, hip) = (Vec2::new(100.0, 98.0), Vec2::new(72.0, 106.0));
+        assert!(Limb::cut(&img, pelvis, hip, 6.0).is_none());
+        // The same bone along a limb with its outline on both sides does get one.
+        let limb = RgbaImage::from_fn(200, 200, |_, y| match y {
+            95..=109 => image::Rgba([230, 130, 40, 255]),
+            92..=94 | 110..=112 => image::Rgba([30, 30, 40, 255]),
+            _ => image::Rgba([255, 255, 255, 255]),
+        });
+        let (a, b) = (Vec2::new(100.0, 102.0), Vec2::new(70.0, 102.0));
+        assert!(Limb::cut(&limb, a, b, 6.0).is_some());
     }
 }

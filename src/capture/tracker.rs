@@ -33,15 +33,13 @@
 //! other one hangs from.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.9 / 2.3 px, jumping jacks 1.1 / 2.8, kicks
-//! 1.5 / 4.1, walk 1.3 / 3.5, jump 1.1 / 3.4, squats 2.9 / 15.7 (the shins shorten by a third and
+//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.0 / 2.7, kicks
+//! 1.6 / 4.4, walk 1.3 / 3.3, jump 1.4 / 5.0, squats 2.8 / 14.0 (the shins shorten by a third and
 //! the shoes past them grow by as much, the paper's needles, which no fixed-size template
-//! follows) and run 13.6 / 46 (not met: the hands pass over the hips and the legs cross); a
-//! second character (a boxy robot, its arms drawn against its body) jacks 2.2 / 10.8, kicks
-//! 2.0 / 6.1, walk 1.5 / 6.4, squats 3.5 / 12.5, run 2.4 / 7.0, jump 2.1 / 10.5. What is left on
-//! the robot is mostly its hips, drawn under the torso's bottom: their rectangles hold the
-//! torso's edge and the legs' tops, which move with the legs as they spread, while the hips stay
-//! put inside the torso (6–10 px off through jacks, squats and the jump).
+//! follows) and run 12.1 / 49 (not met: the hands pass over the hips and the legs cross); a
+//! second character (a boxy robot, its arms drawn against its body) jacks 1.0 / 3.4, kicks
+//! 2.4 / 7.7, walk 1.2 / 3.7, squats 2.5 / 12.2 (its feet, as the sample's), run 2.2 / 6.4, jump
+//! 1.3 / 5.6.
 
 use super::background::plain_border;
 use super::limb::Limb;
