@@ -160,7 +160,7 @@ impl JointSolver {
                 (0..3).all(|k| {
                     let (a, b) = (t[k], t[(k + 1) % 3]);
                     let moves = unknown[a as usize] || unknown[b as usize];
-                    !moves || edge_index.contains_key(&(a.min(b), a.max(b)))
+                    !moves || edge_index.contains_key(&(a, b)) || edge_index.contains_key(&(b, a))
                 })
             })
             .map(|(t, &s)| (*t, s))
