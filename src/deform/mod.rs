@@ -308,14 +308,7 @@ impl Deformer {
             }
         }
         let edges: Vec<(usize, usize)> = adjacency.edges().collect();
-        let touching = crate::rig::touching::touching_edges(
-            &rest,
-            &adjacency,
-            &silhouette,
-            &decomposition.region,
-            rig,
-            &edges,
-        );
+        let touching = crate::rig::touching::touching_edges(&rest, &decomposition, rig, &edges);
         let stage2_edges = edges
             .iter()
             .zip(touching)

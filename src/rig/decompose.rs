@@ -42,6 +42,8 @@ pub struct Decomposition {
     pub region: Vec<u32>,
     pub triangle_class: Vec<TriangleClass>,
     pub vertex_class: Vec<VertexClass>,
+    /// How thick the shape is around each vertex (see `thickness`), as the regions were grown by.
+    pub thickness: Vec<f64>,
 }
 
 /// Vertices of the triangles that the bone segment passes through (sampled finely along it).
@@ -201,7 +203,7 @@ pub fn decompose(
                 .unwrap_or(0) as u32;
         }
     }
-    classify(region, triangles, boundary)
+    classify(region, triangles, boundary, thick)
 }
 
 /// Passes of border smoothing after the growth.
@@ -242,8 +244,13 @@ fn smooth_borders(region: &mut [u32], dist: &[f64], adjacency: &Rows) {
     }
 }
 
-/// §3.2's definitions, given the regions.
-pub fn classify(region: Vec<u32>, triangles: &[[u32; 3]], boundary: &[bool]) -> Decomposition {
+/// §3.2's definitions, given the regions (and the thickness they were grown by).
+pub fn classify(
+    region: Vec<u32>,
+    triangles: &[[u32; 3]],
+    boundary: &[bool],
+    thickness: Vec<f64>,
+) -> Decomposition {
     let triangle_class: Vec<TriangleClass> = triangles
         .iter()
         .map(|t| {
@@ -278,6 +285,7 @@ pub fn classify(region: Vec<u32>, triangles: &[[u32; 3]], boundary: &[bool]) -> 
         region,
         triangle_class,
         vertex_class,
+        thickness,
     }
 }
 

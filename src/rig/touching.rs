@@ -6,27 +6,25 @@
 //! bend the arm and the body out of shape to pull them back to length (the triangles they span
 //! still stretch, as in Stage 1). Near a linking joint the two parts stay one (an armpit).
 
+use super::decompose::Decomposition;
 use super::skeleton::Rig;
-use super::thickness::thickness;
-use crate::mesh_index::Rows;
+use super::tree::walk;
 use glam::DVec2;
-use std::collections::VecDeque;
 
 /// How far from the linking joints (in the thinner limb's half-widths) an edge between two such
 /// regions must be for the parts to count as only touching there.
 const NEAR: f64 = 2.5;
 
-/// Marks each of `edges` that joins two parts that only touch. `region` is each vertex's bone.
+/// Marks each of `edges` that joins two parts that only touch, by the regions and thickness of
+/// the decomposition.
 pub fn touching_edges(
     rest: &[DVec2],
-    adjacency: &Rows,
-    silhouette: &[bool],
-    region: &[u32],
+    decomposition: &Decomposition,
     rig: &Rig,
     edges: &[(usize, usize)],
 ) -> Vec<bool> {
+    let (region, thick) = (&decomposition.region, &decomposition.thickness);
     let bones = rig.bones.len();
-    let thick = thickness(rest, adjacency, silhouette);
     // Each bone's limb half-width: the median thickness over its region.
     let mut by_bone: Vec<Vec<f64>> = vec![Vec::new(); bones];
     for (v, &b) in region.iter().enumerate() {
@@ -77,55 +75,38 @@ pub fn touching_edges(
 }
 
 /// The joints on the way through the skeleton from bone `a` to bone `b`: where the two parts are
-/// joined, through the bones between them.
+/// joined, through the bones between them (none where no bones join them). The rig is a forest,
+/// so the way is the one from the nearer of `b`'s joints up the tree walked from `a` to `a`.
 fn linking_joints(rig: &Rig, a: usize, b: usize) -> Vec<usize> {
-    let n = rig.joints.len();
-    let mut next: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for &[i, j] in &rig.bones {
-        if i < n && j < n {
-            next[i].push(j);
-            next[j].push(i);
+    let tree = walk(rig.joints.len(), &rig.bones, rig.bones[a]);
+    let up = |from: usize| {
+        let mut path = vec![from];
+        let mut k = from;
+        while !rig.bones[a].contains(&k) {
+            k = tree.parent.get(k).copied().flatten()?.0;
+            path.push(k);
         }
-    }
-    let mut from = vec![usize::MAX; n];
-    let mut queue = VecDeque::new();
-    for &j in &rig.bones[a] {
-        if j < n {
-            from[j] = j;
-            queue.push_back(j);
-        }
-    }
-    while let Some(j) = queue.pop_front() {
-        if rig.bones[b].contains(&j) {
-            let mut path = vec![j];
-            let mut k = j;
-            while from[k] != k {
-                k = from[k];
-                path.push(k);
-            }
-            return path;
-        }
-        for &m in &next[j] {
-            if from[m] == usize::MAX {
-                from[m] = j;
-                queue.push_back(m);
-            }
-        }
-    }
-    Vec::new()
+        Some(path)
+    };
+    rig.bones[b]
+        .iter()
+        .filter_map(|&j| up(j))
+        .min_by_key(Vec::len)
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh_index::Rows;
+    use crate::rig::decompose::classify;
+    use crate::rig::thickness::thickness;
 
     /// A 60 × 200 px block in a 5 px grid, its left half a body's (bone 0, down the middle of
     /// it) and its right half an arm's (bone 2) hanging from a shoulder at the top right, which a
     /// clavicle (bone 1) joins to the body's top: the arm against the body along its length.
-    /// Rest positions, adjacency, silhouette, each vertex's bone and the edges of a test mesh.
-    type Block = (Vec<DVec2>, Rows, Vec<bool>, Vec<u32>, Vec<(usize, usize)>);
-
-    fn block() -> Block {
+    /// Its rest positions, decomposition and edges.
+    fn block() -> (Vec<DVec2>, Decomposition, Vec<(usize, usize)>) {
         let (nx, ny) = (13usize, 41usize);
         let id = |x: usize, y: usize| (y * nx + x) as u32;
         let rest: Vec<DVec2> = (0..nx * ny)
@@ -139,15 +120,16 @@ mod tests {
             }
         }
         let adjacency = Rows::adjacency(rest.len(), &triangles);
-        let silhouette = (0..nx * ny)
+        let silhouette: Vec<bool> = (0..nx * ny)
             .map(|i| i % nx == 0 || i % nx == nx - 1 || i / nx == 0 || i / nx == ny - 1)
             .collect();
         let region = rest
             .iter()
             .map(|p| if p.x < 30.0 { 0 } else { 2 })
             .collect();
-        let edges = adjacency.edges().collect();
-        (rest, adjacency, silhouette, region, edges)
+        let thick = thickness(&rest, &adjacency, &silhouette);
+        let decomposition = classify(region, &triangles, &silhouette, thick);
+        (rest, decomposition, adjacency.edges().collect())
     }
 
     fn rig(bones: Vec<[usize; 2]>) -> Rig {
@@ -159,9 +141,10 @@ mod tests {
 
     #[test]
     fn an_arm_against_the_body_only_touches_it_away_from_the_shoulder() {
-        let (rest, adjacency, silhouette, region, edges) = block();
+        let (rest, decomposition, edges) = block();
         let rig = rig(vec![[0, 1], [0, 2], [2, 3]]);
-        let touching = touching_edges(&rest, &adjacency, &silhouette, &region, &rig, &edges);
+        let touching = touching_edges(&rest, &decomposition, &rig, &edges);
+        let region = &decomposition.region;
         let across = |&(i, j): &(usize, usize)| region[i] != region[j];
         let mut found = 0;
         for (e, &t) in edges.iter().zip(&touching) {
@@ -182,11 +165,27 @@ mod tests {
 
     #[test]
     fn parts_of_bones_that_share_a_joint_never_only_touch() {
-        let (rest, adjacency, silhouette, region, edges) = block();
+        let (rest, mut decomposition, edges) = block();
         // The "arm" now hangs from the body's own top joint.
         let rig = rig(vec![[0, 1], [0, 2], [0, 3]]);
-        let region: Vec<u32> = region.iter().map(|&b| if b == 2 { 2 } else { 0 }).collect();
-        let touching = touching_edges(&rest, &adjacency, &silhouette, &region, &rig, &edges);
+        for b in &mut decomposition.region {
+            *b = if *b == 2 { 2 } else { 0 };
+        }
+        let touching = touching_edges(&rest, &decomposition, &rig, &edges);
         assert!(touching.iter().all(|&t| !t));
+    }
+
+    #[test]
+    fn the_joints_linking_two_bones_run_through_the_tree_between_them() {
+        let rig = rig(vec![[0, 1], [0, 2], [2, 3]]);
+        // From the arm (2–3) to the body (0–1): the shoulder, then the body's top.
+        assert_eq!(linking_joints(&rig, 2, 0), vec![0, 2]);
+        assert_eq!(linking_joints(&rig, 0, 2), vec![2, 0]);
+        // Bones in trees of their own are linked nowhere.
+        let apart = Rig {
+            joints: rig.joints.clone(),
+            bones: vec![[0, 1], [2, 3]],
+        };
+        assert!(linking_joints(&apart, 0, 1).is_empty());
     }
 }
