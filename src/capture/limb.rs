@@ -181,6 +181,133 @@ impl Limb {
     }
 }
 
+/// How far before and past a leaf joint its end's look is read, as a share of the bone.
+const TIP_REACH: f32 = 0.3;
+/// The least and most a leaf bone's length may change in one frame by its end's look, as shares of
+/// its predicted length.
+const TIP_SHORTEST: f32 = 0.75;
+const TIP_LONGEST: f32 = 1.25;
+
+/// The look along a leaf bone across its end joint (a shin into its shoe, a forearm into its
+/// hand), for the bone's length: the strip lines a limb up by its outline, which a plain limb has
+/// all along, so it tells the bone's angle but not where along it the limb ends, and a joint
+/// template inside a plain shoe matches all over it. A limb seen end on (a shin as the knee comes
+/// forward in a squat) is shorter in the picture, while its end looks as before: where the limb's
+/// colour gives way to the end's is where the joint is.
+pub(crate) struct Tip {
+    /// Each sample's place: pixels along the bone from the joint (negative before it) and across.
+    at: Vec<(f32, f32)>,
+    rgb: Vec<[f32; 3]>,
+}
+
+impl Tip {
+    /// The samples along the bone from `parent` to `joint`, `TIP_REACH` of its length either side
+    /// of the joint, on its line and `across` pixels either side of it. None for a bone too short,
+    /// or where the end looks like the limb before it (nothing there tells a length).
+    pub(crate) fn cut(img: &RgbaImage, parent: Vec2, joint: Vec2, across: f32) -> Option<Tip> {
+        let bone = joint - parent;
+        let length = bone.length();
+        if !(length >= SHORTEST && across.is_finite() && across >= 0.0) {
+            return None;
+        }
+        let reach = TIP_REACH * length;
+        let steps = (reach / STEP).ceil().max(1.0) as i32;
+        let mut at = Vec::new();
+        for i in -steps..=steps {
+            for off in [-across, 0.0, across] {
+                at.push((i as f32 * reach / steps as f32, off));
+            }
+        }
+        let tip = Tip {
+            rgb: at
+                .iter()
+                .map(|&(along, off)| Self::place(img, parent, bone / length, length, along, off))
+                .collect(),
+            at,
+        };
+        let side = |before: bool| -> Vec<[f32; 3]> {
+            tip.at
+                .iter()
+                .zip(&tip.rgb)
+                .filter(|((along, _), _)| (*along < 0.0) == before && *along != 0.0)
+                .map(|(_, c)| *c)
+                .collect()
+        };
+        let mean = |c: &[[f32; 3]]| {
+            let n = c.len().max(1) as f32;
+            [0, 1, 2].map(|k| c.iter().map(|v| v[k]).sum::<f32>() / n)
+        };
+        let (a, b) = (mean(&side(true)), mean(&side(false)));
+        let apart = ((0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f32>() / 3.0).sqrt();
+        (apart >= PLAIN_SPREAD).then_some(tip)
+    }
+
+    fn place(
+        img: &RgbaImage,
+        parent: Vec2,
+        dir: Vec2,
+        length: f32,
+        along: f32,
+        off: f32,
+    ) -> [f32; 3] {
+        pixels::between(img, parent + dir * (length + along) + dir.perp() * off)
+    }
+
+    /// The mean squared colour difference (per channel) with the bone laid from `parent` along
+    /// the unit `dir` at `length`.
+    fn distance(&self, img: &RgbaImage, parent: Vec2, dir: Vec2, length: f32) -> f32 {
+        let sum: f32 = self
+            .at
+            .iter()
+            .zip(&self.rgb)
+            .map(|(&(along, off), t)| {
+                let p = Self::place(img, parent, dir, length, along, off);
+                (0..3).map(|k| (p[k] - t[k]).powi(2)).sum::<f32>()
+            })
+            .sum();
+        sum / (3.0 * self.at.len() as f32)
+    }
+
+    /// The bone's length along the unit `dir` from `parent` at which its end looks most as it
+    /// did, within `TIP_SHORTEST`–`TIP_LONGEST` of `length`, sought a pixel at a time with a
+    /// slight pull towards `length` (the strip's `PULL` at the ends of the range), refined to
+    /// a fraction of a pixel. With it, the colour difference there (`w_a`·the mean squared
+    /// difference per channel).
+    pub(crate) fn best_length(
+        &self,
+        img: &RgbaImage,
+        parent: Vec2,
+        dir: Vec2,
+        length: f32,
+        w_a: f32,
+    ) -> (f32, f32, f32) {
+        if length.is_nan() || length < SHORTEST {
+            return (length, f32::INFINITY, f32::INFINITY);
+        }
+        let (lo, hi) = (TIP_SHORTEST * length, TIP_LONGEST * length);
+        let span = (hi - length).max(length - lo);
+        let cost = |l: f32| {
+            w_a * self.distance(img, parent, dir, l) + PULL * ((l - length) / span).powi(2)
+        };
+        let steps = (hi - lo).ceil() as i32;
+        let mut costs = Vec::with_capacity(steps as usize + 1);
+        for k in 0..=steps {
+            costs.push(cost(lo + k as f32));
+        }
+        let Some((k, &least)) = costs.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)) else {
+            return (length, f32::INFINITY, f32::INFINITY);
+        };
+        let near = |i: usize| costs.get(i).copied();
+        let sub = super::tracker::parabola(k.checked_sub(1).and_then(near), least, near(k + 1));
+        let best = lo + k as f32 + sub;
+        (
+            best,
+            w_a * self.distance(img, parent, dir, best),
+            w_a * self.distance(img, parent, dir, length),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,5 +420,37 @@ mod tests {
         });
         let (a, b) = (Vec2::new(100.0, 102.0), Vec2::new(70.0, 102.0));
         assert!(Limb::cut(&limb, a, b, 6.0).is_some());
+    }
+
+    /// A blue shin 12 px wide from (20, 60) along x, `shin` px long, into a brown shoe 30 px
+    /// long, on white.
+    fn leg(shin: f32) -> RgbaImage {
+        part(
+            Vec2::new(20.0, 60.0),
+            Vec2::X,
+            (shin + 30.0, 6.0),
+            |along| {
+                if along < shin {
+                    [60, 70, 120]
+                } else {
+                    [120, 70, 40]
+                }
+            },
+        )
+    }
+
+    #[test]
+    fn a_limb_end_finds_the_bone_shortened_where_its_colour_gives_way() {
+        let parent = Vec2::new(20.0, 60.0);
+        let tip = Tip::cut(&leg(70.0), parent, parent + Vec2::new(70.0, 0.0), 3.0)
+            .expect("the shin gives way to the shoe");
+        // Seen end on, the shin is 58 px long; predicted at 66, the end is found where it is.
+        let (length, fit, there) =
+            tip.best_length(&leg(58.0), parent, Vec2::X, 66.0, 1.0 / 65025.0);
+        assert!((length - 58.0).abs() < 1.0, "length {length}");
+        assert!(fit < 0.2 * there, "{fit} vs {there}");
+        // A plain bar has no end to read a length from.
+        let start = Vec2::new(50.0, 60.0);
+        assert!(Tip::cut(&bar(0.0), start, start + Vec2::new(40.0, 0.0), 3.0).is_none());
     }
 }

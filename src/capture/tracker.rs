@@ -32,17 +32,23 @@
 //! so the head, which is the first to leave the picture, is a leaf rather than the joint every
 //! other one hangs from.
 //!
+//! A joint at a limb's end (a foot, a hand, the head's top) has its bone's length read from how
+//! the limb ends there (`limb::Tip`): where the shin's colour gives way to the shoe's. The strip
+//! tells the angle but not the length, and bones were taken to keep theirs, so a shin seen
+//! shortened (a squat: a third shorter, its shoe past it grown by as much, the paper's needles)
+//! kept its length and put the foot 20 px down inside the shoe.
+//!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.9 / 2.2 px, jumping jacks 1.0 / 2.7, kicks
-//! 1.6 / 4.4, walk 1.3 / 3.3, jump 1.4 / 5.0, squats 2.8 / 14.0 (the shins shorten by a third and
-//! the shoes past them grow by as much, the paper's needles, which no fixed-size template
-//! follows) and run 12.1 / 49 (not met: the hands pass over the hips and the legs cross); a
-//! second character (a boxy robot, its arms drawn against its body) jacks 1.0 / 3.4, kicks
-//! 2.4 / 7.7, walk 1.2 / 3.7, squats 2.5 / 12.2 (its feet, as the sample's), run 2.2 / 6.4, jump
-//! 1.3 / 5.6.
+//! mean / 95th percentile: the sample waving 0.6 / 1.6 px, jumping jacks 1.0 / 2.7, kicks
+//! 1.5 / 4.3, walk 1.2 / 2.8, jump 1.2 / 4.6, squats 2.1 / 6.2 and run 12.9 / 47 (not met: the
+//! hands pass over the hips and the legs cross); a second character (a boxy robot, its arms drawn
+//! against its body) jacks 1.1 / 3.5, kicks 2.4 / 7.7, walk 1.2 / 3.9, squats 1.8 / 6.5, run
+//! 2.1 / 6.4, jump 1.1 / 5.3. Rendered afresh over another backdrop (`BACKGROUND=dce6ee`) with
+//! the page's 21 px squares (`SIDE=21`), never tuned on: all of them within 3 / 8 but the sample's
+//! run (5.7 / 23.9).
 
 use super::background::plain_border;
-use super::limb::Limb;
+use super::limb::{Limb, Tip};
 use super::pixels;
 use super::{CaptureError, Init, Track, TrackedFrame};
 use crate::template::mask::{border_colour, key_out};
@@ -130,6 +136,14 @@ const MIN_SPAN: f32 = 0.4;
 /// The share of the way back to its first length (times the figure's scale) a bone's predicted
 /// length is drawn each frame.
 const LENGTH_RETURN: f32 = 0.2;
+/// A limb's end (`limb::Tip`) sets its bone's length only where it fits at that length by this
+/// share of its fit at the predicted one or better, and within `TIP_RANGE` of the bone's first
+/// length times the figure's scale. A limb seen end on shortens by far more than it lengthens:
+/// the robot's forearm, its elbow lost in a jump (older renders, torn shoulders), was drawn out to
+/// 1.45 times its length to reach its hand, and the arm lost its place a few frames on (mean /
+/// p95 13.0 / 97.9 px; 3.8 / 23.9 with the range, 5.0 / 31.0 without the ends).
+const TIP_BETTER: f32 = 0.7;
+const TIP_RANGE: (f32, f32) = (0.5, 1.25);
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -179,7 +193,7 @@ fn grown(img: &RgbaImage, centre: (i32, i32), half: (i32, i32)) -> (i32, i32) {
 }
 
 /// The sub-pixel offset of a minimum `z` between its neighbours `m` and `p` (a parabola's vertex).
-fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
+pub(super) fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
     match (m, p) {
         (Some(m), Some(p)) if m + p - 2.0 * z > 1e-9 => {
             (0.5 * (m - p) / (m + p - 2.0 * z)).clamp(-0.5, 0.5)
@@ -372,12 +386,16 @@ pub struct Tracker {
     typical: Vec<f32>,
     /// The same of its limb strip's fit.
     strip_typical: Vec<f32>,
+    /// How well each joint's limb end usually fits (as `strip_typical`).
+    tip_typical: Vec<f32>,
     /// Whether each joint was marked on the figure (not on a plain backdrop), so that it is
     /// sought only on the figure.
     on_figure: Vec<bool>,
     /// The robust mode's strip along each joint's bone as first seen (None for the root and
     /// bones too short), to find the bone's angle before the joint is sought.
     limbs: Vec<Option<Limb>>,
+    /// For a joint at a limb's end (no bone hangs from it), how the limb ends there.
+    tips: Vec<Option<Tip>>,
     order: Vec<usize>,
     parent: Vec<Option<(usize, usize)>>,
     history: Vec<Vec<Vec2>>,
@@ -531,8 +549,20 @@ impl Tracker {
                 _ => None,
             })
             .collect();
+        let tips = (0..n)
+            .map(|j| match (params.mode, tree.parent[j]) {
+                (Mode::Robust, Some((p, _)))
+                    if !tree.parent.iter().any(|q| q.is_some_and(|q| q.0 == j)) =>
+                {
+                    let across = half[j].0.min(half[j].1) as f32 / 2.0;
+                    Tip::cut(reference, start[p], start[j], across)
+                }
+                _ => None,
+            })
+            .collect();
         Ok(Tracker {
             limbs,
+            tips,
             on_figure,
             params,
             w_a: 1.0 / (255.0f32 * 255.0),
@@ -553,6 +583,7 @@ impl Tracker {
             hidden: vec![0; n],
             typical: vec![HIDDEN_COST / REFOUND / 2.0; n],
             strip_typical: vec![STRIP_FOUND_FLOOR / REFOUND; n],
+            tip_typical: vec![STRIP_FOUND_FLOOR / REFOUND; n],
             last: seen,
             last_image: vec![image; n],
             order: tree.order,
@@ -652,6 +683,7 @@ impl Tracker {
         let mut colours = vec![0.0f32; n];
         // Each limb strip's fit (0 for a joint without one).
         let mut fits = vec![0.0f32; n];
+        let mut tip_fits = vec![f32::INFINITY; n];
         for &j in &self.order {
             // A joint hidden for a while is sought farther out and with less trust in the
             // prediction, so it is found again when it comes out from behind the other limb.
@@ -743,6 +775,27 @@ impl Tracker {
                         }
                     }
                     swept = Some((now[p], rel, span));
+                    // The limb's end read for the bone's length, believed where it looks as it
+                    // usually does, clearly better than at the predicted length, and within the
+                    // lengths a limb of the figure's scale takes. Not for a limb just found
+                    // again: that is laid at its own length, the one its look was found at.
+                    if let Some(tip) = self.tips[j].as_ref().filter(|_| !refound) {
+                        let (l, fit, there) =
+                            tip.best_length(img, now[p], Vec2::from_angle(a), length, w_a);
+                        tip_fits[j] = fit;
+                        let goal = self.scale * self.rest_length[j];
+                        if fit <= (REFOUND * self.tip_typical[j]).max(STRIP_FOUND_FLOOR)
+                            && fit < TIP_BETTER * there
+                            && (TIP_RANGE.0 * goal..=TIP_RANGE.1 * goal).contains(&l)
+                        {
+                            // The strip laid at the new length may line up at another angle (a
+                            // head back in the picture, its strip sought at the lost length).
+                            if (l - length).abs() > LENGTH_SLACK {
+                                (a, fits[j]) = limb.best_angle(img, now[p], a, l, span, w_a);
+                            }
+                            length = l;
+                        }
+                    }
                     now[p] + Vec2::from_angle(a) * length
                 }
                 _ => predicted,
@@ -917,6 +970,10 @@ impl Tracker {
                     let usual = self.strip_typical[j];
                     if fits[j] <= (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
                         self.strip_typical[j] += TYPICAL_RATE * (fits[j] - usual);
+                    }
+                    let usual = self.tip_typical[j];
+                    if tip_fits[j] <= (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
+                        self.tip_typical[j] += TYPICAL_RATE * (tip_fits[j] - usual);
                     }
                 }
                 Mode::Robust => self.hidden[j] += 1,
@@ -1439,6 +1496,66 @@ pub(crate) mod tests {
         let p95 = e[e.len() * 95 / 100];
         eprintln!("plain arm turning back: mean {mean:.2} px, p95 {p95:.2} px");
         assert!(mean <= 3.0 && p95 <= 8.0, "mean {mean}, p95 {p95}");
+    }
+
+    /// A leg over a plain backdrop: a plain grey thigh from the hip down to the knee, a plain blue
+    /// shin, outlined, turning a little, and a plain brown shoe past its end; over 12 frames the
+    /// shin is seen shortened from 60 px to 40 and back (a squat seen from the front), the shoe
+    /// unchanged. Joints: hip, knee, ankle.
+    fn shortening_shin() -> (Vec<RgbaImage>, Vec<[Vec2; 3]>) {
+        let hip = Vec2::new(100.0, 30.0);
+        let knee = hip + Vec2::new(0.0, 60.0);
+        let mut frames = Vec::new();
+        let mut truth = Vec::new();
+        for t in 0..13 {
+            let shin = 60.0 - 20.0 * (1.0 - (t as f32 - 6.0).abs() / 6.0);
+            let dir = Vec2::from_angle(std::f32::consts::FRAC_PI_2 + 0.02 * t as f32);
+            let ankle = knee + dir * shin;
+            let near = |p: Vec2, a: Vec2, b: Vec2| {
+                let (d, ab) = (p - a, b - a);
+                let s = (d.dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                p.distance(a + ab * s)
+            };
+            frames.push(RgbaImage::from_fn(200, 200, |x, y| {
+                let p = Vec2::new(x as f32, y as f32);
+                let (thigh, leg, shoe) = (
+                    near(p, hip, knee),
+                    near(p, knee, ankle),
+                    near(p, ankle, ankle + dir * 14.0 + dir.perp() * 10.0),
+                );
+                let c = if shoe < 9.0 {
+                    [120, 70, 40]
+                } else if leg < 8.0 {
+                    [60, 70, 140]
+                } else if thigh < 9.0 {
+                    [130, 130, 130]
+                } else if shoe < 10.0 || leg < 9.0 || thigh < 10.0 {
+                    [20, 20, 20]
+                } else {
+                    [240, 232, 216]
+                };
+                image::Rgba([c[0], c[1], c[2], 255])
+            }));
+            truth.push([hip, knee, ankle]);
+        }
+        (frames, truth)
+    }
+
+    #[test]
+    fn robust_mode_follows_a_shin_seen_shortened_into_its_shoe() {
+        // The ankle's square is half shin, half shoe: it fits all over the plain shoe, and the
+        // strip of plain shin lines up at any length, so only how the limb ends tells where the
+        // ankle is (the bone kept its length before, and the ankle went 8 px down the shoe).
+        let (frames, truth) = shortening_shin();
+        let init = arm_init(&truth[0]);
+        let t = track(&frames, &init, TrackParams::default()).unwrap();
+        let worst = t
+            .frames
+            .iter()
+            .zip(&truth)
+            .map(|(f, g)| Vec2::new(f.joints[2][0], f.joints[2][1]).distance(g[2]))
+            .fold(0.0, f32::max);
+        assert!(worst < 3.0, "the ankle strayed {worst} px");
     }
 
     #[test]
