@@ -38,14 +38,18 @@
 //! shortened (a squat: a third shorter, its shoe past it grown by as much, the paper's needles)
 //! kept its length and put the foot 20 px down inside the shoe.
 //!
+//! A joint that has no strip (a hip inside the shorts) and whose template fits far worse than it
+//! has been fitting is taken as partly covered (a hand over it) and kept where its parent and
+//! bone put it (`UNSURE`).
+//!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
 //! mean / 95th percentile: the sample waving 0.6 / 1.6 px, jumping jacks 1.0 / 2.7, kicks
-//! 1.5 / 4.3, walk 1.2 / 2.8, jump 1.2 / 4.6, squats 2.1 / 6.2 and run 12.9 / 47 (not met: the
-//! hands pass over the hips and the legs cross); a second character (a boxy robot, its arms drawn
-//! against its body) jacks 1.1 / 3.5, kicks 2.4 / 7.7, walk 1.2 / 3.9, squats 1.8 / 6.5, run
-//! 2.1 / 6.4, jump 1.1 / 5.3. Rendered afresh over another backdrop (`BACKGROUND=dce6ee`) with
-//! the page's 21 px squares (`SIDE=21`), never tuned on: all of them within 3 / 8 but the sample's
-//! run (5.7 / 23.9).
+//! 1.5 / 4.3, walk 1.2 / 3.2, jump 1.2 / 4.4, squats 2.1 / 6.2 and run 3.3 / 10.1 (not met: the
+//! hands pass behind the legs, and what shows of them is taken for the hand); a second character
+//! (a boxy robot, its arms drawn against its body) jacks 1.1 / 3.5, kicks 2.2 / 7.5, walk
+//! 1.2 / 3.8, squats 1.8 / 6.5, run 2.1 / 6.3, jump 1.2 / 5.4. Rendered afresh over another
+//! backdrop (`BACKGROUND=dce6ee`) with the page's 21 px squares (`SIDE=21`), never tuned on: all
+//! of them within 3 / 8 but the sample's run (4.2 / 19.3).
 
 use super::background::plain_border;
 use super::limb::{Limb, Tip};
@@ -144,6 +148,17 @@ const LENGTH_RETURN: f32 = 0.2;
 /// p95 13.0 / 97.9 px; 3.8 / 23.9 with the range, 5.0 / 31.0 without the ends).
 const TIP_BETTER: f32 = 0.7;
 const TIP_RANGE: (f32, f32) = (0.5, 1.25);
+/// A joint without a strip whose match fits `UNSURE` times worse than its template has been
+/// fitting (a running mean from the first frame on, at `TYPICAL_RATE`), and worse than the floor,
+/// is taken as partly covered and kept at its prediction, for up to `UNSURE_FRAMES` frames in a
+/// row; past them its look has changed for good and the match stands. The usual colour cost
+/// (`typical`) starts at a tenth of the hidden cost and takes a dozen frames to come down to a
+/// plain joint's, so it cannot tell: the sample's hip fitted at 0.0001 for ten frames, then at
+/// 0.004–0.006 under a hand for twelve, below a typical still at 0.003, and slid 20 px up the
+/// shirt and took the leg with it.
+const UNSURE: f32 = 6.0;
+const UNSURE_FLOOR: f32 = 0.002;
+const UNSURE_FRAMES: u32 = 24;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
 
@@ -388,6 +403,11 @@ pub struct Tracker {
     strip_typical: Vec<f32>,
     /// How well each joint's limb end usually fits (as `strip_typical`).
     tip_typical: Vec<f32>,
+    /// How well each joint's template has been fitting since the first frame (infinite before
+    /// any), for `UNSURE`.
+    settled: Vec<f32>,
+    /// Frames in a row each joint has been held by `UNSURE`.
+    unsure: Vec<u32>,
     /// Whether each joint was marked on the figure (not on a plain backdrop), so that it is
     /// sought only on the figure.
     on_figure: Vec<bool>,
@@ -584,6 +604,8 @@ impl Tracker {
             typical: vec![HIDDEN_COST / REFOUND / 2.0; n],
             strip_typical: vec![STRIP_FOUND_FLOOR / REFOUND; n],
             tip_typical: vec![STRIP_FOUND_FLOOR / REFOUND; n],
+            settled: vec![f32::INFINITY; n],
+            unsure: vec![0; n],
             last: seen,
             last_image: vec![image; n],
             order: tree.order,
@@ -684,6 +706,8 @@ impl Tracker {
         // Each limb strip's fit (0 for a joint without one).
         let mut fits = vec![0.0f32; n];
         let mut tip_fits = vec![f32::INFINITY; n];
+        // Joints held at their prediction by `UNSURE`: what they look like there is not theirs.
+        let mut held = vec![false; n];
         for &j in &self.order {
             // A joint hidden for a while is sought farther out and with less trust in the
             // prediction, so it is found again when it comes out from behind the other limb.
@@ -936,6 +960,30 @@ impl Tracker {
                     None => predicted,
                 };
             }
+            // A joint whose place nothing but its template tells (no strip) and whose template
+            // fits far worse than it has been fitting is partly covered (a hand over a hip): what
+            // still shows of it fits best off its place, so it keeps the place its parent and
+            // bone predict, and what it looks like there is not taken as its look.
+            let unsure = params.mode == Mode::Robust
+                && self.parent[j].is_some()
+                && self.limbs[j].is_none()
+                && colour <= HIDDEN_COST
+                && colour > (UNSURE * self.settled[j]).max(UNSURE_FLOOR)
+                && self.unsure[j] < UNSURE_FRAMES;
+            if unsure {
+                found = predicted;
+                self.unsure[j] += 1;
+                held[j] = true;
+            } else if colour <= HIDDEN_COST {
+                // Held as long as it may be, it takes the match, and how it fits there as usual.
+                let fresh = !self.settled[j].is_finite() || self.unsure[j] >= UNSURE_FRAMES;
+                self.settled[j] = if fresh {
+                    colour
+                } else {
+                    self.settled[j] + TYPICAL_RATE * (colour - self.settled[j])
+                };
+                self.unsure[j] = 0;
+            }
             confidence[j] = (-colour / CONFIDENCE_SCALE).exp();
             colours[j] = colour;
             now[j] = found;
@@ -959,6 +1007,7 @@ impl Tracker {
             // frame the joint was seen in (kept while it is hidden).
             match params.mode {
                 Mode::Paper => self.current[j] = Template::cut(img, round(now[j]), self.half[j]),
+                Mode::Robust if held[j] => {}
                 Mode::Robust if confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp() => {
                     self.last[j] = (now[j], bone_angle(self.parent[j], &now, j));
                     self.last_image[j] = image.clone();
@@ -1496,6 +1545,58 @@ pub(crate) mod tests {
         let p95 = e[e.len() * 95 / 100];
         eprintln!("plain arm turning back: mean {mean:.2} px, p95 {p95:.2} px");
         assert!(mean <= 3.0 && p95 <= 8.0, "mean {mean}, p95 {p95}");
+    }
+
+    /// A figure standing still over a plain backdrop: a blue shirt from the neck down to the
+    /// pelvis, dark shorts below it with the hip inside them (a short bone from the pelvis that
+    /// no strip can read, its square at the shirt's hem), a thigh on to the knee; from frame 4 to
+    /// 16 a skin-coloured hand rests over the hip's square, covering its outer half. Joints: neck,
+    /// pelvis, hip, knee.
+    fn hand_over_the_hip() -> (Vec<RgbaImage>, [Vec2; 4]) {
+        let (neck, pelvis) = (Vec2::new(100.0, 40.0), Vec2::new(100.0, 130.0));
+        let hip = pelvis + Vec2::new(-14.0, 6.0);
+        let knee = hip + Vec2::new(-6.0, 60.0);
+        let frames = (0..20)
+            .map(|t| {
+                RgbaImage::from_fn(200, 220, |x, y| {
+                    let p = Vec2::new(x as f32, y as f32);
+                    let hand =
+                        (4..=16).contains(&t) && p.distance(hip + Vec2::new(-8.0, 0.0)) < 9.0;
+                    let body = (p.x - 100.0).abs() < 30.0 && (neck.y..hip.y + 10.0).contains(&p.y);
+                    let thigh = {
+                        let (d, ab) = (p - hip, knee - hip);
+                        let s = (d.dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                        p.distance(hip + ab * s) < 10.0
+                    };
+                    let c = if hand {
+                        [245, 205, 170]
+                    } else if body && p.y < pelvis.y {
+                        [70, 120, 210]
+                    } else if body || thigh {
+                        [60, 60, 90]
+                    } else {
+                        [240, 232, 216]
+                    };
+                    image::Rgba([c[0], c[1], c[2], 255])
+                })
+            })
+            .collect();
+        (frames, [neck, pelvis, hip, knee])
+    }
+
+    #[test]
+    fn a_hip_partly_covered_by_a_hand_keeps_its_place_by_its_parent() {
+        // What shows of the hip's square under the hand fits best off the hip; with nothing but
+        // its template to place it, the hip is kept where its bone from the pelvis puts it.
+        let (frames, truth) = hand_over_the_hip();
+        let init = squares(&truth, &[[0, 1], [1, 2], [2, 3]]);
+        let t = track(&frames, &init, TrackParams::default()).unwrap();
+        let worst = t
+            .frames
+            .iter()
+            .map(|f| Vec2::new(f.joints[2][0], f.joints[2][1]).distance(truth[2]))
+            .fold(0.0, f32::max);
+        assert!(worst < 2.0, "the hip strayed {worst} px");
     }
 
     /// A leg over a plain backdrop: a plain grey thigh from the hip down to the knee, a plain blue
