@@ -1,7 +1,22 @@
-//! Plane geometry shared by §3.2–3.4: which side of a triangle a point is on, and where a ray
-//! meets a segment (a needle meeting a sketched curve, a limb's width measured across a bone).
+//! Plane geometry shared by §3.2–3.4: which side of a triangle a point is on, where a ray
+//! meets a segment (a needle meeting a sketched curve, a limb's width measured across a bone), and
+//! how far a point is from a segment (the limbs of the figures §4's motions are drawn as).
 
-use glam::DVec2;
+use glam::{DVec2, Vec2};
+
+/// The distance from `p` to segment `a b` (a segment of no length is its end point).
+pub fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let u = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+    p.distance(a + ab * u)
+}
+
+/// [`segment_distance`] in single precision, for pictures drawn pixel by pixel.
+pub fn segment_distance_f32(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let u = ((p - a).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
+    p.distance(a + ab * u)
+}
 
 /// Whether `p` lies in triangle `a b c` (either orientation; the edges count as inside).
 pub fn in_triangle(p: DVec2, a: DVec2, b: DVec2, c: DVec2) -> bool {

@@ -35,9 +35,7 @@ pub fn pose(size: u32) -> Result<Pose, serde_json::Error> {
 }
 
 fn capsule(p: Vec2, a: Vec2, b: Vec2, r: f32) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-    p.distance(a + ab * t) - r
+    crate::geom::segment_distance_f32(p, a, b) - r
 }
 
 fn circle(p: Vec2, c: Vec2, r: f32) -> f32 {

@@ -190,10 +190,7 @@ fn draw(rig: &Rig, joints: &[Vec2]) -> RgbaImage {
             }
         }
         for &[a, b] in &rig.bones {
-            let (a, b) = (joints[a], joints[b]);
-            let ab = b - a;
-            let u = ((p - a).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
-            if p.distance(a + ab * u) < 3.0 {
+            if crate::geom::segment_distance_f32(p, joints[a], joints[b]) < 3.0 {
                 return Rgba([120, 120, 130, 255]);
             }
         }

@@ -1089,6 +1089,7 @@ pub fn track_from(
 pub(crate) mod tests {
     use super::*;
     use crate::capture::Rect;
+    use crate::geom::segment_distance_f32 as segment_distance;
 
     #[test]
     fn the_colour_cost_is_the_weighted_mean_squared_difference_inside_at_edges_and_sparse() {
@@ -1168,9 +1169,7 @@ pub(crate) mod tests {
                     }
                 }
                 for (a, b) in [(shoulder, elbow), (elbow, hand)] {
-                    let ab = b - a;
-                    let u = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-                    if p.distance(a + ab * u) < 4.0 {
+                    if segment_distance(p, a, b) < 4.0 {
                         return image::Rgba([150, 150, 150, 255]);
                     }
                 }
@@ -1514,11 +1513,7 @@ pub(crate) mod tests {
                 let p = Vec2::new(x as f32, y as f32);
                 let d = [(shoulder, elbow), (elbow, hand)]
                     .iter()
-                    .map(|&(a, b)| {
-                        let ab = b - a;
-                        let u = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-                        p.distance(a + ab * u)
-                    })
+                    .map(|&(a, b)| segment_distance(p, a, b))
                     .fold(f32::INFINITY, f32::min);
                 if d < 7.0 {
                     image::Rgba([150, 150, 150, 255])
@@ -1563,11 +1558,7 @@ pub(crate) mod tests {
                     let hand =
                         (4..=16).contains(&t) && p.distance(hip + Vec2::new(-8.0, 0.0)) < 9.0;
                     let body = (p.x - 100.0).abs() < 30.0 && (neck.y..hip.y + 10.0).contains(&p.y);
-                    let thigh = {
-                        let (d, ab) = (p - hip, knee - hip);
-                        let s = (d.dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-                        p.distance(hip + ab * s) < 10.0
-                    };
+                    let thigh = segment_distance(p, hip, knee) < 10.0;
                     let c = if hand {
                         [245, 205, 170]
                     } else if body && p.y < pelvis.y {
@@ -1612,17 +1603,12 @@ pub(crate) mod tests {
             let shin = 60.0 - 20.0 * (1.0 - (t as f32 - 6.0).abs() / 6.0);
             let dir = Vec2::from_angle(std::f32::consts::FRAC_PI_2 + 0.02 * t as f32);
             let ankle = knee + dir * shin;
-            let near = |p: Vec2, a: Vec2, b: Vec2| {
-                let (d, ab) = (p - a, b - a);
-                let s = (d.dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-                p.distance(a + ab * s)
-            };
             frames.push(RgbaImage::from_fn(200, 200, |x, y| {
                 let p = Vec2::new(x as f32, y as f32);
                 let (thigh, leg, shoe) = (
-                    near(p, hip, knee),
-                    near(p, knee, ankle),
-                    near(p, ankle, ankle + dir * 14.0 + dir.perp() * 10.0),
+                    segment_distance(p, hip, knee),
+                    segment_distance(p, knee, ankle),
+                    segment_distance(p, ankle, ankle + dir * 14.0 + dir.perp() * 10.0),
                 );
                 let c = if shoe < 9.0 {
                     [120, 70, 40]

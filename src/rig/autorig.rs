@@ -200,6 +200,7 @@ pub(crate) fn at_length(line: &[DVec2], t: f64) -> Option<DVec2> {
 mod tests {
     use super::*;
     use crate::deform::{DeformParams, Deformer};
+    use crate::geom::segment_distance;
     use crate::sample;
     use crate::template::mask::Mask;
     use crate::template::{build_model, Model, ModelParams};
@@ -220,12 +221,6 @@ mod tests {
             let (dx, dy) = (x - 150.0, y - 150.0);
             dx.hypot(dy) < 70.0 + 50.0 * (5.0 * dy.atan2(dx)).cos()
         })
-    }
-
-    fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-        let ab = b - a;
-        let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-        p.distance(a + ab * t)
     }
 
     /// Four legs, a tail, a neck and a head on a long body, as a child would draw a dog.

@@ -212,16 +212,9 @@ pub fn simplify_open(poly: &[DVec2], tol: f64) -> Vec<DVec2> {
             continue;
         }
         let (a, b) = (poly[i], poly[j]);
-        let ab = b - a;
-        let len2 = ab.length_squared();
         let mut best = (0.0, i);
         for (k, &p) in poly.iter().enumerate().take(j).skip(i + 1) {
-            let d = if len2 > 0.0 {
-                let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
-                p.distance(a + ab * t)
-            } else {
-                p.distance(a)
-            };
+            let d = crate::geom::segment_distance(p, a, b);
             if d > best.0 {
                 best = (d, k);
             }
@@ -261,9 +254,7 @@ pub fn simplify_closed(poly: &[DVec2], tol: f64) -> Vec<DVec2> {
     // Point 0 was kept only as an anchor; drop it if it sits on the line through its neighbours.
     if first.len() > 3 {
         let (a, p, b) = (first[first.len() - 1], first[0], first[1]);
-        let ab = b - a;
-        let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-        if p.distance(a + ab * t) <= tol {
+        if crate::geom::segment_distance(p, a, b) <= tol {
             first.remove(0);
         }
     }
