@@ -271,8 +271,8 @@ impl Tip {
     /// The bone's length along the unit `dir` from `parent` at which its end looks most as it
     /// did, within `TIP_SHORTEST`–`TIP_LONGEST` of `length`, sought a pixel at a time with a
     /// slight pull towards `length` (the strip's `PULL` at the ends of the range), refined to
-    /// a fraction of a pixel. With it, the colour difference there (`w_a`·the mean squared
-    /// difference per channel).
+    /// a fraction of a pixel. With it, the colour difference there and at `length` itself
+    /// (`w_a`·the mean squared difference per channel): how much better the new length fits.
     pub(crate) fn best_length(
         &self,
         img: &RgbaImage,
@@ -281,7 +281,7 @@ impl Tip {
         length: f32,
         w_a: f32,
     ) -> (f32, f32, f32) {
-        if length.is_nan() || length < SHORTEST {
+        if !length.is_finite() || length < SHORTEST {
             return (length, f32::INFINITY, f32::INFINITY);
         }
         let (lo, hi) = (TIP_SHORTEST * length, TIP_LONGEST * length);
