@@ -7,8 +7,8 @@
 //! Run with `cargo bench --bench deform`.
 //!
 //! At about 5k vertices (one run, `-- --warm-up-time 0.5 --measurement-time 1.5`), Stage 2 to
-//! convergence over the joint areas against the whole mesh pinned: the sample 0.40 against
-//! 8.17 ms (20×), the slender limb 0.77 against 6.01 ms (7.8×). On the slender limb both take 7
+//! convergence over the joint areas against the whole mesh pinned: the sample 0.42 against
+//! 8.29 ms (19.8×), the slender limb 0.77 against 6.07 ms (7.9×). On the slender limb both take 7
 //! iterations and one iteration costs less per unknown over the joint areas (0.13 against
 //! 0.15 µs), so the ratio is about the share of unknowns (900 of 5739, against 5241): bands
 //! narrower than the bend asks for cost more iterations than they save unknowns (728 unknowns, 9
