@@ -2,7 +2,7 @@
 //! the same energy solved over the whole mesh (the paper's comparison with [13]) with the skeleton
 //! pinned as its handles and with nothing held, on two kinds of
 //! character at several mesh sizes: the chunky sample (assets/sample_rig.json and
-//! sample_pose.json), whose short, thick limbs make most of it joint area, and a slender
+//! sample_pose.json), whose short, thick limbs put much of it near a joint, and a slender
 //! four-bone limb bent at its three joints, where joint areas are a small part of the mesh.
 //! Run with `cargo bench --bench deform`.
 //!
