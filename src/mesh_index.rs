@@ -4,6 +4,23 @@
 
 use glam::DVec2;
 
+/// A test mesh: `nx` × `ny` points `spacing` apart, row by row, two triangles a cell.
+#[cfg(test)]
+pub(crate) fn grid(nx: u32, ny: u32, spacing: f64) -> (Vec<DVec2>, Vec<[u32; 3]>) {
+    let id = |x: u32, y: u32| y * nx + x;
+    let rest = (0..nx * ny)
+        .map(|i| DVec2::new(f64::from(i % nx), f64::from(i / nx)) * spacing)
+        .collect();
+    let mut triangles = Vec::new();
+    for y in 0..ny.saturating_sub(1) {
+        for x in 0..nx.saturating_sub(1) {
+            triangles.push([id(x, y), id(x + 1, y), id(x + 1, y + 1)]);
+            triangles.push([id(x, y), id(x + 1, y + 1), id(x, y + 1)]);
+        }
+    }
+    (rest, triangles)
+}
+
 /// Rows of `u32`s stored one after another: row `r` is `list[start[r]..start[r + 1]]`.
 #[derive(Clone, Debug, Default)]
 pub struct Rows {

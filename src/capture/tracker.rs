@@ -36,7 +36,7 @@
 //! the limb ends there (`limb::Tip`): where the shin's colour gives way to the shoe's. The strip
 //! tells the angle but not the length, and bones were taken to keep theirs, so a shin seen
 //! shortened (a squat: a third shorter, its shoe past it grown by as much, the paper's needles)
-//! kept its length and put the foot 20 px down inside the shoe.
+//! kept its length and put the foot up to 24 px down inside the shoe.
 //!
 //! A joint that has no strip (a hip inside the shorts) and whose template fits far worse than it
 //! has been fitting is taken as partly covered (a hand over it) and kept where its parent and
@@ -161,6 +161,15 @@ const UNSURE_FLOOR: f32 = 0.002;
 const UNSURE_FRAMES: u32 = 24;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
 const CONFIDENCE_SCALE: f32 = HIDDEN_COST / 2.0;
+
+/// Moves how a strip or a limb's end usually fits (`usual`) towards this frame's `fit`. A fit that
+/// has lost its limb does not count, or it would soon be how it usually fits and never be sought
+/// again.
+fn learn_fit(usual: &mut f32, fit: f32) {
+    if fit <= (STRIP_LOST * *usual).max(STRIP_LOST_FLOOR) {
+        *usual += TYPICAL_RATE * (fit - *usual);
+    }
+}
 
 /// A template: the RGB values of a rectangle, row by row, and its half sizes.
 #[derive(Clone)]
@@ -1014,16 +1023,8 @@ impl Tracker {
                     self.last_rel[j] = self.parent[j].map_or(Vec2::ZERO, |(p, _)| now[j] - now[p]);
                     self.hidden[j] = 0;
                     self.typical[j] += TYPICAL_RATE * (colours[j] - self.typical[j]);
-                    // A strip that has lost its limb does not count towards how it usually fits,
-                    // or it would soon fit as it usually does and never be sought again.
-                    let usual = self.strip_typical[j];
-                    if fits[j] <= (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
-                        self.strip_typical[j] += TYPICAL_RATE * (fits[j] - usual);
-                    }
-                    let usual = self.tip_typical[j];
-                    if tip_fits[j] <= (STRIP_LOST * usual).max(STRIP_LOST_FLOOR) {
-                        self.tip_typical[j] += TYPICAL_RATE * (tip_fits[j] - usual);
-                    }
+                    learn_fit(&mut self.strip_typical[j], fits[j]);
+                    learn_fit(&mut self.tip_typical[j], tip_fits[j]);
                 }
                 Mode::Robust => self.hidden[j] += 1,
             }

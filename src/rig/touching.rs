@@ -108,17 +108,7 @@ mod tests {
     /// Its rest positions, decomposition and edges.
     fn block() -> (Vec<DVec2>, Decomposition, Vec<(usize, usize)>) {
         let (nx, ny) = (13usize, 41usize);
-        let id = |x: usize, y: usize| (y * nx + x) as u32;
-        let rest: Vec<DVec2> = (0..nx * ny)
-            .map(|i| DVec2::new((i % nx) as f64 * 5.0, (i / nx) as f64 * 5.0))
-            .collect();
-        let mut triangles = Vec::new();
-        for y in 0..ny - 1 {
-            for x in 0..nx - 1 {
-                triangles.push([id(x, y), id(x + 1, y), id(x + 1, y + 1)]);
-                triangles.push([id(x, y), id(x + 1, y + 1), id(x, y + 1)]);
-            }
-        }
+        let (rest, triangles) = crate::mesh_index::grid(nx as u32, ny as u32, 5.0);
         let adjacency = Rows::adjacency(rest.len(), &triangles);
         let silhouette: Vec<bool> = (0..nx * ny)
             .map(|i| i % nx == 0 || i % nx == nx - 1 || i / nx == 0 || i / nx == ny - 1)

@@ -407,16 +407,7 @@ mod tests {
 
     fn grid(n: u32) -> Mesh {
         let id = |x: u32, y: u32| y * n + x;
-        let rest: Vec<DVec2> = (0..n * n)
-            .map(|i| DVec2::new(f64::from(i % n) * 10.0, f64::from(i / n) * 10.0))
-            .collect();
-        let mut tris = Vec::new();
-        for y in 0..n - 1 {
-            for x in 0..n - 1 {
-                tris.push([id(x, y), id(x + 1, y), id(x + 1, y + 1)]);
-                tris.push([id(x, y), id(x + 1, y + 1), id(x, y + 1)]);
-            }
-        }
+        let (rest, tris) = crate::mesh_index::grid(n, n, 10.0);
         let mut ring: Vec<u32> = (0..n).map(|x| id(x, 0)).collect();
         ring.extend((1..n).map(|y| id(n - 1, y)));
         ring.extend((0..n - 1).rev().map(|x| id(x, n - 1)));
