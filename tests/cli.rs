@@ -1088,3 +1088,97 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
         "--mode",
     );
 }
+
+/// The sample running (the stored run motion, a key every other frame after six frames out of
+/// rest, as `scripts/track-heldout.py` plays it) over `background`, rendered by `animate` and
+/// tracked from `side` px squares on its rig's joints: the mean and 95th-percentile error (px)
+/// against the poses it was rendered from, over every frame after the first.
+fn tracked_run(background: &str, side: u32) -> (f32, f32) {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/");
+    let read =
+        |path: &str| -> Value { serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap() };
+    let rig = read(&format!("{assets}sample_rig.json"));
+    let run = read(&format!("{assets}motions/run.json"));
+    let mut keys = vec![serde_json::json!({"frame": 0, "joints": rig["joints"]})];
+    for (k, f) in run["frames"].as_array().unwrap().iter().enumerate() {
+        keys.push(serde_json::json!({"frame": 6 + 2 * k, "joints": f["joints"]}));
+    }
+    std::fs::write(
+        p("keys.json"),
+        serde_json::json!({ "keys": keys }).to_string(),
+    )
+    .unwrap();
+    let rects: Vec<Value> = rig["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| serde_json::json!({"x": j[0], "y": j[1], "w": side, "h": side}))
+        .collect();
+    let init = serde_json::json!({"rects": rects, "bones": rig["bones"]});
+    std::fs::write(p("init.json"), init.to_string()).unwrap();
+    for args in [
+        vec!["sample", &p("sample.png")],
+        vec![
+            "animate",
+            &p("sample.png"),
+            "--rig",
+            &format!("{assets}sample_rig.json"),
+            "--keys",
+            &p("keys.json"),
+            "--background",
+            background,
+            "--gif",
+            &p("run.gif"),
+            "--json",
+            &p("truth.json"),
+        ],
+        vec![
+            "track",
+            &p("run.gif"),
+            "--init",
+            &p("init.json"),
+            "--json",
+            &p("track.json"),
+        ],
+    ] {
+        let o = skelanim(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (truth, track) = (read(&p("truth.json")), read(&p("track.json")));
+    let point = |v: &Value| (v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32);
+    let mut errors: Vec<f32> = Vec::new();
+    let frames = track["frames"].as_array().unwrap();
+    for (f, t) in frames.iter().zip(truth["keys"].as_array().unwrap()).skip(1) {
+        for (a, b) in f["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(t["joints"].as_array().unwrap())
+        {
+            let ((ax, ay), (bx, by)) = (point(a), point(b));
+            // A joint outside the picture cannot be seen.
+            if (0.0..512.0).contains(&bx) && (0.0..512.0).contains(&by) {
+                errors.push((ax - bx).hypot(ay - by));
+            }
+        }
+    }
+    errors.sort_by(f32::total_cmp);
+    let mean = errors.iter().sum::<f32>() / errors.len() as f32;
+    (mean, errors[errors.len() * 95 / 100])
+}
+
+#[test]
+fn the_sample_running_is_tracked_within_the_target_over_two_backdrops() {
+    // The hands swing over the thighs and the hips under them: the clip the robust mode last
+    // missed (3.3 / 9.9 px, and 10.4 / 47 px over the second backdrop, where a hand sliding over
+    // a hip took the leg away).
+    for (background, side) in [("f0e8d8", 15), ("d8e8d0", 17)] {
+        let (mean, p95) = tracked_run(background, side);
+        assert!(
+            mean <= 3.0 && p95 <= 8.0,
+            "over {background}: mean {mean:.2} px, 95th percentile {p95:.2} px"
+        );
+    }
+}

@@ -40,16 +40,20 @@
 //!
 //! A joint that has no strip (a hip inside the shorts) and whose template fits far worse than it
 //! has been fitting is taken as partly covered (a hand over it) and kept where its parent and
-//! bone put it (`UNSURE`).
+//! bone put it (`UNSURE`). A limb's end whose template and end both fit far worse than they have
+//! been (a hand over the thigh, the backdrop round it now the trousers) keeps its bone's
+//! predicted length: its template slid up the plain forearm to where skin still met the
+//! backdrop. A hidden joint keeps its bend to its parent's bone.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.6 / 1.6 px, jumping jacks 1.0 / 2.7, kicks
-//! 1.5 / 4.3, walk 1.2 / 3.2, jump 1.2 / 4.4, squats 2.1 / 6.2 and run 3.3 / 10.1 (not met: the
-//! hands pass behind the legs, and what shows of them is taken for the hand); a second character
-//! (a boxy robot, its arms drawn against its body) jacks 1.1 / 3.5, kicks 2.2 / 7.5, walk
-//! 1.2 / 3.8, squats 1.8 / 6.5, run 2.1 / 6.3, jump 1.2 / 5.4. Rendered afresh over another
-//! backdrop (`BACKGROUND=dce6ee`) with the page's 21 px squares (`SIDE=21`), never tuned on: all
-//! of them within 3 / 8 but the sample's run (4.2 / 19.3).
+//! mean / 95th percentile: the sample waving 0.6 / 1.5 px, jumping jacks 1.0 / 2.6, kicks
+//! 1.5 / 4.3, walk 1.1 / 2.7, jump 1.0 / 3.0, squats 2.1 / 6.2 and run 2.3 / 6.7; a second
+//! character (a boxy robot, its arms drawn against its body) jacks 1.1 / 3.5, kicks 2.3 / 7.4,
+//! walk 1.2 / 3.8, squats 1.8 / 6.6, run 2.2 / 6.6, jump 1.1 / 5.2. The same clips over two other
+//! backdrops with other squares (`BACKGROUND=dce6ee SIDE=21`, `BACKGROUND=d8e8d0 SIDE=17`) are
+//! all within 3 / 8 (the robot's run at 2.9 mean). Over a fourth (`BACKGROUND=f0dcdc SIDE=19`),
+//! rendered after the last change and never tuned on, all but the sample's squats (2.6 / 10.7:
+//! its feet, at the deepest squat up to 18 px down its grown shoes).
 
 use super::background::plain_border;
 use super::limb::{Limb, Tip};
@@ -149,7 +153,8 @@ const LENGTH_RETURN: f32 = 0.2;
 const TIP_BETTER: f32 = 0.7;
 const TIP_RANGE: (f32, f32) = (0.5, 1.25);
 /// A joint without a strip whose match fits `UNSURE` times worse than its template has been
-/// fitting (a running mean from the first frame on, at `TYPICAL_RATE`), and worse than the floor,
+/// fitting (a running mean from the first frame on, at `TYPICAL_RATE`, of the matches no more
+/// than `STRIP_LOST` times worse than it), and worse than the floor,
 /// is taken as partly covered and kept at its prediction, for up to `UNSURE_FRAMES` frames in a
 /// row; past them its look has changed for good and the match stands. The usual colour cost
 /// (`typical`) starts at a tenth of the hidden cost and takes a dozen frames to come down to a
@@ -157,6 +162,11 @@ const TIP_RANGE: (f32, f32) = (0.5, 1.25);
 /// 0.004–0.006 under a hand for twelve, below a typical still at 0.003, and slid 20 px up the
 /// shirt and took the leg with it.
 const UNSURE: f32 = 6.0;
+/// The same for a limb's end (`end_unsure` in `step`): a second sign, its end not looking like
+/// itself, is asked for too, so a lesser worsening will do. On the sample's run, a hand over the
+/// thigh at 3, 4, 5 or 6 times: mean / p95 2.21 / 6.28, 2.31 / 7.12, 2.22 / 6.65, 2.22 / 6.65 px
+/// (3.31 / 9.88 without).
+const END_UNSURE: f32 = 4.0;
 const UNSURE_FLOOR: f32 = 0.002;
 const UNSURE_FRAMES: u32 = 24;
 /// Confidence falls off with the colour cost on this scale (about 0.14 at the hidden cost).
@@ -383,6 +393,25 @@ fn bone_angle(parent: Option<(usize, usize)>, joints: &[Vec2], j: usize) -> f32 
     parent.map_or(0.0, |(p, _)| (joints[j] - joints[p]).to_angle())
 }
 
+/// The angle of the bone a joint's parent hangs from (None where the parent is the root).
+fn parent_bone_angle(parent: &[Option<(usize, usize)>], joints: &[Vec2], j: usize) -> Option<f32> {
+    let (p, _) = parent[j]?;
+    let (q, _) = parent[p]?;
+    Some((joints[p] - joints[q]).to_angle())
+}
+
+/// Where joint `j` sits on its limb at `joints`: from its parent, and its parent's bone angle.
+fn place_on_limb(
+    parent: &[Option<(usize, usize)>],
+    joints: &[Vec2],
+    j: usize,
+) -> (Vec2, Option<f32>) {
+    (
+        parent[j].map_or(Vec2::ZERO, |(p, _)| joints[j] - joints[p]),
+        parent_bone_angle(parent, joints, j),
+    )
+}
+
 /// The tracker between frames: the templates, the joints' recent positions and the order they are
 /// sought in. `step` tracks one more frame, so a caller can report progress and stop between
 /// frames.
@@ -398,9 +427,11 @@ pub struct Tracker {
     reference: Seen,
     last: Vec<(Vec2, f32)>,
     last_image: Vec<std::rc::Rc<RgbaImage>>,
-    /// Where each joint last sat on its limb (from its parent), and for how many frames since
-    /// it has been hidden.
+    /// Where each joint last sat on its limb (from its parent), the angle of its parent's bone
+    /// then (None where the parent is the root), and for how many frames since it has been
+    /// hidden.
     last_rel: Vec<Vec2>,
+    last_turn: Vec<Option<f32>>,
     /// Each joint's bone length in the reference frame (0 for the root), and the figure's size
     /// now against then (its bones' total length), last frame.
     rest_length: Vec<f32>,
@@ -557,6 +588,9 @@ impl Tracker {
         let seen: Vec<(Vec2, f32)> = (0..n)
             .map(|j| (start[j], bone_angle(tree.parent[j], &start, j)))
             .collect();
+        let places: Vec<_> = (0..n)
+            .map(|j| place_on_limb(&tree.parent, &start, j))
+            .collect();
         let image = std::rc::Rc::new(reference.clone());
         let figure = plain_border(reference)
             .then(|| key_out(reference, border_colour(reference), FIGURE_TOLERANCE));
@@ -602,9 +636,8 @@ impl Tracker {
                 image: image.clone(),
                 joints: seen.clone(),
             },
-            last_rel: (0..n)
-                .map(|j| tree.parent[j].map_or(Vec2::ZERO, |(p, _)| start[j] - start[p]))
-                .collect(),
+            last_rel: places.iter().map(|p| p.0).collect(),
+            last_turn: places.iter().map(|p| p.1).collect(),
             rest_length: (0..n)
                 .map(|j| tree.parent[j].map_or(0.0, |(p, _)| start[j].distance(start[p])))
                 .collect(),
@@ -621,6 +654,18 @@ impl Tracker {
             parent: tree.parent,
             history,
         })
+    }
+
+    /// Where joint `j` sits while it cannot be seen: on its limb as last seen, turned with its
+    /// parent's bone since (an arm swinging on with a hand hidden keeps its elbow's bend; kept
+    /// in the picture's frame, the hand stayed behind as the forearm swung on).
+    fn kept_place(&self, j: usize, now: &[Vec2]) -> Option<Vec2> {
+        let (p, _) = self.parent[j]?;
+        let turn = match (self.last_turn[j], parent_bone_angle(&self.parent, now, j)) {
+            (Some(then), Some(angle)) => angle - then,
+            _ => 0.0,
+        };
+        Some(now[p] + Vec2::from_angle(turn).rotate(self.last_rel[j]))
     }
 
     /// The joints where tracking starts (the reference frame), fully confident.
@@ -963,39 +1008,57 @@ impl Tracker {
                 }
             } else if params.mode == Mode::Robust {
                 // Hidden (another limb is in front): it keeps its place on the limb as last
-                // seen, moving with its parent (extrapolating its swing runs away).
-                found = match self.parent[j] {
-                    Some((p, _)) => now[p] + self.last_rel[j],
-                    None => predicted,
-                };
+                // seen, moving and turning with its parent (extrapolating its swing runs away).
+                found = self.kept_place(j, &now).unwrap_or(predicted);
             }
             // A joint whose place nothing but its template tells (no strip) and whose template
             // fits far worse than it has been fitting is partly covered (a hand over a hip): what
             // still shows of it fits best off its place, so it keeps the place its parent and
             // bone predict, and what it looks like there is not taken as its look.
-            let unsure = params.mode == Mode::Robust
-                && self.parent[j].is_some()
-                && self.limbs[j].is_none()
-                && colour <= HIDDEN_COST
-                && colour > (UNSURE * self.settled[j]).max(UNSURE_FLOOR)
-                && self.unsure[j] < UNSURE_FRAMES;
+            let unsure_at = |k: f32| {
+                params.mode == Mode::Robust
+                    && colour <= HIDDEN_COST
+                    && colour > (k * self.settled[j]).max(UNSURE_FLOOR)
+                    && self.unsure[j] < UNSURE_FRAMES
+            };
+            let unsure = self.parent[j].is_some() && self.limbs[j].is_none() && unsure_at(UNSURE);
+            // The same at a limb's end whose end does not look like itself either (a hand over
+            // the thigh, the backdrop round it now the trousers): its template slides up the
+            // forearm to where the skin still meets the backdrop, so it keeps its bone's
+            // predicted length, at the angle it matched at.
+            let end_unsure = !refound
+                && self.tips[j].is_some()
+                && tip_fits[j] > (REFOUND * self.tip_typical[j]).max(STRIP_FOUND_FLOOR)
+                && unsure_at(END_UNSURE);
             if unsure {
                 found = predicted;
                 self.unsure[j] += 1;
                 held[j] = true;
+            } else if let (true, Some((p, _))) = (end_unsure, self.parent[j]) {
+                let length = predicted.distance(now[p]);
+                found = now[p] + (found - now[p]).normalize_or_zero() * length;
+                self.unsure[j] += 1;
+                held[j] = true;
             } else if colour <= HIDDEN_COST {
                 // Held as long as it may be, it takes the match, and how it fits there as usual.
+                // A match far worse than the settled fit does not count towards it: a hand
+                // sliding over a hip a little more each frame raised it as fast as the cost
+                // rose, and the hip was never held.
                 let fresh = !self.settled[j].is_finite() || self.unsure[j] >= UNSURE_FRAMES;
-                self.settled[j] = if fresh {
-                    colour
-                } else {
-                    self.settled[j] + TYPICAL_RATE * (colour - self.settled[j])
-                };
+                if fresh {
+                    self.settled[j] = colour;
+                } else if colour <= STRIP_LOST * self.settled[j] {
+                    self.settled[j] += TYPICAL_RATE * (colour - self.settled[j]);
+                }
                 self.unsure[j] = 0;
             }
             confidence[j] = (-colour / CONFIDENCE_SCALE).exp();
             colours[j] = colour;
             now[j] = found;
+            if held[j] {
+                // Where it is held is where it sits on its limb if it is hidden next.
+                (self.last_rel[j], self.last_turn[j]) = place_on_limb(&self.parent, &now, j);
+            }
         }
         for (history, &p) in self.history.iter_mut().zip(&now) {
             history.push(p);
@@ -1020,7 +1083,7 @@ impl Tracker {
                 Mode::Robust if confidence[j] > (-HIDDEN_COST / CONFIDENCE_SCALE).exp() => {
                     self.last[j] = (now[j], bone_angle(self.parent[j], &now, j));
                     self.last_image[j] = image.clone();
-                    self.last_rel[j] = self.parent[j].map_or(Vec2::ZERO, |(p, _)| now[j] - now[p]);
+                    (self.last_rel[j], self.last_turn[j]) = place_on_limb(&self.parent, &now, j);
                     self.hidden[j] = 0;
                     self.typical[j] += TYPICAL_RATE * (colours[j] - self.typical[j]);
                     learn_fit(&mut self.strip_typical[j], fits[j]);
@@ -1441,7 +1504,9 @@ pub(crate) mod tests {
     #[test]
     fn a_strip_lost_for_several_frames_is_still_sought_when_its_limb_is_back() {
         // While the head is out of the picture the joint is matched at the crown's look where
-        // the lost bone ends, while its strip fits nowhere; then the whole head is back.
+        // the lost bone ends (and, once that fits far worse than the crown did, held there at
+        // its bone's predicted length, which draws back towards the first length: up to 5 px
+        // out), while its strip fits nowhere; then the whole head is back.
         let figure = Standing::new();
         let (whole, gone) = (figure.image(true), figure.image(false));
         let mut tracker = figure.tracked();
@@ -1451,8 +1516,8 @@ pub(crate) mod tests {
             let f = tracker.step(&gone);
             let at = Vec2::new(f.joints[1][0], f.joints[1][1]);
             assert!(
-                at.distance(figure.lost) < 3.0,
-                "{at}: the decoy is not where the joint is"
+                at.distance(figure.lost) < 6.0,
+                "{at}: the joint left the lost bone's end"
             );
         }
         // Its strip's usual fit is still the limb's, so the strip is sought all round as soon
