@@ -13,7 +13,12 @@
 //! 0.15 µs), so the ratio is about the share of unknowns (900 of 5739, against 5241): bands
 //! narrower than the bend asks for cost more iterations than they save unknowns (728 unknowns, 9
 //! iterations, no faster), and what speeds the iterations (over-relaxing the global step) speeds
-//! the whole mesh more.
+//! the whole mesh more. Counted per joint area (209, 419 and 272 unknowns, 5, 5 and 7 iterations)
+//! the joint areas do 5044 unknown-iterations against the whole mesh's 36 687 (7.3×); a band rule
+//! a hair narrower (`BAND_PER_RADIAN` 0.59: the 120° joint at 1.25 half-widths, 351 unknowns)
+//! takes 6 iterations there and does 5055. Under `perf` the two triangular solves are 39% of the
+//! joint areas' time and 50% of the whole mesh's, so even if every other part of an iteration
+//! took no time the ratio would reach only about 10× (7.8 × 0.50 / 0.39).
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};
