@@ -163,9 +163,10 @@ const TIP_RANGE: (f32, f32) = (0.5, 1.25);
 /// shirt and took the leg with it.
 const UNSURE: f32 = 6.0;
 /// The same for a limb's end (`end_unsure` in `step`): a second sign, its end not looking like
-/// itself, is asked for too, so a lesser worsening will do. On the sample's run, a hand over the
-/// thigh at 3, 4, 5 or 6 times: mean / p95 2.21 / 6.28, 2.31 / 7.12, 2.22 / 6.65, 2.22 / 6.65 px
-/// (3.31 / 9.88 without).
+/// itself, is asked for too, so a lesser worsening will do. On the sample's run (its hands over
+/// its thighs) at 3, 4 or 6 times: mean / p95 2.18 / 6.19, 2.34 / 6.70, 2.30 / 7.42 px (3.31 /
+/// 9.88 before); the robot's run over another backdrop, near the target's edge on its crossing
+/// legs: 2.95, 2.93 and 3.01 mean.
 const END_UNSURE: f32 = 4.0;
 const UNSURE_FLOOR: f32 = 0.002;
 const UNSURE_FRAMES: u32 = 24;
