@@ -1099,7 +1099,8 @@ fn tracked_run(background: &str, side: u32) -> (f32, f32) {
     let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/");
     let read =
         |path: &str| -> Value { serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap() };
-    let rig = read(&format!("{assets}sample_rig.json"));
+    let rig_path = format!("{assets}sample_rig.json");
+    let rig = read(&rig_path);
     let run = read(&format!("{assets}motions/run.json"));
     let mut keys = vec![serde_json::json!({"frame": 0, "joints": rig["joints"]})];
     for (k, f) in run["frames"].as_array().unwrap().iter().enumerate() {
@@ -1124,7 +1125,7 @@ fn tracked_run(background: &str, side: u32) -> (f32, f32) {
             "animate",
             &p("sample.png"),
             "--rig",
-            &format!("{assets}sample_rig.json"),
+            &rig_path,
             "--keys",
             &p("keys.json"),
             "--background",
