@@ -79,6 +79,8 @@ proptest! {
         // Never worse: fewer inverted triangles, or as many and no more energy.
         let (folds, folds1) = (d.inverted_triangles(out.vertices()), d.inverted_triangles(&out.stage1));
         prop_assert!(folds <= folds1);
+        // Stage 2 counts its folds over the triangles it moved alone: no other can be folded.
+        prop_assert_eq!(s.inverted, d.inverted_triangles(&s.positions));
         if folds == folds1 {
             prop_assert!(s.energy <= s.energy_stage1 * (1.0 + 1e-9) + 1e-9, "{} > {}", s.energy, s.energy_stage1);
         }

@@ -148,6 +148,9 @@ enum Whole {
 struct Setup {
     blend: JointBlend,
     parts: Vec<Rc<Part>>,
+    /// The piecewise triangles (see `Deformer::piecewise`) no joint area moves: with the joint
+    /// areas' own, the only triangles a pose can leave folded.
+    unmoved_piecewise: Vec<u32>,
     /// How many vertices its joint areas solve for, and how many of them are off the silhouette.
     unknowns: usize,
     joint_vertices: usize,
@@ -229,6 +232,11 @@ pub struct Deformer {
     in_cap: Vec<bool>,
     /// Each triangle's rest orientation (the sign of its area), for counting folds.
     rest_sign: Vec<f64>,
+    /// The triangles Stage 1 does not carry by one map: those across regions, and those across
+    /// a bone's end, whose cap and body scale differently. Every other triangle is turned and
+    /// scaled by positive factors, so stays upright; these alone can fold where no joint area
+    /// moves them (a bone squashed to 1% of its length).
+    piecewise: Vec<u32>,
 }
 
 impl Deformer {
@@ -298,6 +306,12 @@ impl Deformer {
             .iter()
             .map(|t| doubled_area(t, &rest).signum())
             .collect();
+        let piece = |v: u32| (decomposition.region[v as usize], in_cap[v as usize]);
+        let piecewise = (0u32..)
+            .zip(&model.triangles)
+            .filter(|(_, t)| t[1..].iter().any(|&v| piece(v) != piece(t[0])))
+            .map(|(k, _)| k)
+            .collect();
         // Every vertex of a joint triangle (§3.2) is always solved for; bands are added per pose.
         let mut joint_triangle_vertices = vec![false; rest.len()];
         for (t, c) in model.triangles.iter().zip(&decomposition.triangle_class) {
@@ -336,6 +350,7 @@ impl Deformer {
             bone_area,
             in_cap,
             rest_sign,
+            piecewise,
         };
         d.whole = whole.map(|w| d.whole_mesh_unknowns(w));
         // The rest pose's setup (the paper's joint area), made now so a system that cannot be
@@ -451,8 +466,15 @@ impl Deformer {
             cache.insert(group, part.clone());
             parts.push(part);
         }
+        let unmoved_piecewise = self
+            .piecewise
+            .iter()
+            .copied()
+            .filter(|&k| !self.triangles[k as usize].iter().any(|&v| area[v as usize]))
+            .collect();
         let setup = Rc::new(Setup {
             blend,
+            unmoved_piecewise,
             unknowns: area.iter().filter(|&&u| u).count(),
             joint_vertices: self.count_joint_vertices(&area),
             parts,
@@ -628,9 +650,11 @@ impl Deformer {
         let key = self.band_key(frames);
         let mut best = self.stage2_with(&key, frames, stage1, warm);
         let widest = vec![self.max_level(); key.len()];
-        if key != widest && self.inverted_triangles(&best.positions) > 0 {
+        // Each result counts its own inverted triangles over the triangles it moved: counting
+        // them over the whole mesh was 3% of a slender limb's Stage 2 at 5.7k vertices.
+        if key != widest && best.inverted > 0 {
             let wide = self.stage2_with(&widest, frames, stage1, warm);
-            let rank = |r: &Stage2Result| (self.inverted_triangles(&r.positions), r.energy);
+            let rank = |r: &Stage2Result| (r.inverted, r.energy);
             if rank(&wide) < rank(&best) {
                 best = wide;
             }
@@ -647,7 +671,7 @@ impl Deformer {
     ) -> Stage2Result {
         let Ok(setup) = self.setup(key) else {
             // A system that cannot be factorised: Stage 1 stands (never worse than it).
-            return Stage2Result::unsolved(stage1);
+            return Stage2Result::unsolved(stage1, self.inverted_triangles(stage1));
         };
         let targets: Vec<Vec<DVec2>> = setup
             .parts
@@ -683,6 +707,7 @@ impl Deformer {
             energy: 0.0,
             unknowns: setup.unknowns,
             joint_vertices: setup.joint_vertices,
+            inverted: 0,
         };
         // Each joint area's energy where its iterations begin: an iteration of one joint area is
         // followed by another only while it lowers the whole pose's energy by the tolerance, as
@@ -729,7 +754,13 @@ impl Deformer {
             result.converged &= solved.converged;
             result.energy_stage1 += solved.energy_stage1;
             result.energy += solved.energy;
+            result.inverted += solved.inverted;
         }
+        result.inverted += setup
+            .unmoved_piecewise
+            .iter()
+            .filter(|&&k| self.inverted_at(k as usize, &x))
+            .count();
         result.positions = x;
         result
     }
@@ -791,11 +822,13 @@ impl Deformer {
 
     /// Triangles whose orientation flipped relative to the rest mesh.
     pub fn inverted_triangles(&self, positions: &[DVec2]) -> usize {
-        self.triangles
-            .iter()
-            .zip(&self.rest_sign)
-            .filter(|(t, &sign)| sign != doubled_area(t, positions).signum())
+        (0..self.triangles.len())
+            .filter(|&k| self.inverted_at(k, positions))
             .count()
+    }
+
+    fn inverted_at(&self, k: usize, positions: &[DVec2]) -> bool {
+        self.rest_sign[k] != doubled_area(&self.triangles[k], positions).signum()
     }
 
     pub fn area(&self, positions: &[DVec2]) -> f64 {

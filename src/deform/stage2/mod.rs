@@ -111,11 +111,16 @@ pub struct Stage2Result {
     /// The vertices this pose solved for, and those of them off the silhouette.
     pub unknowns: usize,
     pub joint_vertices: usize,
+    /// Triangles left inverted among those the joint areas move. Every other triangle has its
+    /// three vertices in one region (a triangle across regions is a joint triangle, whose
+    /// vertices are all unknowns), which Stage 1 only turns and scales, so it stays upright.
+    pub inverted: usize,
 }
 
 impl Stage2Result {
-    /// Stage 1 as it is, when there was nothing Stage 2 could solve.
-    pub fn unsolved(stage1: &[DVec2]) -> Self {
+    /// Stage 1 as it is, when there was nothing Stage 2 could solve (`inverted` counted by the
+    /// caller over the whole mesh: no joint area says which triangles Stage 1 folded).
+    pub fn unsolved(stage1: &[DVec2], inverted: usize) -> Self {
         Stage2Result {
             positions: stage1.to_vec(),
             iterations: 0,
@@ -124,6 +129,7 @@ impl Stage2Result {
             energy: f64::NAN,
             unknowns: 0,
             joint_vertices: 0,
+            inverted,
         }
     }
 }
@@ -135,6 +141,8 @@ pub struct Solved {
     pub converged: bool,
     pub energy_stage1: f64,
     pub energy: f64,
+    /// Its moving triangles left inverted.
+    pub inverted: usize,
 }
 
 /// The factorised problem of one joint area (a connected set of unknowns) on one mesh.
@@ -228,9 +236,11 @@ impl JointSolver {
             converged: true,
             energy_stage1,
             energy: energy_stage1,
+            inverted: 0,
         };
         let Some(llt) = &self.llt else {
             self.place(stage1, x);
+            result.inverted = self.inverted(stage1);
             return result;
         };
         for &v in &self.unknowns {
@@ -281,6 +291,7 @@ impl JointSolver {
         }
         self.scatter(&best.2, x);
         result.energy = best.1;
+        result.inverted = best.0;
         result
     }
 
