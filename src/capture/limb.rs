@@ -140,6 +140,23 @@ impl Limb {
         span: f32,
         w_a: f32,
     ) -> (f32, f32) {
+        self.best_angle_below(img, parent, angle, length, span, w_a, f32::INFINITY)
+            .unwrap_or((angle, f32::INFINITY))
+    }
+
+    /// `best_angle`, where only a cost (colour and pull) below `limit` counts: None if none is.
+    /// Most of the strips laid then stop after a few rows.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn best_angle_below(
+        &self,
+        img: &RgbaImage,
+        parent: Vec2,
+        angle: f32,
+        length: f32,
+        span: f32,
+        w_a: f32,
+        limit: f32,
+    ) -> Option<(f32, f32)> {
         let step = 1.0 / length.max(SHORTEST);
         let span = span.max(step);
         let cost = |a: f32, limit: f32| {
@@ -155,13 +172,16 @@ impl Limb {
             ) + pull
         };
         let steps = (span / step).ceil() as i32;
-        let mut best = (f32::INFINITY, angle);
+        let mut best = (limit, angle);
         for k in (-steps..=steps).step_by(2) {
             let a = angle + k as f32 * step;
             let c = cost(a, best.0);
             if c < best.0 {
                 best = (c, a);
             }
+        }
+        if best.0 >= limit {
+            return None;
         }
         let around = best.1;
         for a in [around - step, around + step] {
@@ -177,7 +197,7 @@ impl Limb {
                 Vec2::from_angle(best.1) * length,
                 f32::INFINITY,
             );
-        (best.1, colour)
+        Some((best.1, colour))
     }
 }
 
@@ -268,6 +288,18 @@ impl Tip {
         sum / (3.0 * self.at.len() as f32)
     }
 
+    /// `w_a`·the colour difference with the bone laid from `parent` along the unit `dir` at `length`.
+    pub(crate) fn fit(
+        &self,
+        img: &RgbaImage,
+        parent: Vec2,
+        dir: Vec2,
+        length: f32,
+        w_a: f32,
+    ) -> f32 {
+        w_a * self.distance(img, parent, dir, length)
+    }
+
     /// The bone's length along the unit `dir` from `parent` at which its end looks most as it
     /// did, within `TIP_SHORTEST`–`TIP_LONGEST` of `length`, sought a pixel at a time with a
     /// slight pull towards `length` (the strip's `PULL` at the ends of the range), refined to
@@ -306,6 +338,64 @@ impl Tip {
             w_a * self.distance(img, parent, dir, length),
         )
     }
+}
+
+/// Pixels between the lengths a leaf bone is laid at when its angle and length are sought
+/// together.
+const LAY_STEP: f32 = 3.0;
+
+/// A leaf bone laid by its strip and its end together: its angle and length, and the two fits
+/// there (`w_a`·the mean squared colour difference per channel).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Laid {
+    pub angle: f32,
+    pub length: f32,
+    pub strip: f32,
+    pub end: f32,
+}
+
+/// The angle and length of a leaf bone from `parent` at which its strip and its end fit best
+/// together (their fits added), over the lengths within `TIP_SHORTEST`–`TIP_LONGEST` of
+/// `length` (as laid so far) and inside `range`, `LAY_STEP` apart, each at the strip's best angle within
+/// `span` of `angle`. None unless some fits below `limit`. Sought one after the other, a strip
+/// laid at a length that reaches past the limb's end (a shin seen shortened in a squat, laid into
+/// its shoe) lines up at the wrong angle, and the end read along that line then gives the wrong
+/// length, each error feeding the other: the sample's deepest squat put the shin 20° out and 10
+/// px long, where the two fits together are least within 2° and 3 px of it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn lay_leaf(
+    limb: &Limb,
+    tip: &Tip,
+    img: &RgbaImage,
+    parent: Vec2,
+    (angle, length, span): (f32, f32, f32),
+    range: (f32, f32),
+    w_a: f32,
+    limit: f32,
+) -> Option<Laid> {
+    let lo = (TIP_SHORTEST * length).max(range.0);
+    let hi = (TIP_LONGEST * length).min(range.1);
+    let mut best: Option<Laid> = None;
+    let mut below = limit;
+    let mut l = lo;
+    while l <= hi {
+        // The end's fit is never negative, so a strip that alone fits worse than the best pair
+        // so far is given up after a few rows.
+        if let Some((a, strip)) = limb.best_angle_below(img, parent, angle, l, span, w_a, below) {
+            let end = tip.fit(img, parent, Vec2::from_angle(a), l, w_a);
+            if strip + end < below {
+                below = strip + end;
+                best = Some(Laid {
+                    angle: a,
+                    length: l,
+                    strip,
+                    end,
+                });
+            }
+        }
+        l += LAY_STEP;
+    }
+    best
 }
 
 #[cfg(test)]
@@ -452,5 +542,54 @@ mod tests {
         // A plain bar has no end to read a length from.
         let start = Vec2::new(50.0, 60.0);
         assert!(Tip::cut(&bar(0.0), start, start + Vec2::new(40.0, 0.0), 3.0).is_none());
+    }
+
+    /// An outlined blue shin from the knee at (60, 20) at `angle`, `shin` px long, into a brown
+    /// shoe that reaches out 24 px to the left of its end, on cream.
+    fn shin_into_shoe(angle: f32, shin: f32) -> RgbaImage {
+        let knee = Vec2::new(60.0, 20.0);
+        let dir = Vec2::from_angle(angle);
+        let ankle = knee + dir * shin;
+        RgbaImage::from_fn(140, 140, |x, y| {
+            let p = Vec2::new(x as f32, y as f32);
+            let d = p - knee;
+            let (along, across) = (d.dot(dir), d.perp_dot(dir).abs());
+            let in_shoe = (p.y - ankle.y - 6.0).abs() <= 9.0
+                && (ankle.x - 24.0..=ankle.x + 9.0).contains(&p.x);
+            let c = if in_shoe {
+                [120, 70, 40]
+            } else if (0.0..=shin).contains(&along) && across <= 6.0 {
+                [60, 70, 140]
+            } else if (0.0..=shin).contains(&along) && across <= 8.0 {
+                [20, 20, 20]
+            } else {
+                [240, 232, 216]
+            };
+            image::Rgba([c[0], c[1], c[2], 255])
+        })
+    }
+
+    #[test]
+    fn a_shin_seen_shortened_is_laid_by_its_strip_and_end_together() {
+        use std::f32::consts::FRAC_PI_2;
+        let knee = Vec2::new(60.0, 20.0);
+        let w_a = 1.0 / 65025.0;
+        let rest = shin_into_shoe(FRAC_PI_2 + 0.15, 70.0);
+        let ankle = knee + Vec2::from_angle(FRAC_PI_2 + 0.15) * 70.0;
+        let limb = Limb::cut(&rest, knee, ankle, 6.0).expect("an outlined shin");
+        let tip = Tip::cut(&rest, knee, ankle, 3.0).expect("the shin gives way to the shoe");
+        // Seen end on the shin is 50 px long and has turned back to upright; predicted as it was.
+        let now = shin_into_shoe(FRAC_PI_2, 50.0);
+        let predicted = (FRAC_PI_2 + 0.15, 64.0, 0.4);
+        let laid = lay_leaf(&limb, &tip, &now, knee, predicted, (35.0, 90.0), w_a, 1.0)
+            .expect("some pair fits");
+        assert!(
+            (laid.angle - FRAC_PI_2).abs() < 0.04,
+            "angle {}",
+            laid.angle
+        );
+        assert!((laid.length - 50.0).abs() <= 2.0, "length {}", laid.length);
+        // Nothing fits below a limit of no cost at all.
+        assert!(lay_leaf(&limb, &tip, &now, knee, predicted, (35.0, 90.0), w_a, 0.0).is_none());
     }
 }

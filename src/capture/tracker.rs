@@ -36,7 +36,10 @@
 //! the limb ends there (`limb::Tip`): where the shin's colour gives way to the shoe's. The strip
 //! tells the angle but not the length, and bones were taken to keep theirs, so a shin seen
 //! shortened (a squat: a third shorter, its shoe past it grown by as much, the paper's needles)
-//! kept its length and put the foot up to 24 px down inside the shoe.
+//! kept its length and put the foot up to 24 px down inside the shoe. Where the strip or the end
+//! fits worse than usual, the angle and the length are also sought together (`limb::lay_leaf`):
+//! sought one after the other, a strip laid too long into the shoe lined up 20° out and the end
+//! read along it stayed too long.
 //!
 //! A joint that has no strip (a hip inside the shorts) and whose template fits far worse than it
 //! has been fitting is taken as partly covered (a hand over it) and kept where its parent and
@@ -46,17 +49,19 @@
 //! backdrop. A hidden joint keeps its bend to its parent's bone.
 //!
 //! On clips rendered from the deformer (`scripts/track-heldout.py`, r = 24, the default backdrop),
-//! mean / 95th percentile: the sample waving 0.6 / 1.5 px, jumping jacks 1.0 / 2.6, kicks
-//! 1.5 / 4.3, walk 1.1 / 2.7, jump 1.0 / 3.0, squats 2.1 / 6.2 and run 2.3 / 6.7; a second
-//! character (a boxy robot, its arms drawn against its body) jacks 1.1 / 3.5, kicks 2.3 / 7.4,
-//! walk 1.2 / 3.8, squats 1.8 / 6.6, run 2.2 / 6.6, jump 1.1 / 5.2. The same clips over two other
-//! backdrops with other squares (`BACKGROUND=dce6ee SIDE=21`, `BACKGROUND=d8e8d0 SIDE=17`) are
-//! all within 3 / 8 (the robot's run at 2.9 mean). Over a fourth (`BACKGROUND=f0dcdc SIDE=19`),
-//! rendered after the last change and never tuned on, all but the sample's squats (2.6 / 10.7:
-//! its feet, at the deepest squat up to 18 px down its grown shoes).
+//! mean / 95th percentile: the sample waving 0.6 / 1.6 px, jumping jacks 1.0 / 2.6, kicks
+//! 1.5 / 4.3, walk 1.1 / 2.6, jump 1.0 / 3.1, squats 1.9 / 5.1 and run 2.3 / 6.9; a second
+//! character (a boxy robot, its arms drawn against its body) jacks 1.1 / 3.5, kicks 2.3 / 7.3,
+//! walk 1.2 / 3.8, squats 1.8 / 6.7, run 2.1 / 6.6, jump 1.1 / 5.1. The same clips over five
+//! other backdrops with other squares (`BACKGROUND=dce6ee SIDE=21`, `d8e8d0 SIDE=17`, `f0dcdc
+//! SIDE=19`, `e0e8f0 SIDE=23`, `f4ece0 SIDE=13`) are all within 3 / 8 but one: the robot's run
+//! with 13 px squares (4.7 / 16.7: its arms swing over the torso, the spine's strip is lost and
+//! the pelvis, laid at the angle that strip still fits best, swings 20 px from side to side and
+//! takes a leg with it). Over a sixth (`ece4f4 SIDE=25`), rendered after the last change and
+//! never tuned on, all 13 are (the sample's run 2.4 / 7.0, its squats 2.2 / 6.0).
 
 use super::background::plain_border;
-use super::limb::{Limb, Tip};
+use super::limb::{self, Limb, Tip};
 use super::pixels;
 use super::{CaptureError, Init, Track, TrackedFrame};
 use crate::template::mask::{border_colour, key_out};
@@ -152,6 +157,20 @@ const LENGTH_RETURN: f32 = 0.2;
 /// p95 13.0 / 97.9 px; 3.8 / 23.9 with the range, 5.0 / 31.0 without the ends).
 const TIP_BETTER: f32 = 0.7;
 const TIP_RANGE: (f32, f32) = (0.5, 1.25);
+/// A leaf bone whose strip or end fits `LAY_OFF` times worse than usual (`strip_typical`,
+/// `tip_typical`) is also laid by both together (`limb::lay_leaf`), and taken there where the two
+/// fits add up to under `LAY_BETTER` of theirs as laid and its end fits within `REFOUND` times
+/// its usual fit (or `LAY_END_FLOOR`). Measured over 82 held-out renders (13 clips over six
+/// backdrops and square sizes), mean / p95 averaged: 1.64 / 5.34 px before, 1.58 / 5.01 with;
+/// the sample's squats with 19 px squares over three backdrops 2.52–2.61 / 9.85–10.70 before,
+/// 2.16–2.33 / 5.92–7.39 with, and with 13 px squares 2.39 / 10.62 → 1.90 / 5.63. The end's
+/// floor is lower than the strips' (`STRIP_FOUND_FLOOR`): at 0.005 a shin hidden behind the
+/// other leg in the sample's run was laid 13 px short at the other leg's shoe (p95 7.64 against
+/// 6.70 before). Sought only where something fits worse than usual (about a third of the
+/// squat's leaf bones), since each length lays the strip again.
+const LAY_OFF: f32 = 1.5;
+const LAY_BETTER: f32 = 0.9;
+const LAY_END_FLOOR: f32 = 0.002;
 /// A joint without a strip whose match fits `UNSURE` times worse than its template has been
 /// fitting (a running mean from the first frame on, at `TYPICAL_RATE`, of the matches no more
 /// than `STRIP_LOST` times worse than it), and worse than the floor,
@@ -873,6 +892,30 @@ impl Tracker {
                                 (a, fits[j]) = limb.best_angle(img, now[p], a, l, span, w_a);
                             }
                             length = l;
+                        }
+                        // Where the strip or the end fits worse than usual, the bone's angle and
+                        // length are sought together too, and taken where both fit clearly
+                        // better than as laid and the end fits as it usually does.
+                        let here_end = tip.fit(img, now[p], Vec2::from_angle(a), length, w_a);
+                        let here = fits[j] + here_end;
+                        if fits[j] > LAY_OFF * usual || here_end > LAY_OFF * self.tip_typical[j] {
+                            let range = (TIP_RANGE.0 * goal, TIP_RANGE.1 * goal);
+                            let end_ok = (REFOUND * self.tip_typical[j]).max(LAY_END_FLOOR);
+                            let (angle, limit) = (rel.to_angle(), LAY_BETTER * here);
+                            let laid = limb::lay_leaf(
+                                limb,
+                                tip,
+                                img,
+                                now[p],
+                                (angle, length, span),
+                                range,
+                                w_a,
+                                limit,
+                            );
+                            if let Some(laid) = laid.filter(|l| l.end <= end_ok) {
+                                (a, length) = (laid.angle, laid.length);
+                                (fits[j], tip_fits[j]) = (laid.strip, laid.end);
+                            }
                         }
                     }
                     now[p] + Vec2::from_angle(a) * length
