@@ -1089,23 +1089,96 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
     );
 }
 
-/// The sample running (the stored run motion, a key every other frame after six frames out of
-/// rest, as `scripts/track-heldout.py` plays it) over `background`, rendered by `animate` and
-/// tracked from `side` px squares on its rig's joints: the mean and 95th-percentile error (px)
-/// against the poses it was rendered from, over every frame after the first.
-fn tracked_run(background: &str, side: u32) -> (f32, f32) {
-    let d = dir();
-    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/");
-    let read =
-        |path: &str| -> Value { serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap() };
-    let rig_path = format!("{assets}sample_rig.json");
-    let rig = read(&rig_path);
-    let run = read(&format!("{assets}motions/run.json"));
+/// The sample's rig (assets/sample_rig.json) and its path.
+fn sample_rig() -> (String, Value) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/sample_rig.json").to_string();
+    let rig = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    (path, rig)
+}
+
+/// The sample running: the stored run motion, a key every other frame after six frames out of
+/// rest, as `scripts/track-heldout.py` plays it.
+fn run_keys(rig: &Value) -> Vec<Value> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/motions/run.json");
+    let run: Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
     let mut keys = vec![serde_json::json!({"frame": 0, "joints": rig["joints"]})];
     for (k, f) in run["frames"].as_array().unwrap().iter().enumerate() {
         keys.push(serde_json::json!({"frame": 6 + 2 * k, "joints": f["joints"]}));
     }
+    keys
+}
+
+/// The sample squatting, as `scripts/track-heldout.py` makes it (CLIP=squats): rest, a squat
+/// with the arms raised forward, rest, a squat leaning to one side with the arms out, rest, 7
+/// frames a key. Knees and ankles bend by 35° and 55°, and all but the feet drop 22 px.
+fn squat_keys(rig: &Value) -> Vec<Value> {
+    let bones: Vec<[usize; 2]> = serde_json::from_value(rig["bones"].clone()).unwrap();
+    let rest: Vec<[f64; 2]> = serde_json::from_value(rig["joints"].clone()).unwrap();
+    // `child` and everything hanging from it turned about `pivot` by `degrees`.
+    let turned = |joints: &[[f64; 2]], pivot: usize, child: usize, degrees: f64| {
+        let mut moving = vec![child];
+        let mut k = 0;
+        while k < moving.len() {
+            let j = moving[k];
+            moving.extend(bones.iter().filter(|b| b[0] == j).map(|b| b[1]));
+            k += 1;
+        }
+        let (s, c) = degrees.to_radians().sin_cos();
+        let [ox, oy] = joints[pivot];
+        let mut out = joints.to_vec();
+        for j in moving {
+            let [x, y] = joints[j];
+            out[j] = [
+                ox + c * (x - ox) - s * (y - oy),
+                oy + s * (x - ox) + c * (y - oy),
+            ];
+        }
+        out
+    };
+    let squat = |lean: f64, arms: f64| {
+        let mut p = rest.clone();
+        for (pivot, child, degrees) in [
+            (9, 10, 35.0),
+            (10, 11, -55.0),
+            (12, 13, -35.0),
+            (13, 14, 55.0),
+            (2, 1, lean),
+            (3, 4, arms),
+            (4, 5, 20.0),
+            (6, 7, -arms),
+            (7, 8, -20.0),
+        ] {
+            p = turned(&p, pivot, child, degrees);
+        }
+        for (j, q) in p.iter_mut().enumerate() {
+            if j != 11 && j != 14 {
+                q[1] += 22.0;
+            }
+        }
+        p
+    };
+    let poses = [
+        rest.clone(),
+        squat(0.0, 70.0),
+        rest.clone(),
+        squat(8.0, 100.0),
+        rest.clone(),
+    ];
+    (0..)
+        .zip(poses)
+        .map(|(k, p)| serde_json::json!({"frame": 7 * k, "joints": p}))
+        .collect()
+}
+
+/// The sample posed by `keys` over `background`, rendered by `animate` and tracked from `side`
+/// px squares on its rig's joints: the mean and 95th-percentile error (px) against the poses it
+/// was rendered from, over every frame after the first.
+fn tracked(keys: Vec<Value>, background: &str, side: u32) -> (f32, f32) {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let read =
+        |path: &str| -> Value { serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap() };
+    let (rig_path, rig) = sample_rig();
     std::fs::write(
         p("keys.json"),
         serde_json::json!({ "keys": keys }).to_string(),
@@ -1131,13 +1204,13 @@ fn tracked_run(background: &str, side: u32) -> (f32, f32) {
             "--background",
             background,
             "--gif",
-            &p("run.gif"),
+            &p("clip.gif"),
             "--json",
             &p("truth.json"),
         ],
         vec![
             "track",
-            &p("run.gif"),
+            &p("clip.gif"),
             "--init",
             &p("init.json"),
             "--json",
@@ -1175,11 +1248,25 @@ fn the_sample_running_is_tracked_within_the_target_over_two_backdrops() {
     // The hands swing over the thighs and the hips under them: the clip the robust mode last
     // missed (3.3 / 9.9 px, and 10.4 / 47 px over the second backdrop, where a hand sliding over
     // a hip took the leg away).
+    let (_, rig) = sample_rig();
     for (background, side) in [("f0e8d8", 15), ("d8e8d0", 17)] {
-        let (mean, p95) = tracked_run(background, side);
+        let (mean, p95) = tracked(run_keys(&rig), background, side);
         assert!(
             mean <= 3.0 && p95 <= 8.0,
             "over {background}: mean {mean:.2} px, 95th percentile {p95:.2} px"
         );
     }
+}
+
+#[test]
+fn the_sample_squatting_is_tracked_within_the_target_with_19_px_squares() {
+    // At the deepest squat each shin is seen a third shorter: sought one after the other, its
+    // strip laid too long into the shoe lined up 20° out and the end read along it stayed long
+    // (2.55 / 10.63 px here before the angle and length were sought together).
+    let (_, rig) = sample_rig();
+    let (mean, p95) = tracked(squat_keys(&rig), "f0dcdc", 19);
+    assert!(
+        mean <= 3.0 && p95 <= 8.0,
+        "mean {mean:.2} px, 95th percentile {p95:.2} px"
+    );
 }
