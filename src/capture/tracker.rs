@@ -57,7 +57,7 @@
 //! SIDE=19`, `e0e8f0 SIDE=23`, `f4ece0 SIDE=13`) are all within 3 / 8 but one: the robot's run
 //! with 13 px squares (4.7 / 16.7: its arms swing over the torso, the spine's strip is lost and
 //! the pelvis, laid at the angle that strip still fits best, swings 20 px from side to side and
-//! takes a leg with it). Over a sixth (`ece4f4 SIDE=25`), rendered after the last change and
+//! takes a leg with it). Over one more (`ece4f4 SIDE=25`), rendered after the last change and
 //! never tuned on, all 13 are (the sample's run 2.4 / 7.0, its squats 2.2 / 6.0).
 
 use super::background::plain_border;
@@ -160,8 +160,9 @@ const TIP_RANGE: (f32, f32) = (0.5, 1.25);
 /// A leaf bone whose strip or end fits `LAY_OFF` times worse than usual (`strip_typical`,
 /// `tip_typical`) is also laid by both together (`limb::lay_leaf`), and taken there where the two
 /// fits add up to under `LAY_BETTER` of theirs as laid and its end fits within `REFOUND` times
-/// its usual fit (or `LAY_END_FLOOR`). Measured over 82 held-out renders (13 clips over six
-/// backdrops and square sizes), mean / p95 averaged: 1.64 / 5.34 px before, 1.58 / 5.01 with;
+/// its usual fit (or `LAY_END_FLOOR`). Measured over 82 held-out renders (13 clips in each of six
+/// backdrop and square settings, and the squats in four more), mean / p95 averaged over them:
+/// 1.64 / 5.34 px before, 1.58 / 5.01 with;
 /// the sample's squats with 19 px squares over three backdrops 2.52–2.61 / 9.85–10.70 before,
 /// 2.16–2.33 / 5.92–7.39 with, and with 13 px squares 2.39 / 10.62 → 1.90 / 5.63. The end's
 /// floor is lower than the strips' (`STRIP_FOUND_FLOOR`): at 0.005 a shin hidden behind the
