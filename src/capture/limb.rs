@@ -356,12 +356,13 @@ pub(crate) struct Laid {
 
 /// The angle and length of a leaf bone from `parent` at which its strip and its end fit best
 /// together (their fits added), over the lengths within `TIP_SHORTEST`–`TIP_LONGEST` of
-/// `length` (as laid so far) and inside `range`, `LAY_STEP` apart, each at the strip's best angle within
-/// `span` of `angle`. None unless some fits below `limit`. Sought one after the other, a strip
-/// laid at a length that reaches past the limb's end (a shin seen shortened in a squat, laid into
-/// its shoe) lines up at the wrong angle, and the end read along that line then gives the wrong
-/// length, each error feeding the other: the sample's deepest squat put the shin 20° out and 10
-/// px long, where the two fits together are least within 2° and 3 px of it.
+/// `length` (as laid so far) and inside `range`, `LAY_STEP` apart, each at the strip's best
+/// angle within `span` of `angle`. None unless some fits below `limit`. Sought one after the
+/// other, a strip laid at a length that reaches past the limb's end (a shin seen shortened in a
+/// squat, laid into its shoe) lines up at the wrong angle, and the end read along that line then
+/// gives the wrong length, each error feeding the other: the sample's deepest squat put the shin
+/// 20° out and 10 px long, where the two fits together are least within a step (3°, 3 px) of it
+/// on a grid printed there.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn lay_leaf(
     limb: &Limb,
