@@ -111,9 +111,10 @@ pub struct Stage2Result {
     /// The vertices this pose solved for, and those of them off the silhouette.
     pub unknowns: usize,
     pub joint_vertices: usize,
-    /// Triangles left inverted among those the joint areas move. Every other triangle has its
-    /// three vertices in one region (a triangle across regions is a joint triangle, whose
-    /// vertices are all unknowns), which Stage 1 only turns and scales, so it stays upright.
+    /// Triangles left inverted: those the joint areas move, counted by their solvers, and the
+    /// few no joint area moves that Stage 1 carries piecewise (across a bone's end). Every other
+    /// triangle lies in one piece of one region, which Stage 1 only turns and scales by positive
+    /// factors, so it stays upright; the property tests check the count against the whole mesh.
     pub inverted: usize,
 }
 
