@@ -1,14 +1,23 @@
 //! §3.3 / Table 1: Stage 1 per pose, Stage 2 precompute / one iteration / to convergence, beside
 //! the same energy solved over the whole mesh (the paper's comparison with [13]) with the skeleton
-//! pinned as its handles and with nothing held, on two kinds of
-//! character at several mesh sizes: the chunky sample (assets/sample_rig.json and
-//! sample_pose.json), whose short, thick limbs put much of it near a joint, and a slender
-//! four-bone limb bent at its three joints, where joint areas are a small part of the mesh.
-//! Run with `cargo bench --bench deform`.
+//! pinned as its handles and with nothing held, on three kinds of character at several mesh sizes:
+//! the chunky sample (assets/sample_rig.json and sample_pose.json), whose short, thick limbs put
+//! much of it near a joint; a slender four-bone limb bent at its three joints; and issue 8's
+//! held-out arm, two bones of 330 px, 44 px thick, the elbow bent 90° (the mesh
+//! `scripts/arap-compare.py` gives libigl's ARAP). Run with `cargo bench --bench deform`.
 //!
-//! At about 5k vertices (one run, `-- --warm-up-time 0.5 --measurement-time 1.5`), Stage 2 to
-//! convergence over the joint areas against the whole mesh pinned: the sample 0.42 against
-//! 8.29 ms (19.8×), the slender limb 0.77 against 6.07 ms (7.9×). On the slender limb both take 7
+//! At about 5k vertices, Stage 2 to convergence over the joint areas against the whole mesh
+//! pinned, side by side in one run (`-- --warm-up-time 1 --measurement-time 3
+//! "converged/(arm/5514|slender/5739|sample/4666)"`, 2026-12-21, a machine about 2× slower than
+//! the runs below): the sample 1.11 against 18.2 ms (16.4×), the arm 0.83 against 12.2 ms
+//! (14.7×, 356 of 5514 vertices unknowns, 6 iterations each), the slender limb 1.54 against
+//! 11.1 ms (7.2×).
+//!
+//! The four-bone limb is the hard case: three joints on 880 px of limb, one bent 120°, and a band
+//! must reach about bend/2 half-widths into each bone for the turning start to be fold-free (see
+//! `blend`), so 15.7% of the mesh is unknown. Earlier runs (`-- --warm-up-time 0.5
+//! --measurement-time 1.5`): the sample 0.42 against 8.29 ms (19.8×), the slender limb 0.77
+//! against 6.07 ms (7.9×). On the slender limb both take 7
 //! iterations and one iteration costs less per unknown over the joint areas (0.13 against
 //! 0.15 µs), so the ratio is about the share of unknowns (900 of 5739, against 5241): bands
 //! narrower than the bend asks for cost more iterations than they save unknowns (728 unknowns, 9
@@ -23,7 +32,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};
 use skelanim::rig::{Pose, Rig};
-use skelanim::sample::{character, pose, rig, slender};
+use skelanim::sample::{arm, character, pose, rig, slender};
 use skelanim::{build_model, Model, ModelParams};
 use std::hint::black_box;
 
@@ -123,6 +132,17 @@ fn deform(c: &mut Criterion) {
         };
         if let Ok(model) = build_model(&img, &params) {
             bench_one(&mut group, "slender", &model, &rig, &pose);
+        }
+    }
+    // Issue 8's held-out arm bent 90° (as `scripts/arap-compare.py` meshes it): ~1k, ~5k, ~20k.
+    for (scale, density) in [(1.0f32, 6.5f32), (1.0, 3.0), (2.0, 3.0)] {
+        let (img, rig, pose) = arm(scale);
+        let params = ModelParams {
+            density,
+            ..Default::default()
+        };
+        if let Ok(model) = build_model(&img, &params) {
+            bench_one(&mut group, "arm", &model, &rig, &pose);
         }
     }
     group.finish();

@@ -1,7 +1,8 @@
 //! §3.1 The built-in template character: drawn in code from signed distance fields (a head,
 //! a body, two two-segment arms and legs spread apart), antialiased, on a transparent background,
 //! so the page opens with something to rig at any resolution and the benchmarks can scale it.
-//! Also a slender four-bone limb with a bent pose, the benchmarks' case of small joint areas.
+//! Also slender limbs with bent poses (four bones, and issue 8's two-bone arm), the benchmarks'
+//! cases of small joint areas.
 
 use crate::rig::{Pose, Rig};
 use glam::Vec2;
@@ -172,27 +173,41 @@ pub fn character(size: u32) -> RgbaImage {
 /// A slender limb, a capsule 1000·s × 44·s px lying along y = 60·s on white, its rig (five joints
 /// along the middle, four bones) and a pose bending the three inner joints by 90°, −60° and 120°.
 pub fn slender(s: f32) -> (RgbaImage, Rig, Pose) {
+    limb(s, 220.0, &[0.0, 90.0, -60.0, 120.0])
+}
+
+/// The arm of issue 8's held-out comparison (and `scripts/arap-compare.py`): a capsule 44·s px
+/// thick from (60, 60)·s to (720, 60)·s, two bones of 330·s px, the elbow bent 90°.
+pub fn arm(s: f32) -> (RgbaImage, Rig, Pose) {
+    limb(s, 330.0, &[0.0, 90.0])
+}
+
+/// A capsule of half-width 22·s px along y = 60·s from x = 60·s, one bone of `bone`·s px per entry
+/// of `turns`, on white; its rig along the middle and a pose turning each bone by its entry
+/// (degrees) from the one before.
+fn limb(s: f32, bone: f32, turns: &[f32]) -> (RgbaImage, Rig, Pose) {
     let s = s.clamp(0.1, 8.0);
-    let img = RgbaImage::from_fn((1000.0 * s) as u32, (120.0 * s) as u32, |x, y| {
-        let p = v(x as f32 + 0.5, y as f32 + 0.5);
-        if capsule(p, v(60.0, 60.0) * s, v(940.0, 60.0) * s, 22.0 * s) < 0.0 {
+    let length = bone * turns.len() as f32;
+    let (a, b) = (v(60.0, 60.0) * s, v(60.0 + length, 60.0) * s);
+    let img = RgbaImage::from_fn(((length + 120.0) * s) as u32, (120.0 * s) as u32, |x, y| {
+        if capsule(v(x as f32 + 0.5, y as f32 + 0.5), a, b, 22.0 * s) < 0.0 {
             Rgba([200, 60, 60, 255])
         } else {
             Rgba([255, 255, 255, 255])
         }
     });
-    let joints: Vec<[f32; 2]> = (0..5)
-        .map(|k| [(60.0 + 220.0 * k as f32) * s, 60.0 * s])
+    let joints: Vec<[f32; 2]> = (0..=turns.len())
+        .map(|k| [(60.0 + bone * k as f32) * s, 60.0 * s])
         .collect();
     let rig = Rig {
         joints: joints.clone(),
-        bones: vec![[0, 1], [1, 2], [2, 3], [3, 4]],
+        bones: (0..turns.len()).map(|k| [k, k + 1]).collect(),
     };
     let mut posed = vec![v(joints[0][0], joints[0][1])];
     let mut angle = 0.0f32;
-    for (k, turn) in [0.0f32, 90.0, -60.0, 120.0].into_iter().enumerate() {
+    for (k, turn) in turns.iter().enumerate() {
         angle += turn.to_radians();
-        posed.push(posed[k] + Vec2::from_angle(angle) * 220.0 * s);
+        posed.push(posed[k] + Vec2::from_angle(angle) * bone * s);
     }
     let pose = Pose::new(posed.iter().map(|p| [p.x, p.y]).collect());
     (img, rig, pose)
