@@ -104,6 +104,12 @@ pub(crate) fn doubled_area(t: &[u32; 3], positions: &[DVec2]) -> f64 {
     (b - a).perp_dot(c - a)
 }
 
+/// Whether a triangle whose doubled area, signed by its rest orientation, is `upright` stands the
+/// right way up: a flat or not-a-number one does not, so every count of folds agrees on it.
+pub(crate) fn stands(upright: f64) -> bool {
+    upright > 0.0
+}
+
 /// The rest area `triangles` hold, by bone, along the bone and in its caps: every triangle's area
 /// shared evenly among its vertices, each counted in its region and on its side of the bone's
 /// ends (`in_cap`).
@@ -827,8 +833,10 @@ impl Deformer {
             .count()
     }
 
+    /// Turned over, flat or not a number: anything but upright, as the joint-area solvers count
+    /// it, so the two counts agree.
     fn inverted_at(&self, k: usize, positions: &[DVec2]) -> bool {
-        self.rest_sign[k] != doubled_area(&self.triangles[k], positions).signum()
+        !stands(self.rest_sign[k] * doubled_area(&self.triangles[k], positions))
     }
 
     pub fn area(&self, positions: &[DVec2]) -> f64 {

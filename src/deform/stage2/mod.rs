@@ -42,7 +42,7 @@ mod system;
 
 use safe_step::StepScratch;
 
-use super::{doubled_area, DeformError};
+use super::{doubled_area, stands, DeformError};
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};

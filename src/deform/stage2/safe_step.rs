@@ -121,17 +121,17 @@ impl JointSolver {
         doubled_area(&self.tri_vertices[k], x) * self.tri_sign[k]
     }
 
-    /// Flipped triangles among those Stage 2 moves.
+    /// Flipped triangles among those Stage 2 moves (flat or not-a-number ones too).
     pub fn inverted(&self, x: &[DVec2]) -> usize {
         (0..self.tri_vertices.len())
-            .filter(|&k| self.upright(k, x) <= 0.0)
+            .filter(|&k| !stands(self.upright(k, x)))
             .count()
     }
 
     pub(super) fn untangle(&self, x: &mut [DVec2]) {
         let mut free: Vec<u32> = Vec::new();
         for (k, t) in self.tri_vertices.iter().enumerate() {
-            if self.upright(k, x) <= 0.0 {
+            if !stands(self.upright(k, x)) {
                 for &v in t {
                     free.push(v);
                     free.extend(self.neighbours(v));
