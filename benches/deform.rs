@@ -123,26 +123,24 @@ fn deform(c: &mut Criterion) {
             bench_one(&mut group, "sample", &model, &rig, &pose);
         }
     }
-    // (scale, density): ~1k, ~5k and ~20k vertices.
-    for (scale, density) in [(1.0f32, 8.0f32), (1.0, 3.4), (2.0, 3.4)] {
-        let (img, rig, pose) = slender(scale);
-        let params = ModelParams {
-            density,
-            ..Default::default()
-        };
-        if let Ok(model) = build_model(&img, &params) {
-            bench_one(&mut group, "slender", &model, &rig, &pose);
-        }
-    }
-    // Issue 8's held-out arm bent 90° (as `scripts/arap-compare.py` meshes it): ~1k, ~5k, ~20k.
-    for (scale, density) in [(1.0f32, 6.5f32), (1.0, 3.0), (2.0, 3.0)] {
-        let (img, rig, pose) = arm(scale);
-        let params = ModelParams {
-            density,
-            ..Default::default()
-        };
-        if let Ok(model) = build_model(&img, &params) {
-            bench_one(&mut group, "arm", &model, &rig, &pose);
+    // The limbs, as (scale, density) giving ~1k, ~5k and ~20k vertices; the arm is issue 8's
+    // held-out one bent 90°, meshed as `scripts/arap-compare.py` meshes it.
+    type Limb = fn(f32) -> (image::RgbaImage, Rig, Pose);
+    type Sizes = [(f32, f32); 3];
+    let limbs: [(&str, Limb, Sizes); 2] = [
+        ("slender", slender, [(1.0, 8.0), (1.0, 3.4), (2.0, 3.4)]),
+        ("arm", arm, [(1.0, 6.5), (1.0, 3.0), (2.0, 3.0)]),
+    ];
+    for (kind, limb, sizes) in limbs {
+        for (scale, density) in sizes {
+            let (img, rig, pose) = limb(scale);
+            let params = ModelParams {
+                density,
+                ..Default::default()
+            };
+            if let Ok(model) = build_model(&img, &params) {
+                bench_one(&mut group, kind, &model, &rig, &pose);
+            }
         }
     }
     group.finish();
