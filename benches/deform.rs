@@ -28,6 +28,10 @@
 //! takes 6 iterations there and does 5055. Under `perf` the two triangular solves are 39% of the
 //! joint areas' time and 50% of the whole mesh's, so even if every other part of an iteration
 //! took no time the ratio would reach only about 10× (7.8 × 0.50 / 0.39).
+//!
+//! The ratio compares time on one energy function, not one result: the whole mesh spreads a bend
+//! along the whole limb and settles lower (2026-12-21: the four-bone limb 530 against the joint
+//! areas' 883, the sample at 4.7k 220 against 391, the arm 165 against 284).
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};
