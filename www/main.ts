@@ -1,9 +1,10 @@
 // The page: starts the engine (WebGPU, else WebGL2), builds the panels and tools, and keeps them
 // in step with the document: every edit ends in `changed()`, which reads the document's summary
 // into the store and asks for a frame. Keyboard shortcuts for every tool and for undo live here.
-import { Autosave, loadSaved } from "./autosave";
+import { Autosave } from "./autosave";
 import { Engine, EngineBroken } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
+import { SavesPanel } from "./panels/saves";
 import { capturePanel } from "./panels/capture";
 import { byId, errorText } from "./panels/dom";
 import { exportPanel } from "./panels/export";
@@ -364,18 +365,33 @@ async function main(): Promise<void> {
     changed();
   });
   attempt(() => e.setView(store.state.view));
-  // The last session comes back as it was; if it cannot, the sample stays and the saved copy is
-  // left alone until the next change is saved over it.
+  // The last session comes back as it was. A save that cannot be restored is kept aside (never
+  // written over) and said so apart from the message line; the next older one is tried.
+  const saves = new SavesPanel({ forget: (key) => autosave?.forget(key) ?? Promise.resolve() });
+  autosave = new Autosave(e, () => store.state.label, {
+    fail: (m) => saves.problem(m),
+    saved: (at, recovered) => saves.saved(at, recovered),
+  });
   try {
-    const saved = await loadSaved();
-    if (saved && attempt(() => e.restore(saved.state, saved.picture), "Could not restore your last session: ")) {
-      store.set({ label: saved.label || "Restored work", message: null });
+    const restored = await autosave.restore((s) => {
+      try {
+        e.restore(s.state, s.picture);
+        return null;
+      } catch (err) {
+        return errorText(err);
+      }
+    });
+    if (restored.open) {
+      store.set({ label: restored.open.label || "Restored work", message: null });
       document.body.dataset.restored = "1";
     }
+    saves.show(restored.aside, restored.open);
   } catch (err) {
-    console.warn(`no saved work to restore: ${errorText(err)}`);
+    saves.problem(`Your work cannot be saved in this browser (${errorText(err)}). Save project downloads it instead.`);
   }
-  autosave = new Autosave(e, () => store.state.label, (m) => store.set({ message: m }));
+  // What is on screen now is what is stored (or the sample): nothing to write until it changes.
+  autosave.markSaved();
+  void navigator.storage?.persist?.().catch(() => false);
   input = new Input(stage, store, () => engine, () => ctx, camera);
   keyboard();
   new ResizeObserver(() => {
