@@ -448,16 +448,14 @@ fn deform_stretch_keeps_area_and_stage1_only_skips_stage2() {
     let img = save(&bar(), d.path(), "bar.png");
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
     // Stage 1 only: (rig, pose joints for a squash and a stretch, expected area over rest area).
-    // A bone from end to end of the bar keeps its area exactly; a bone between the centres of
-    // its round ends leaves caps past its ends, which keep their shape and scale by 1/s, so their
-    // area by 1/s² (the bar's body is 320 × 50 px, its caps together a disc of radius 25).
-    let body = 320.0 * 50.0;
-    let caps = std::f64::consts::PI * 25.0 * 25.0;
+    // A bone from end to end of the bar keeps its area exactly; so does a bone between the
+    // centres of its round ends, whose caps past its ends stretch along it and squash across it
+    // with it (issue 28: they scaled by 1/s all round, and the bar's area by up to 1/s²).
     let cases = [
         ([25.0, 395.0], 0.5, 1.0),
         ([25.0, 395.0], 2.0, 1.0),
-        ([50.0, 370.0], 0.5, (body + caps * 4.0) / (body + caps)),
-        ([50.0, 370.0], 2.0, (body + caps / 4.0) / (body + caps)),
+        ([50.0, 370.0], 0.5, 1.0),
+        ([50.0, 370.0], 2.0, 1.0),
     ];
     for ([a, b], s, want) in cases {
         std::fs::write(
@@ -590,10 +588,8 @@ fn deform_without_area_preservation_lets_a_stretch_change_the_area() {
         let s = &m["stats"];
         s["area"].as_f64().unwrap() / s["rest_area"].as_f64().unwrap()
     };
-    // Kept: the body's area, with the wrist's half-disc cap (radius 25) scaled by 1/2 in each
-    // direction (see the stretch test above).
-    let (body, cap) = (320.0 * 50.0, std::f64::consts::PI * 25.0 * 25.0 / 2.0);
-    let want = (body + cap + cap / 4.0) / (body + 2.0 * cap);
+    // Kept: all of it, the wrist's cap past the bone's end too (see the stretch test above).
+    let want = 1.0;
     let kept = area(&[]);
     let free = area(&["--no-area-preservation"]);
     assert!((kept - want).abs() < 0.02, "kept {kept}, want {want}");

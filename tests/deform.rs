@@ -84,25 +84,34 @@ fn bend(rig: &Rig, degrees: f64) -> Pose {
 #[test]
 fn bottle_keeps_its_area_under_squash_and_stretch() {
     let m = bottle();
-    // One bone from end to end, as in the paper's figure: no vertex lies past its ends, where
-    // needles scale evenly (so a cap keeps its shape, and its area changes with the stretch).
+    // One bone from end to end, as in the paper's figure; and one that stops 60 px short of
+    // the bottom and 50 px short of the top (issue 28: the caps past its ends lost 4.3% at 1.5×
+    // and gained 13.6% at 0.6× when they scaled by the reciprocal all round).
+    for (bottom, top) in [(381.0f32, 29.0f32), (320.0, 80.0)] {
+        let rig = Rig {
+            joints: vec![[100.0, bottom], [100.0, top]],
+            bones: vec![[0, 1]],
+        };
+        let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
+        let rest_area = d.area(d.rest());
+        for s in [0.5, 0.6, 0.75, 1.25, 1.5, 2.0] {
+            let tip = bottom - (bottom - top) * s;
+            let pose = Pose::new(vec![[100.0, bottom], [100.0, tip]]);
+            let out = d.deform(&pose).unwrap();
+            let area = d.area(out.vertices());
+            assert!(
+                (area - rest_area).abs() / rest_area < 0.01,
+                "bone {bottom}–{top}, stretch {s}: area {area} vs {rest_area}"
+            );
+            assert_eq!(d.inverted_triangles(out.vertices()), 0);
+        }
+    }
     let rig = Rig {
         joints: vec![[100.0, 381.0], [100.0, 29.0]],
         bones: vec![[0, 1]],
     };
     let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
     let rest_area = d.area(d.rest());
-    for s in [0.5, 0.75, 1.25, 1.5, 2.0] {
-        let top = 381.0 - 352.0 * s;
-        let pose = Pose::new(vec![[100.0, 381.0], [100.0, top as f32]]);
-        let out = d.deform(&pose).unwrap();
-        let area = d.area(out.vertices());
-        assert!(
-            (area - rest_area).abs() / rest_area < 0.01,
-            "stretch {s}: area {area} vs {rest_area}"
-        );
-        assert_eq!(d.inverted_triangles(out.vertices()), 0);
-    }
     // With area preservation off the bottle grows with its bone (the other half of Fig. 3).
     let grow = Deformer::new(
         &m,

@@ -10,7 +10,7 @@ use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
-use skelanim::template::{build_model, Model, ModelParams, TemplateError};
+use skelanim::template::{build_model, density_for, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -32,9 +32,10 @@ enum Command {
     Model {
         /// PNG, JPEG, BMP or GIF (first frame).
         image: PathBuf,
-        /// Pixels between boundary samples (2–200).
-        #[arg(long, default_value_t = ModelParams::default().density)]
-        density: f32,
+        /// Pixels between boundary samples (2–200); by default 12, or coarser for a big
+        /// character, so the mesh has a few thousand vertices.
+        #[arg(long)]
+        density: Option<f32>,
         /// Background colour tolerance for pictures without transparency (0–442).
         #[arg(long, default_value_t = ModelParams::default().tolerance)]
         tolerance: f32,
@@ -63,8 +64,9 @@ enum Command {
         /// Weights of the silhouette-shape and edge-length terms of Stage 2 (normalised to sum to 1).
         #[arg(long, value_parser = parse_weights)]
         weights: Option<(f64, f64)>,
-        #[arg(long, default_value_t = ModelParams::default().density)]
-        density: f32,
+        /// Pixels between boundary samples (2–200); by default it follows the character's size.
+        #[arg(long)]
+        density: Option<f32>,
         /// Write the deformed mesh as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -94,8 +96,9 @@ enum Command {
         /// Frames per second (default: the project's, else 12).
         #[arg(long)]
         fps: Option<f32>,
-        #[arg(long, default_value_t = ModelParams::default().density)]
-        density: f32,
+        /// Pixels between boundary samples (2–200); by default it follows the character's size.
+        #[arg(long)]
+        density: Option<f32>,
         /// Background: "transparent" (default) or a colour as RRGGBB.
         #[arg(long, default_value = "transparent")]
         background: String,
@@ -150,8 +153,9 @@ enum Command {
         rig: PathBuf,
         #[arg(long, default_value_t = 12.0)]
         fps: f32,
-        #[arg(long, default_value_t = ModelParams::default().density)]
-        density: f32,
+        /// Pixels between boundary samples (2–200); by default it follows the character's size.
+        #[arg(long)]
+        density: Option<f32>,
         /// Write the animation as a GIF.
         #[arg(long)]
         gif: PathBuf,
@@ -226,7 +230,7 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError>
 fn load_rigged(
     image: &Path,
     rig: &Path,
-    density: f32,
+    density: Option<f32>,
     check: impl FnOnce(&Rig, [u32; 2]) -> Result<(), RigError>,
 ) -> Result<(image::RgbaImage, Rig, Model), CliError> {
     let picture = decode_image(&read_input(image)?)?;
@@ -235,11 +239,12 @@ fn load_rigged(
         .and_then(|()| rig.check_fits(picture.width(), picture.height()))
         .and_then(|()| check(&rig, [picture.width(), picture.height()]))
         .map_err(DeformError::from)?;
+    let params = ModelParams::default();
     let model = build_model(
         &picture,
         &ModelParams {
-            density,
-            ..ModelParams::default()
+            density: density.unwrap_or_else(|| density_for(&picture, &params)),
+            ..params
         },
     )?;
     Ok((picture, rig, model))
@@ -424,12 +429,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let picture = decode_image(&read_input(&image)?)?;
             let start = Instant::now();
+            let params = ModelParams {
+                tolerance,
+                ..ModelParams::default()
+            };
             let mut model = build_model(
                 &picture,
                 &ModelParams {
-                    density,
-                    tolerance,
-                    ..ModelParams::default()
+                    density: density.unwrap_or_else(|| density_for(&picture, &params)),
+                    ..params
                 },
             )?;
             model.stats.build_ms = start.elapsed().as_secs_f64() * 1e3;

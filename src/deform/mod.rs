@@ -110,22 +110,19 @@ pub(crate) fn stands(upright: f64) -> bool {
     upright > 0.0
 }
 
-/// The rest area `triangles` hold, by bone, along the bone and in its caps: every triangle's area
-/// shared evenly among its vertices, each counted in its region and on its side of the bone's
-/// ends (`in_cap`).
+/// The rest area `triangles` hold, by bone: every triangle's area shared evenly among its
+/// vertices, each counted in its region.
 fn area_by_bone<'a>(
     triangles: impl Iterator<Item = &'a [u32; 3]>,
     rest: &[DVec2],
     region: &[u32],
-    in_cap: &[bool],
     bones: usize,
-) -> Vec<[f64; 2]> {
-    let mut area = vec![[0.0; 2]; bones];
+) -> Vec<f64> {
+    let mut area = vec![0.0; bones];
     for t in triangles {
         let a = doubled_area(t, rest).abs() / 6.0;
         for &v in t {
-            let v = v as usize;
-            area[region[v] as usize][usize::from(in_cap[v])] += a;
+            area[region[v as usize] as usize] += a;
         }
     }
     area
@@ -168,11 +165,10 @@ struct Setup {
 /// at one joint is not made up by bulging another.
 struct Part {
     solver: JointSolver,
-    /// For each of its edges: its rest vector, the bones of its two ends, and whether the edge
-    /// lies past the end of each of those bones (in a cap, which scales evenly; see `stage1`).
+    /// For each of its edges: its rest vector and the bones of its two ends.
     edge_rest: Vec<EdgeRest>,
-    /// The rest area its triangles hold, by bone, along the bone and in its caps (as `bone_area`).
-    area: Vec<[f64; 2]>,
+    /// The rest area its triangles hold, by bone (as `bone_area`).
+    area: Vec<f64>,
 }
 
 /// A Stage 2 edge at rest, for its target under a pose.
@@ -180,7 +176,6 @@ struct Part {
 struct EdgeRest {
     vector: DVec2,
     bones: [u32; 2],
-    in_cap: [bool; 2],
 }
 
 /// The result of deforming to one pose.
@@ -230,18 +225,14 @@ pub struct Deformer {
     params: DeformParams,
     /// The picture's size, which poses must stay within reach of.
     size: [u32; 2],
-    /// The rest area each bone's region holds along the bone and in its caps (every triangle's
-    /// area shared evenly among its vertices): what the area Stage 1 means to give a pose is
-    /// made of.
-    bone_area: Vec<[f64; 2]>,
-    /// Whether each vertex lies past its bone's ends at rest (in a cap).
-    in_cap: Vec<bool>,
+    /// The rest area each bone's region holds (every triangle's area shared evenly among its
+    /// vertices): what the area Stage 1 means to give a pose is made of.
+    bone_area: Vec<f64>,
     /// Each triangle's rest orientation (the sign of its area), for counting folds.
     rest_sign: Vec<f64>,
-    /// The triangles Stage 1 does not carry by one map: those across regions, and those across
-    /// a bone's end, whose cap and body scale differently. Every other triangle is turned and
-    /// scaled by positive factors, so stays upright; these alone can fold where no joint area
-    /// moves them (a bone squashed to 1% of its length).
+    /// The triangles Stage 1 does not carry by one map: those across regions. Every other
+    /// triangle is turned and scaled by positive factors, so stays upright; these alone can fold
+    /// where no joint area moves them.
     piecewise: Vec<u32>,
 }
 
@@ -295,16 +286,10 @@ impl Deformer {
             &rest_frames,
         );
         let needles = Needles::new(&rest, &decomposition.region, &rest_frames);
-        let in_cap: Vec<bool> = rest
-            .iter()
-            .zip(&decomposition.region)
-            .map(|(p, &b)| rest_frames[b as usize].beyond_ends(*p))
-            .collect();
         let bone_area = area_by_bone(
             model.triangles.iter(),
             &rest,
             &decomposition.region,
-            &in_cap,
             rig.bones.len(),
         );
         let rest_sign: Vec<f64> = model
@@ -312,7 +297,7 @@ impl Deformer {
             .iter()
             .map(|t| doubled_area(t, &rest).signum())
             .collect();
-        let piece = |v: u32| (decomposition.region[v as usize], in_cap[v as usize]);
+        let piece = |v: u32| decomposition.region[v as usize];
         let piecewise = (0u32..)
             .zip(&model.triangles)
             .filter(|(_, t)| t[1..].iter().any(|&v| piece(v) != piece(t[0])))
@@ -354,7 +339,6 @@ impl Deformer {
             params,
             size: [model.width, model.height],
             bone_area,
-            in_cap,
             rest_sign,
             piecewise,
         };
@@ -509,13 +493,9 @@ impl Deformer {
             .iter()
             .map(|&(i, j)| {
                 let (i, j) = (i as usize, j as usize);
-                let bones = [region[i], region[j]];
-                let middle = (self.rest[i] + self.rest[j]) * 0.5;
-                let in_cap = bones.map(|b| self.rest_frames[b as usize].beyond_ends(middle));
                 EdgeRest {
                     vector: self.rest[j] - self.rest[i],
-                    bones,
-                    in_cap,
+                    bones: [region[i], region[j]],
                 }
             })
             .collect();
@@ -523,7 +503,6 @@ impl Deformer {
             solver.held_triangles().iter(),
             &self.rest,
             region,
-            &self.in_cap,
             self.rig.bones.len(),
         );
         Ok(Part {
@@ -602,12 +581,12 @@ impl Deformer {
     }
 
     /// Target edges (rest orientation, second vertex minus first): each rest edge squashed and
-    /// stretched the way Stage 1 squashes and stretches its bones (evenly in a cap past a bone's
-    /// end), so Stage 2 keeps Stage 1's area preservation instead of undoing it.
+    /// stretched the way Stage 1 squashes and stretches its bones (caps past a bone's end alike),
+    /// so Stage 2 keeps Stage 1's area preservation instead of undoing it.
     fn edge_targets(&self, edge_rest: &[EdgeRest], frames: &[BoneFrame]) -> Vec<DVec2> {
-        // Each bone's rest axes and its scales along them, along the bone and in its caps: the
-        // same for every edge, so worked out once per pose.
-        let axes: Vec<(DVec2, [f64; 2], f64)> = self
+        // Each bone's rest axis and its scales along and across it: the same for every edge,
+        // so worked out once per pose.
+        let axes: Vec<(DVec2, f64, f64)> = self
             .rest_frames
             .iter()
             .zip(frames)
@@ -618,21 +597,17 @@ impl Deformer {
                 } else {
                     1.0
                 };
-                (r.dir, [s, across], across)
+                (r.dir, s, across)
             })
             .collect();
-        let scaled = |e: DVec2, b: u32, cap: bool| {
+        let scaled = |e: DVec2, b: u32| {
             let (dir, along, across) = axes[b as usize];
             let (a, c) = (e.dot(dir), e.dot(dir.perp()));
-            dir * (a * along[usize::from(cap)]) + dir.perp() * (c * across)
+            dir * (a * along) + dir.perp() * (c * across)
         };
         edge_rest
             .iter()
-            .map(|e| {
-                (scaled(e.vector, e.bones[0], e.in_cap[0])
-                    + scaled(e.vector, e.bones[1], e.in_cap[1]))
-                    * 0.5
-            })
+            .map(|e| (scaled(e.vector, e.bones[0]) + scaled(e.vector, e.bones[1])) * 0.5)
             .collect()
     }
 
@@ -779,21 +754,18 @@ impl Deformer {
         self.intended(&self.bone_area, frames)
     }
 
-    /// The same for any share of the mesh, given the rest area it holds by bone (along the bone,
-    /// in its caps): what each joint area holds in Stage 2.
-    fn intended(&self, area: &[[f64; 2]], frames: &[BoneFrame]) -> f64 {
+    /// The same for any share of the mesh, given the rest area it holds by bone: what each
+    /// joint area holds in Stage 2. Stage 1 maps each bone's needles, caps included, by a map of
+    /// determinant 1 (area kept) or the bone's stretch (needles of fixed length).
+    fn intended(&self, area: &[f64], frames: &[BoneFrame]) -> f64 {
         let factor = self.rest_frames.iter().zip(frames).map(|(r, p)| {
-            let s = stretch(r, p);
             if self.params.preserve_area {
-                (1.0, 1.0 / (s * s))
+                1.0
             } else {
-                (s, 1.0)
+                stretch(r, p)
             }
         });
-        area.iter()
-            .zip(factor)
-            .map(|(&[body, cap], (f_body, f_cap))| body * f_body + cap * f_cap)
-            .sum()
+        area.iter().zip(factor).map(|(a, f)| a * f).sum()
     }
 
     /// Every bone's rotation from rest (radians), unwrapped along the bone tree so bones that meet

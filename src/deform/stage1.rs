@@ -1,11 +1,12 @@
 //! §3.3.1–3.3.2 Stage 1, the variable-length needle model: each vertex keeps its coordinates in
 //! its bone's frame (how far along the bone, how far out to the side); a posed bone carries them
 //! along, and the needle length (the sideways distance) scales by the reciprocal of the bone's
-//! stretch, so each region keeps its area under squash and stretch (Fig. 3). Past a bone's ends
-//! (the top of a head, a hand, a foot) the needle starts at the end joint, keeps its angle to the
-//! bone and its length scales by the same reciprocal, as the paper's needles do: a cap keeps its
-//! shape, smaller when the bone stretches and larger when it squashes, rather than being drawn
-//! out along the bone with it.
+//! stretch, so each region keeps its area under squash and stretch (Fig. 3: "the area enclosed
+//! by the boundary can be maintained"). Past a bone's ends (the top of a head, a hand, a foot)
+//! the same holds: a cap follows the bone's stretch along it and its reciprocal across it, so
+//! the whole silhouette keeps its area however far it reaches past the bone — the paper's
+//! literal reading (the cap's whole needle scaled by the reciprocal) would scale a cap's area by
+//! 1/s² and the character's by up to that.
 
 use crate::rig::BoneFrame;
 use glam::DVec2;
@@ -55,36 +56,16 @@ impl Needles {
         self.bone
             .iter()
             .zip(&self.local)
-            .map(|(&b, &local)| {
-                place(
-                    &rest[b as usize],
-                    &posed[b as usize],
-                    local,
-                    scale[b as usize],
-                )
-            })
+            .map(|(&b, &local)| place(&posed[b as usize], local, scale[b as usize]))
             .collect()
     }
 }
 
 /// Where a needle at rest-frame coordinates `(along, across)` ends on the posed bone, with the
-/// bone's `(along, across)` scales. Along the bone both coordinates scale (the rest length times
-/// the stretch is the posed length, which keeps regions continuous); past an end the needle
-/// pivots at that end and its whole length scales like the sideways ones.
-fn place(
-    rest: &BoneFrame,
-    posed: &BoneFrame,
-    (along, across): (f64, f64),
-    (sa, sc): (f64, f64),
-) -> DVec2 {
-    if along > rest.length {
-        let end = posed.point(rest.length * sa, 0.0);
-        end + (posed.dir * (along - rest.length) + posed.dir.perp() * across) * sc
-    } else if along < 0.0 {
-        posed.origin + (posed.dir * along + posed.dir.perp() * across) * sc
-    } else {
-        posed.point(along * sa, across * sc)
-    }
+/// bone's `(along, across)` scales: a map of determinant `sa·sc` (1 with area preservation),
+/// the same along the bone and past its ends, so regions stay continuous at the end joints.
+fn place(posed: &BoneFrame, (along, across): (f64, f64), (sa, sc): (f64, f64)) -> DVec2 {
+    posed.point(along * sa, across * sc)
 }
 
 /// How a bone scales its needles' (along, across) coordinates.
@@ -95,12 +76,7 @@ fn scales(rest: &BoneFrame, posed: &BoneFrame, preserve_area: bool) -> (f64, f64
 
 /// Where the bone from `rest` to `posed` carries the rest point `p`, as if `p` hung on its needle.
 pub fn carry(rest: &BoneFrame, posed: &BoneFrame, p: DVec2, preserve_area: bool) -> DVec2 {
-    place(
-        rest,
-        posed,
-        rest.local(p),
-        scales(rest, posed, preserve_area),
-    )
+    place(posed, rest.local(p), scales(rest, posed, preserve_area))
 }
 
 #[cfg(test)]
@@ -145,49 +121,47 @@ mod tests {
     }
 
     #[test]
-    fn caps_past_the_ends_keep_their_shape_and_scale_by_the_reciprocal() {
+    fn a_bottle_whose_bone_stops_short_of_its_ends_keeps_its_area() {
+        // Issue 28's bottle: one bone from 20 to 80 inside a body 0..100 long, 30 wide, with a
+        // round cap at each end, squashed and stretched 0.5×–2×.
         let rest = [BoneFrame {
-            origin: DVec2::ZERO,
+            origin: DVec2::new(20.0, 0.0),
             dir: DVec2::X,
-            length: 10.0,
+            length: 60.0,
         }];
-        // A semicircular cap of radius 2 past the far end, and one before the start.
-        let cap: Vec<DVec2> = (0..=8)
+        let outline: Vec<DVec2> = (0..64)
             .map(|k| {
-                let a = std::f64::consts::PI * (k as f64 / 8.0 - 0.5);
-                DVec2::new(10.0 + 2.0 * a.cos(), 2.0 * a.sin())
+                let a = std::f64::consts::TAU * k as f64 / 64.0;
+                let (c, s) = (a.cos(), a.sin());
+                // A stadium: straight sides, caps of radius 15 past x = 15 and 85.
+                let x = if c >= 0.0 {
+                    85.0 + 15.0 * c
+                } else {
+                    15.0 + 15.0 * c
+                };
+                DVec2::new(x, 15.0 * s)
             })
             .collect();
-        let back: Vec<DVec2> = cap.iter().map(|p| DVec2::new(10.0 - p.x, p.y)).collect();
-        let all: Vec<DVec2> = cap.iter().chain(&back).copied().collect();
-        let n = Needles::new(&all, &vec![0; all.len()], &rest);
-        for s in [0.5, 2.0] {
+        let area = |p: &[DVec2]| {
+            (0..p.len())
+                .map(|i| p[i].perp_dot(p[(i + 1) % p.len()]))
+                .sum::<f64>()
+                .abs()
+                * 0.5
+        };
+        let n = Needles::new(&outline, &vec![0; outline.len()], &rest);
+        let a0 = area(&outline);
+        for s in [0.5, 0.6, 1.5, 2.0] {
             let posed = [BoneFrame {
-                origin: DVec2::new(1.0, 1.0),
-                dir: DVec2::Y,
-                length: 10.0 * s,
+                origin: DVec2::new(3.0, 7.0),
+                dir: DVec2::from_angle(0.7),
+                length: 60.0 * s,
             }];
-            let out = n.apply(&rest, &posed, true);
-            let end = DVec2::new(1.0, 1.0 + 10.0 * s);
-            for (k, p) in out[..cap.len()].iter().enumerate() {
-                // Radius 2/s about the posed end, at the same angle to the bone.
-                let d = *p - end;
-                assert!(
-                    (d.length() - 2.0 / s).abs() < 1e-9,
-                    "stretch {s}, point {k}: {d}"
-                );
-                let rest_angle = (cap[k] - DVec2::new(10.0, 0.0)).to_angle();
-                assert!(
-                    (DVec2::X.angle_to(rest[0].dir) + DVec2::Y.angle_to(d) - rest_angle).abs()
-                        < 1e-9
-                );
-            }
-            for p in &out[cap.len()..] {
-                assert!(((*p - posed[0].origin).length() - 2.0 / s).abs() < 1e-9);
-            }
-            // Without area preservation the caps keep their size.
-            let same = n.apply(&rest, &posed, false);
-            assert!(((same[4] - end).length() - 2.0).abs() < 1e-9);
+            let kept = n.apply(&rest, &posed, true);
+            assert!((area(&kept) / a0 - 1.0).abs() < 1e-9, "stretch {s}");
+            // Without area preservation the area follows the stretch.
+            let grown = n.apply(&rest, &posed, false);
+            assert!((area(&grown) / a0 - s).abs() < 1e-9, "stretch {s}");
         }
     }
 

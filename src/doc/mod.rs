@@ -16,7 +16,7 @@ use crate::deform::{depth, DeformError, DeformParams, Deformer};
 use crate::rig::{posing, Key, Pose, Rig, RigError, Tune};
 use crate::sample;
 use crate::template::mask::decode_image;
-use crate::template::{build_model, Model, ModelParams, TemplateError};
+use crate::template::{build_model, density_for, Model, ModelParams, TemplateError};
 use glam::DVec2;
 use image::RgbaImage;
 use std::cell::RefCell;
@@ -192,6 +192,12 @@ impl Document {
     pub fn open(&mut self, bytes: &[u8]) -> Result<(), DocError> {
         let picture = decode_image(bytes)?;
         let mut s = self.state.clone();
+        // A new picture has its own background; the density follows its character's size.
+        let fresh = ModelParams::default();
+        s.params = ModelParams {
+            density: density_for(&picture, &fresh),
+            ..fresh
+        };
         s.picture = Arc::new(picture);
         s.source = Some(bytes.into());
         s.rig = None;

@@ -7,9 +7,10 @@ use image::RgbaImage;
 use std::io::Cursor;
 
 /// Largest image side accepted, checked from the header before any pixel is decoded.
-pub const MAX_SIDE: u32 = 8192;
-/// Largest pixel count accepted (16 megapixels): keeps a decode under ~64 MiB of RGBA.
-pub const MAX_PIXELS: u64 = 4096 * 4096;
+pub const MAX_SIDE: u32 = 12_000;
+/// Largest pixel count accepted (50 megapixels, a 48 MP phone photo with room): a decode stays
+/// under 200 MiB of RGBA, and the analysis runs at [`super::work::WORK_SIDE`] whatever the size.
+pub const MAX_PIXELS: u64 = 50_000_000;
 
 /// A binary image: 1 for foreground, 0 for background, row-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,7 +60,13 @@ impl Mask {
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum MaskSource {
     Alpha,
-    Keyed { colour: [u8; 3] },
+    Keyed {
+        colour: [u8; 3],
+    },
+    /// Ink on paper (see [`super::paper`]), with the typical stroke width in working pixels.
+    Paper {
+        stroke: f32,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -72,8 +79,11 @@ pub struct MaskReport {
     pub dropped_pixels: usize,
 }
 
-/// Decodes PNG, JPEG, BMP or GIF (first frame) bytes, refusing oversized images from the header alone.
+/// Decodes PNG, JPEG, BMP or GIF (first frame) bytes, refusing oversized images from the header
+/// alone, and turns the picture as its EXIF orientation says (JPEG and PNG), so a phone photo
+/// stands as it was taken.
 pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, TemplateError> {
+    let err = |e: image::ImageError| TemplateError::Decode(e.to_string());
     let reader = || {
         image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
@@ -85,9 +95,7 @@ pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, TemplateError> {
             "not a PNG, JPEG, BMP or GIF image".to_string(),
         ));
     }
-    let (w, h) = probe
-        .into_dimensions()
-        .map_err(|e| TemplateError::Decode(e.to_string()))?;
+    let (w, h) = probe.into_dimensions().map_err(err)?;
     check_size(w, h)?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
@@ -95,9 +103,12 @@ pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, TemplateError> {
     limits.max_alloc = Some(MAX_PIXELS * 8);
     let mut r = reader()?;
     r.limits(limits);
-    let img = r
-        .decode()
-        .map_err(|e| TemplateError::Decode(e.to_string()))?;
+    let mut decoder = r.into_decoder().map_err(err)?;
+    // A broken EXIF block is no reason to refuse the picture: it is shown as stored.
+    let orientation = image::ImageDecoder::orientation(&mut decoder)
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut img = image::DynamicImage::from_decoder(decoder).map_err(err)?;
+    img.apply_orientation(orientation);
     Ok(img.to_rgba8())
 }
 
@@ -128,6 +139,9 @@ pub enum MaskMode {
     Alpha,
     /// A background colour keyed out from the border: the given one, or the border's own.
     Key { colour: Option<[u8; 3]> },
+    /// A drawing on paper: the paper and whatever lies around it are background, the strokes
+    /// closed across small gaps and what they enclose is the character.
+    Paper,
 }
 
 /// Alpha separates the character when at least this share of the border is transparent…
@@ -170,9 +184,17 @@ pub fn foreground_with(
     let use_alpha = match mode {
         MaskMode::Auto => alpha_separates(img),
         MaskMode::Alpha => true,
-        MaskMode::Key { .. } => false,
+        MaskMode::Key { .. } | MaskMode::Paper => false,
     };
-    let (raw, source) = if use_alpha {
+    let paper = match mode {
+        MaskMode::Auto if !use_alpha => drawing_on_paper(img, tolerance),
+        MaskMode::Paper => Some(super::paper::read_paper(img).ok_or(TemplateError::NoPaper)?),
+        _ => None,
+    };
+    let (raw, source) = if let Some(p) = paper {
+        let stroke = p.stroke as f32;
+        (p.mask, MaskSource::Paper { stroke })
+    } else if use_alpha {
         let m = Mask {
             width: w,
             height: h,
@@ -202,6 +224,29 @@ pub fn foreground_with(
         dropped_pixels,
     })
 }
+
+/// The paper reading of `img`, where the automatic choice should take it: the picture reads as
+/// ink on paper with strokes thin beside it, and keying the border colour out would take far
+/// more than the drawing (the sheet itself, when a table is around it) or far less (only the
+/// strokes, when an outline has gaps). A cut-out on a plain ground is keyed as before.
+fn drawing_on_paper(img: &RgbaImage, tolerance: f32) -> Option<super::paper::PaperReport> {
+    let p = super::paper::read_paper(img)?;
+    let long = f64::from(img.width().max(img.height()));
+    if p.stroke > THIN_STROKE * long {
+        return None;
+    }
+    let drawn = largest_component(&p.mask).0.count() as f64;
+    let keyed = largest_component(&key_out(img, border_colour(img), tolerance))
+        .0
+        .count() as f64;
+    let ratio = keyed / drawn.max(1.0);
+    (!(KEYED_AGREES.0..=KEYED_AGREES.1).contains(&ratio)).then_some(p)
+}
+
+/// Strokes at most this share of the picture's long side wide are lines, not filled shapes.
+const THIN_STROKE: f64 = 0.02;
+/// Keying agrees with the paper reading when its piece is this many times the drawing's.
+const KEYED_AGREES: (f64, f64) = (0.7, 1.6);
 
 /// The per-channel median of the border pixels: robust to a character touching the edge.
 pub(crate) fn border_colour(img: &RgbaImage) -> [u8; 3] {
@@ -549,19 +594,56 @@ mod tests {
     }
 
     #[test]
+    fn a_photo_stands_as_its_exif_orientation_says() {
+        use image::ImageEncoder;
+        // Stored 40 wide and 20 high with a dark left half; EXIF 6 says "turn a quarter
+        // clockwise to view", so it is seen 20 wide and 40 high, dark at the top.
+        let stored = image::RgbImage::from_fn(40, 20, |x, _| {
+            image::Rgb(if x < 20 {
+                [10, 10, 10]
+            } else {
+                [250, 250, 250]
+            })
+        });
+        // A TIFF block with one tag: orientation (0x0112), a SHORT of value 6.
+        let mut exif = b"MM\0\x2a\0\0\0\x08\0\x01\x01\x12\0\x03\0\0\0\x01\0\x06\0\0".to_vec();
+        exif.extend_from_slice(&[0, 0, 0, 0]);
+        let mut bytes = Vec::new();
+        let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 95);
+        enc.set_exif_metadata(exif).unwrap();
+        enc.write_image(stored.as_raw(), 40, 20, image::ExtendedColorType::Rgb8)
+            .unwrap();
+        let seen = decode_image(&bytes).unwrap();
+        assert_eq!(seen.dimensions(), (20, 40));
+        assert!(seen.get_pixel(10, 5)[0] < 60, "{:?}", seen.get_pixel(10, 5));
+        assert!(
+            seen.get_pixel(10, 35)[0] > 200,
+            "{:?}",
+            seen.get_pixel(10, 35)
+        );
+        // A broken EXIF block is shown as stored rather than refused.
+        let mut bytes = Vec::new();
+        let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 95);
+        enc.set_exif_metadata(b"MM\0\x2a\xff\xff".to_vec()).unwrap();
+        enc.write_image(stored.as_raw(), 40, 20, image::ExtendedColorType::Rgb8)
+            .unwrap();
+        assert_eq!(decode_image(&bytes).unwrap().dimensions(), (40, 20));
+    }
+
+    #[test]
     fn garbage_and_oversized_are_refused() {
         assert!(matches!(
             decode_image(b"hello"),
             Err(TemplateError::Decode(_))
         ));
         assert!(matches!(
-            check_size(9000, 10),
+            check_size(13_000, 10),
             Err(TemplateError::TooLarge { .. })
         ));
         assert!(matches!(
-            check_size(5000, 5000),
+            check_size(8000, 7000),
             Err(TemplateError::TooLarge { .. })
         ));
-        assert!(check_size(4096, 4096).is_ok());
+        assert!(check_size(8000, 6000).is_ok());
     }
 }

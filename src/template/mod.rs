@@ -5,11 +5,13 @@
 pub mod contour;
 pub mod mask;
 pub mod mesh;
-mod model;
+pub(crate) mod model;
+pub mod paper;
 pub mod skeleton;
+pub mod work;
 
 pub use mask::MaskMode;
-pub use model::{build_model, Model, ModelParams, ModelStats};
+pub use model::{build_model, default_density, density_for, Model, ModelParams, ModelStats};
 
 /// Everything that can go wrong turning a picture into a template model.
 #[derive(Debug, thiserror::Error)]
@@ -24,10 +26,18 @@ pub enum TemplateError {
     TooLarge { width: u32, height: u32 },
     #[error("no character found: the picture needs a transparent background or a plain background colour around the character")]
     NoForeground,
+    #[error("this does not look like a drawing on paper: no light sheet with strokes on it was found (try Automatic or a colour key)")]
+    NoPaper,
     #[error("the density must be between {min} and {max} pixels, got {0}", min = model::MIN_DENSITY, max = model::MAX_DENSITY)]
     BadDensity(f32),
     #[error("the tolerance must be between 0 and 442, got {0}")]
     BadTolerance(f32),
+    #[error("a mesh at {density} px would have about {triangles} triangles, over the limit of {max}: choose a density of {least:.0} px or more", max = model::MAX_TRIANGLES)]
+    TooDense {
+        density: f32,
+        triangles: u64,
+        least: f32,
+    },
     #[error("cannot triangulate the silhouette: {0}")]
     Mesh(String),
 }

@@ -4,6 +4,7 @@ use super::contour::{signed_area, silhouette};
 use super::mask::{foreground_with, MaskMode, MaskSource};
 use super::mesh::{min_angle_deg, triangle_area, triangulate};
 use super::skeleton::{curve_skeleton, CurveSkeleton};
+use super::work::working;
 use super::TemplateError;
 use glam::DVec2;
 use image::RgbaImage;
@@ -61,7 +62,7 @@ pub struct ModelStats {
     /// Foreground pieces found before the largest was kept, and the pixels dropped with the rest.
     pub components: usize,
     pub dropped_pixels: usize,
-    /// "alpha" or "keyed".
+    /// "alpha", "keyed" or "paper" (a drawing on paper).
     pub mask_source: String,
     /// The colour keyed out, when the background was keyed.
     #[serde(default)]
@@ -71,9 +72,16 @@ pub struct ModelStats {
     pub angle_ok_fraction: f64,
     pub refinement_complete: bool,
     pub density: f32,
+    /// Working pixels per picture pixel: below 1 when a big picture was analysed smaller.
+    #[serde(default = "one")]
+    pub work_scale: f64,
     /// Wall-clock build time, filled in by the caller (the core has no clock on the web).
     #[serde(default)]
     pub build_ms: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The template model: the mesh the character is drawn with and the curve skeleton it is rigged on.
@@ -88,10 +96,53 @@ pub struct Model {
     pub stats: ModelStats,
 }
 
+/// Most triangles a model may have: a mesh this size still poses at an interactive rate.
+pub const MAX_TRIANGLES: u64 = 200_000;
+/// Vertices a default mesh aims at, whatever the picture's resolution (about a quarter of a
+/// triangle per square of `density`² — see [`default_density`]).
+const DEFAULT_VERTICES: f64 = 3000.0;
+
+/// The density a newly opened picture starts at: 12 px (the sample's), or coarser for a big
+/// character, so a default mesh has a few thousand vertices whatever the picture's resolution.
+/// `foreground_pixels` is the character's area in picture pixels.
+pub fn default_density(foreground_pixels: f64) -> f32 {
+    let base = ModelParams::default().density;
+    // A mesh refined to triangles of area ≤ density²/2 has about area / (0.5·density²)
+    // vertices (half as many vertices as triangles, each triangle about a quarter of the cap).
+    let d = (foreground_pixels / (0.5 * DEFAULT_VERTICES)).sqrt() as f32;
+    if d.is_finite() {
+        d.clamp(base, MAX_DENSITY).round()
+    } else {
+        base
+    }
+}
+
+/// The default density for `img` under `params`' background settings (see [`default_density`]);
+/// the settings' own density if the character cannot be found (the build will say why).
+pub fn density_for(img: &RgbaImage, params: &ModelParams) -> f32 {
+    let (work, s) = working(img);
+    match foreground_with(&work, params.mask, params.tolerance) {
+        Ok(r) => default_density(r.mask.count() as f64 / (s * s)),
+        Err(_) => params.density,
+    }
+}
+
+/// The template model of `img`, analysed at its working size (see [`working`]) and given back in
+/// the picture's own pixels; `params.density` is in picture pixels too.
 pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, TemplateError> {
     params.validate()?;
-    let report = foreground_with(img, params.mask, params.tolerance)?;
-    let density = f64::from(params.density);
+    let (work, s) = working(img);
+    let report = foreground_with(&work, params.mask, params.tolerance)?;
+    let density = f64::from(params.density) * s;
+    let triangles = (report.mask.count() as f64 / (0.433 * density * density)) as u64;
+    if triangles > MAX_TRIANGLES {
+        let least = (report.mask.count() as f64 / (0.433 * MAX_TRIANGLES as f64)).sqrt() / s;
+        return Err(TemplateError::TooDense {
+            density: params.density,
+            triangles,
+            least: least.ceil() as f32,
+        });
+    }
     let loops = silhouette(&report.mask, density);
     if loops.is_empty() || signed_area(&loops[0]) < density * density * 0.25 {
         return Err(TemplateError::Mesh(
@@ -100,7 +151,7 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
     }
     // An equilateral triangle of side `density` has area ≈ 0.433·density².
     let mesh = triangulate(&loops, 0.5 * density * density)?;
-    let skeleton = curve_skeleton(&report.mask);
+    let skeleton = curve_skeleton(&report.mask).scaled(1.0 / s as f32);
 
     let mut min_angle = 180.0f64;
     let mut ok = 0usize;
@@ -112,27 +163,31 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
         ok += usize::from(m >= 20.0);
         area += triangle_area(a, b, c).abs();
     }
+    // Areas back in picture pixels.
+    let square = 1.0 / (s * s);
     let stats = ModelStats {
         vertices: mesh.vertices.len(),
         triangles: mesh.triangles.len(),
         boundary_loops: mesh.boundary.len(),
         boundary_vertices: mesh.boundary.iter().map(Vec::len).sum(),
-        mask_pixels: report.mask.count(),
-        mesh_area: area,
+        mask_pixels: (report.mask.count() as f64 * square).round() as usize,
+        mesh_area: area * square,
         components: report.components,
-        dropped_pixels: report.dropped_pixels,
+        dropped_pixels: (report.dropped_pixels as f64 * square).round() as usize,
         mask_source: match report.source {
             MaskSource::Alpha => "alpha".into(),
             MaskSource::Keyed { .. } => "keyed".into(),
+            MaskSource::Paper { .. } => "paper".into(),
         },
         key_colour: match report.source {
-            MaskSource::Alpha => None,
             MaskSource::Keyed { colour } => Some(colour),
+            _ => None,
         },
         min_angle_deg: min_angle,
         angle_ok_fraction: ok as f64 / mesh.triangles.len().max(1) as f64,
         refinement_complete: mesh.refinement_complete,
         density: params.density,
+        work_scale: s,
         build_ms: 0.0,
     };
     Ok(Model {
@@ -141,7 +196,7 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
         vertices: mesh
             .vertices
             .iter()
-            .map(|v: &DVec2| [v.x as f32, v.y as f32])
+            .map(|v: &DVec2| [(v.x / s) as f32, (v.y / s) as f32])
             .collect(),
         triangles: mesh.triangles,
         boundary: mesh.boundary,

@@ -15,6 +15,20 @@ pub struct CurveSkeleton {
     pub branches: Vec<[f32; 2]>,
 }
 
+impl CurveSkeleton {
+    /// The same skeleton with every point multiplied by `k` (from working to picture pixels).
+    pub fn scaled(mut self, k: f32) -> Self {
+        if k == 1.0 {
+            return self;
+        }
+        let scale = |p: &mut [f32; 2]| *p = [p[0] * k, p[1] * k];
+        self.polylines.iter_mut().flatten().for_each(scale);
+        self.endpoints.iter_mut().for_each(scale);
+        self.branches.iter_mut().for_each(scale);
+        self
+    }
+}
+
 /// A mask padded by one background pixel on each side, so neighbour lookups never leave it.
 struct Grid {
     w: usize,

@@ -3,4 +3,4 @@
 /**
  * How the character is told from its background.
  */
-export type MaskMode = { "mode": "auto" } | { "mode": "alpha" } | { "mode": "key", colour: [number, number, number] | null, };
+export type MaskMode = { "mode": "auto" } | { "mode": "alpha" } | { "mode": "key", colour: [number, number, number] | null, } | { "mode": "paper" };

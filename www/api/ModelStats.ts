@@ -14,7 +14,7 @@ mesh_area: number,
  */
 components: number, dropped_pixels: number, 
 /**
- * "alpha" or "keyed".
+ * "alpha", "keyed" or "paper" (a drawing on paper).
  */
 mask_source: string, 
 /**
@@ -25,6 +25,10 @@ key_colour: [number, number, number] | null, min_angle_deg: number,
  * Share of triangles whose every angle is at least 20°.
  */
 angle_ok_fraction: number, refinement_complete: boolean, density: number, 
+/**
+ * Working pixels per picture pixel: below 1 when a big picture was analysed smaller.
+ */
+work_scale: number, 
 /**
  * Wall-clock build time, filled in by the caller (the core has no clock on the web).
  */

@@ -1,5 +1,5 @@
-// The picture panel: mesh density, and a background the user can fix — automatic, alpha, or a
-// colour key picked with the eyedropper — with its tolerance. Each change re-meshes at once.
+// The picture panel: mesh density, and a background the user can fix — automatic, alpha, a
+// drawing on paper, or a colour key picked with the eyedropper — with its tolerance. Each change re-meshes at once.
 import type { MaskMode, ModelParams } from "../engine";
 import type { Store } from "../store";
 import { byId } from "./dom";
@@ -42,7 +42,13 @@ export function meshPanel(store: Store, act: MeshActions): void {
   tolerance.addEventListener("input", perFrame(() => act.setTolerance(Number(tolerance.value))));
   mode.addEventListener("change", () => {
     const m: MaskMode =
-      mode.value === "alpha" ? { mode: "alpha" } : mode.value === "key" ? { mode: "key", colour: null } : { mode: "auto" };
+      mode.value === "alpha"
+        ? { mode: "alpha" }
+        : mode.value === "key"
+          ? { mode: "key", colour: null }
+          : mode.value === "paper"
+            ? { mode: "paper" }
+            : { mode: "auto" };
     act.setMask(m);
   });
   byId("pick-key").addEventListener("click", act.pickColour);

@@ -7,6 +7,11 @@ function count(n: number, one: string): string {
   return `${n} ${one}${n === 1 ? "" : "s"}`;
 }
 
+/** How the character was told from its background, in the user's words. */
+function sourceText(source: string): string {
+  return source === "paper" ? "drawing on paper: the sheet and the table are background" : source;
+}
+
 export function statusPanel(store: Store): void {
   const message = byId<HTMLElement>("message");
   const hint = byId<HTMLElement>("hint");
@@ -21,7 +26,7 @@ export function statusPanel(store: Store): void {
     const st = s.stats;
     const sum = s.summary;
     if (!st) return;
-    const parts = [`${s.label}: ${st.vertices} vertices · ${st.triangles} triangles · built in ${st.build_ms.toFixed(1)} ms (${st.mask_source})`];
+    const parts = [`${s.label}: ${st.vertices} vertices · ${st.triangles} triangles · built in ${st.build_ms.toFixed(1)} ms (${sourceText(st.mask_source)})`];
     if (st.components > 1) parts.push(`kept the largest of ${st.components} pieces`);
     if (sum && sum.joints > 0) parts.push(`${count(sum.joints, "joint")} · ${count(sum.bones, "bone")}`);
     if (sum?.rigged && sum.posed) {

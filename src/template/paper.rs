@@ -1,0 +1,394 @@
+//! §3.1 A drawing on paper, photographed or scanned: the paper removes the background for us if
+//! we read it as paper. The paper is the largest light region (a table or a dark floor around it
+//! is not paper); ink is what is clearly darker or more coloured than the paper *near it* (a
+//! local estimate, so uneven light and shadows do not turn paper into ink); strokes are closed
+//! across gaps of about their own width, the areas they enclose are filled, and the result is
+//! thickened a little so a limb drawn as one stroke still has an inside to mesh. Ink that runs
+//! into the paper's own edge (its shadow, a fold) is never the character.
+
+use super::mask::Mask;
+use image::RgbaImage;
+
+/// What the paper reading found, for the status line and the choice of mode.
+#[derive(Clone, Debug)]
+pub struct PaperReport {
+    /// The character: strokes closed, enclosed areas filled, thickened.
+    pub mask: Mask,
+    /// Share of the picture that is paper.
+    pub paper_share: f64,
+    /// Share of the paper that is ink.
+    pub ink_share: f64,
+    /// Typical stroke width, in pixels of the picture given.
+    pub stroke: f64,
+}
+
+/// A pixel is ink when it is this much darker than the paper around it (a share of the paper's
+/// brightness)…
+const DARKER: f32 = 0.14;
+/// …or this much more coloured (max − min of its channels, over the paper's own).
+const MORE_COLOURED: f32 = 60.0;
+/// The paper must be at least this share of the picture to be read as a drawing on paper…
+const MIN_PAPER: f64 = 0.3;
+/// …and its ink between these shares of the paper (a blank page has none; a painting is all ink).
+const INK_RANGE: (f64, f64) = (0.002, 0.45);
+
+fn grey(p: &[u8]) -> f32 {
+    0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2])
+}
+
+fn chroma(p: &[u8]) -> f32 {
+    let hi = p[0].max(p[1]).max(p[2]);
+    let lo = p[0].min(p[1]).min(p[2]);
+    f32::from(hi - lo)
+}
+
+/// Otsu's threshold of a histogram of 256 bins: the level that best splits it in two.
+fn otsu(hist: &[u64; 256]) -> u8 {
+    let total: u64 = hist.iter().sum();
+    let sum: f64 = hist
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| i as f64 * n as f64)
+        .sum();
+    let (mut below, mut sum_below, mut best, mut level) = (0u64, 0.0f64, -1.0f64, 128u8);
+    for (i, &n) in hist.iter().enumerate() {
+        below += n;
+        sum_below += i as f64 * n as f64;
+        let above = total - below;
+        if below == 0 || above == 0 {
+            continue;
+        }
+        let (m0, m1) = (sum_below / below as f64, (sum - sum_below) / above as f64);
+        let between = below as f64 * above as f64 * (m0 - m1).powi(2);
+        if between > best {
+            best = between;
+            level = i as u8;
+        }
+    }
+    level
+}
+
+/// Sums of `v` over boxes, by an integral image: `mean(x, y)` of the box of half-side `r`.
+struct BoxSums {
+    w: usize,
+    h: usize,
+    sat: Vec<f64>,
+}
+
+impl BoxSums {
+    fn new(w: usize, h: usize, v: impl Fn(usize) -> f64) -> Self {
+        let mut sat = vec![0.0; (w + 1) * (h + 1)];
+        for y in 0..h {
+            let mut row = 0.0;
+            for x in 0..w {
+                row += v(y * w + x);
+                sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + row;
+            }
+        }
+        BoxSums { w, h, sat }
+    }
+
+    fn sum(&self, x: usize, y: usize, r: usize) -> f64 {
+        let (x0, y0) = (x.saturating_sub(r), y.saturating_sub(r));
+        let (x1, y1) = ((x + r + 1).min(self.w), (y + r + 1).min(self.h));
+        let s = |x: usize, y: usize| self.sat[y * (self.w + 1) + x];
+        s(x1, y1) - s(x0, y1) - s(x1, y0) + s(x0, y0)
+    }
+}
+
+/// Grows (`grow`) or shrinks the set pixels by a square of half-side `r`, separably.
+fn morph(m: &Mask, r: usize, grow: bool) -> Mask {
+    if r == 0 {
+        return m.clone();
+    }
+    let (w, h) = (m.width, m.height);
+    let pass = |src: &[u8], along_x: bool| -> Vec<u8> {
+        let mut out = vec![0u8; w * h];
+        let (n, lines) = if along_x { (w, h) } else { (h, w) };
+        let at = |line: usize, k: usize| if along_x { line * w + k } else { k * w + line };
+        for line in 0..lines {
+            // Running count of set pixels in the window [k - r, k + r] within the picture:
+            // what lies beyond its edge neither grows into it nor eats into a figure touching it.
+            let mut count = 0usize;
+            for k in 0..r.min(n) {
+                count += usize::from(src[at(line, k)] != 0);
+            }
+            for k in 0..n {
+                if k + r < n {
+                    count += usize::from(src[at(line, k + r)] != 0);
+                }
+                if k > r {
+                    count -= usize::from(src[at(line, k - r - 1)] != 0);
+                }
+                let window = (k + r).min(n - 1) + 1 - k.saturating_sub(r);
+                out[at(line, k)] = if grow {
+                    u8::from(count > 0)
+                } else {
+                    u8::from(count == window)
+                };
+            }
+        }
+        out
+    };
+    let mid = pass(&m.data, true);
+    Mask {
+        width: w,
+        height: h,
+        data: pass(&mid, false),
+    }
+}
+
+/// Everything the border cannot reach through clear pixels is filled (4-connected flood).
+fn fill_enclosed(m: &Mask) -> Mask {
+    let (w, h) = (m.width, m.height);
+    let mut outside = vec![false; w * h];
+    let mut stack: Vec<usize> = (0..w)
+        .flat_map(|x| [x, (h - 1) * w + x])
+        .chain((0..h).flat_map(|y| [y * w, y * w + w - 1]))
+        .collect();
+    while let Some(i) = stack.pop() {
+        if outside[i] || m.data[i] != 0 {
+            continue;
+        }
+        outside[i] = true;
+        let (x, y) = (i % w, i / w);
+        if x > 0 {
+            stack.push(i - 1);
+        }
+        if x + 1 < w {
+            stack.push(i + 1);
+        }
+        if y > 0 {
+            stack.push(i - w);
+        }
+        if y + 1 < h {
+            stack.push(i + w);
+        }
+    }
+    Mask {
+        width: w,
+        height: h,
+        data: outside.iter().map(|&o| u8::from(!o)).collect(),
+    }
+}
+
+/// The median length of the runs of set pixels along rows and columns: a stroke's width.
+fn stroke_width(m: &Mask) -> f64 {
+    let (w, h) = (m.width, m.height);
+    let mut runs: Vec<usize> = Vec::new();
+    let mut scan = |n: usize, lines: usize, at: &dyn Fn(usize, usize) -> usize| {
+        for line in 0..lines {
+            let mut run = 0;
+            for k in 0..=n {
+                if k < n && m.data[at(line, k)] != 0 {
+                    run += 1;
+                } else if run > 0 {
+                    runs.push(run);
+                    run = 0;
+                }
+            }
+        }
+    };
+    scan(w, h, &|line, k| line * w + k);
+    scan(h, w, &|line, k| k * w + line);
+    if runs.is_empty() {
+        return 1.0;
+    }
+    let mid = runs.len() / 2;
+    *runs.select_nth_unstable(mid).1 as f64
+}
+
+/// Reads `img` as a drawing on paper, or says it is not one (`None`): too little paper, or no
+/// ink on it, or ink everywhere.
+pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w < 8 || h < 8 {
+        return None;
+    }
+    let px = img.as_raw();
+    let g: Vec<f32> = px.chunks_exact(4).map(grey).collect();
+    let c: Vec<f32> = px.chunks_exact(4).map(chroma).collect();
+    let mut hist = [0u64; 256];
+    for &v in &g {
+        hist[v.clamp(0.0, 255.0) as usize] += 1;
+    }
+    let level = f32::from(otsu(&hist));
+    // Light and not strongly coloured: paper, or something like it.
+    let light = Mask {
+        width: w,
+        height: h,
+        data: g
+            .iter()
+            .zip(&c)
+            .map(|(&g, &c)| u8::from(g > level && c < MORE_COLOURED))
+            .collect(),
+    };
+    let (paper, _, _) = super::mask::largest_component(&light);
+    let paper_share = paper.count() as f64 / (w * h) as f64;
+    if paper_share < MIN_PAPER {
+        return None;
+    }
+    // The paper with the drawing on it: the light region's holes filled.
+    let sheet = fill_enclosed(&paper);
+    // The paper's brightness and colour near each pixel, from paper pixels only, over a window
+    // about a twentieth of the picture across: shadows and uneven light vary slower than that.
+    let r = (w.max(h) / 40).max(4);
+    let count = BoxSums::new(w, h, |i| f64::from(paper.data[i]));
+    let bright = BoxSums::new(w, h, |i| f64::from(paper.data[i]) * f64::from(g[i]));
+    let colour = BoxSums::new(w, h, |i| f64::from(paper.data[i]) * f64::from(c[i]));
+    let (paper_grey, paper_colour) = {
+        let n = paper.count().max(1) as f64;
+        let s: f64 = (0..w * h)
+            .map(|i| f64::from(paper.data[i]) * f64::from(g[i]))
+            .sum();
+        let t: f64 = (0..w * h)
+            .map(|i| f64::from(paper.data[i]) * f64::from(c[i]))
+            .sum();
+        (s / n, t / n)
+    };
+    // Ink only well inside the sheet: the band along its edge is the paper's own edge and shadow.
+    let inner = morph(&sheet, r / 2, false);
+    let mut ink = Mask::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            if inner.data[i] == 0 {
+                continue;
+            }
+            let n = count.sum(x, y, r);
+            let (pg, pc) = if n > 0.0 {
+                (bright.sum(x, y, r) / n, colour.sum(x, y, r) / n)
+            } else {
+                (paper_grey, paper_colour)
+            };
+            let dark = f64::from(g[i]) < pg * f64::from(1.0 - DARKER);
+            let coloured = f64::from(c[i]) > pc + f64::from(MORE_COLOURED);
+            ink.data[i] = u8::from(dark || coloured);
+        }
+    }
+    let ink_share = ink.count() as f64 / sheet.count().max(1) as f64;
+    if !(INK_RANGE.0..=INK_RANGE.1).contains(&ink_share) {
+        return None;
+    }
+    // Specks of paper texture are not strokes: open by one pixel before measuring and closing.
+    let ink = morph(&morph(&ink, 1, false), 1, true);
+    let stroke = stroke_width(&ink);
+    // Gaps up to about one and a half strokes wide are closed, then the enclosed areas filled,
+    // then the closing undone; a stroke on its own is thickened to three times its width.
+    let gap = ((1.5 * stroke).round() as usize).clamp(2, 12);
+    let thicken = (stroke.round() as usize).clamp(1, 6);
+    let closed = fill_enclosed(&morph(&ink, gap, true));
+    let body = morph(&closed, gap, false);
+    let thick = morph(&ink, thicken, true);
+    let mask = Mask {
+        width: w,
+        height: h,
+        data: body
+            .data
+            .iter()
+            .zip(&thick.data)
+            .zip(&inner.data)
+            .map(|((&a, &b), &inside)| u8::from((a != 0 || b != 0) && inside != 0))
+            .collect(),
+    };
+    Some(PaperReport {
+        mask,
+        paper_share,
+        ink_share,
+        stroke,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgba;
+
+    /// A stick figure in pencil: a round head outline with a gap, a body, arms and legs one
+    /// stroke each, on paper lit unevenly, with a dark table around the sheet.
+    fn pencil_figure() -> RgbaImage {
+        RgbaImage::from_fn(600, 500, |x, y| {
+            let (xf, yf) = (x as f32, y as f32);
+            let on_sheet = (60.0..540.0).contains(&xf) && (40.0..470.0).contains(&yf);
+            if !on_sheet {
+                return Rgba([90, 60, 40, 255]);
+            }
+            // Light falls off to the right: paper from 245 to 175.
+            let paper = 245.0 - 70.0 * (xf - 60.0) / 480.0;
+            let seg = |a: (f32, f32), b: (f32, f32)| {
+                crate::geom::segment_distance_f32(
+                    glam::Vec2::new(xf, yf),
+                    glam::Vec2::new(a.0, a.1),
+                    glam::Vec2::new(b.0, b.1),
+                )
+            };
+            let head = ((xf - 300.0).hypot(yf - 130.0) - 45.0).abs();
+            let gap = (xf - 300.0).abs() < 6.0 && yf < 100.0;
+            let d = [
+                if gap { f32::MAX } else { head },
+                seg((300.0, 175.0), (300.0, 320.0)),
+                seg((300.0, 210.0), (220.0, 280.0)),
+                seg((300.0, 210.0), (380.0, 280.0)),
+                seg((300.0, 320.0), (250.0, 430.0)),
+                seg((300.0, 320.0), (350.0, 430.0)),
+            ]
+            .into_iter()
+            .fold(f32::MAX, f32::min);
+            let v = if d < 1.6 { paper * 0.45 } else { paper };
+            Rgba([v as u8, v as u8, (v - 4.0) as u8, 255])
+        })
+    }
+
+    #[test]
+    fn a_pencil_figure_on_unevenly_lit_paper_is_found_whole_and_the_table_is_not() {
+        let img = pencil_figure();
+        let r = read_paper(&img).expect("a drawing on paper");
+        // The head, closed across its gap and filled.
+        assert!(r.mask.at(300, 130));
+        assert!(
+            r.mask.at(300, 95),
+            "the gap at the top of the head is closed"
+        );
+        // Every limb, thick enough to mesh (a few pixels either side of the stroke).
+        for (x, y) in [(240, 262), (360, 262), (262, 404), (338, 404), (300, 250)] {
+            assert!(r.mask.at(x, y), "limb at {x},{y}");
+            assert!(
+                r.mask.at(x + 2, y) && r.mask.at(x - 2, y),
+                "limb at {x},{y} is thick"
+            );
+        }
+        // Not the paper beside it, its darker right side, its edge, nor the table.
+        for (x, y) in [
+            (150, 300),
+            (500, 300),
+            (62, 300),
+            (538, 300),
+            (20, 20),
+            (580, 480),
+        ] {
+            assert!(!r.mask.at(x, y), "{x},{y}");
+        }
+        let (kept, pieces, _) = crate::template::mask::largest_component(&r.mask);
+        assert_eq!(pieces, 1, "one figure");
+        assert_eq!(kept.count(), r.mask.count());
+    }
+
+    #[test]
+    fn a_blank_page_and_a_photo_without_paper_are_not_drawings() {
+        let blank = RgbaImage::from_pixel(200, 200, Rgba([240, 240, 236, 255]));
+        assert!(read_paper(&blank).is_none());
+        let dark = RgbaImage::from_fn(200, 200, |x, y| {
+            Rgba([(x % 97) as u8 + 40, (y % 89) as u8 + 30, 60, 255])
+        });
+        assert!(read_paper(&dark).is_none());
+    }
+
+    #[test]
+    fn morphology_grows_and_shrinks_by_the_square() {
+        let m = Mask::from_fn(21, 21, |x, y| x == 10 && y == 10);
+        let grown = morph(&m, 3, true);
+        assert_eq!(grown.count(), 49);
+        assert_eq!(morph(&grown, 3, false).count(), 1);
+        assert_eq!(morph(&grown, 4, false).count(), 0);
+    }
+}
