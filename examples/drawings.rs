@@ -391,6 +391,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         skelanim::template::mask::MaskSource::Keyed { .. } => "keyed",
                         skelanim::template::mask::MaskSource::Paper { .. } => "paper",
                     };
+                    let found =
+                        RgbaImage::from_fn(r.mask.width as u32, r.mask.height as u32, |x, y| {
+                            let on = r.mask.data[y as usize * r.mask.width + x as usize] != 0;
+                            Rgba(if on { [255; 4] } else { [0, 0, 0, 255] })
+                        });
+                    found.save(out.join(format!("{}.found.png", shot.name)))?;
                     (mode, iou(&r.mask, &at_working_size(&truth)))
                 }
                 Err(_) => ("none", 0.0),

@@ -138,6 +138,57 @@ fn morph(m: &Mask, r: usize, grow: bool) -> Mask {
     }
 }
 
+/// Ink pieces smaller than this many pixels are paper texture or noise.
+const SPECK: usize = 12;
+
+/// `m` without its 8-connected pieces of fewer than `least` pixels.
+fn without_specks(m: &Mask, least: usize) -> Mask {
+    let (w, h) = (m.width, m.height);
+    let mut out = m.clone();
+    let mut seen = vec![false; w * h];
+    let mut piece = Vec::new();
+    for start in 0..w * h {
+        if m.data[start] == 0 || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        piece.clear();
+        piece.push(start);
+        let mut k = 0;
+        while k < piece.len() {
+            let i = piece[k];
+            k += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (dx, dy) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if m.data[j] != 0 && !seen[j] {
+                    seen[j] = true;
+                    piece.push(j);
+                }
+            }
+        }
+        if piece.len() < least {
+            for &i in &piece {
+                out.data[i] = 0;
+            }
+        }
+    }
+    out
+}
+
 /// Everything the border cannot reach through clear pixels is filled (4-connected flood).
 fn fill_enclosed(m: &Mask) -> Mask {
     let (w, h) = (m.width, m.height);
@@ -270,8 +321,9 @@ pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
     if !(INK_RANGE.0..=INK_RANGE.1).contains(&ink_share) {
         return None;
     }
-    // Specks of paper texture are not strokes: open by one pixel before measuring and closing.
-    let ink = morph(&morph(&ink, 1, false), 1, true);
+    // Specks of paper texture are not strokes (a thin pencil line is, however thin: an opening
+    // would erase a line two pixels wide).
+    let ink = without_specks(&ink, SPECK);
     let stroke = stroke_width(&ink);
     // Gaps up to about one and a half strokes wide are closed, then the enclosed areas filled,
     // then the closing undone; a stroke on its own is thickened to three times its width.
@@ -279,7 +331,19 @@ pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
     let thicken = (stroke.round() as usize).clamp(1, 6);
     let closed = fill_enclosed(&morph(&ink, gap, true));
     let body = morph(&closed, gap, false);
-    let thick = morph(&ink, thicken, true);
+    // Only strokes away from a filled part are thickened: an outline keeps its own width.
+    let solid = morph(&morph(&body, thicken + 1, false), thicken + 1 + gap, true);
+    let sticks = Mask {
+        width: w,
+        height: h,
+        data: ink
+            .data
+            .iter()
+            .zip(&solid.data)
+            .map(|(&i, &s)| u8::from(i != 0 && s == 0))
+            .collect(),
+    };
+    let thick = morph(&sticks, thicken, true);
     let mask = Mask {
         width: w,
         height: h,
