@@ -4,7 +4,7 @@ use super::contour::{signed_area, silhouette};
 use super::mask::{foreground_with, MaskMode, MaskSource};
 use super::mesh::{min_angle_deg, triangle_area, triangulate};
 use super::skeleton::{curve_skeleton, CurveSkeleton};
-use super::work::working;
+use super::work::{working, working_at};
 use super::TemplateError;
 use glam::DVec2;
 use image::RgbaImage;
@@ -102,6 +102,9 @@ pub const MAX_TRIANGLES: u64 = 200_000;
 /// triangle per square of `density`² — see [`default_density`]).
 const DEFAULT_VERTICES: f64 = 3000.0;
 
+/// Long side of the copy the default density is estimated on.
+const ESTIMATE_SIDE: u32 = 500;
+
 /// The density a newly opened picture starts at: 12 px (the sample's), or coarser for a big
 /// character, so a default mesh has a few thousand vertices whatever the picture's resolution.
 /// `foreground_pixels` is the character's area in picture pixels.
@@ -120,7 +123,8 @@ pub fn default_density(foreground_pixels: f64) -> f32 {
 /// The default density for `img` under `params`' background settings (see [`default_density`]);
 /// the settings' own density if the character cannot be found (the build will say why).
 pub fn density_for(img: &RgbaImage, params: &ModelParams) -> f32 {
-    let (work, s) = working(img);
+    // The area is all it needs: a copy far smaller than the working size tells it.
+    let (work, s) = working_at(img, ESTIMATE_SIDE);
     match foreground_with(&work, params.mask, params.tolerance) {
         Ok(r) => default_density(r.mask.count() as f64 / (s * s)),
         Err(_) => params.density,

@@ -96,45 +96,59 @@ impl BoxSums {
     }
 }
 
-/// Grows (`grow`) or shrinks the set pixels by a square of half-side `r`, separably.
+/// Grows (`grow`) or shrinks the set pixels by a square of half-side `r`, separably: a running
+/// count of set pixels in the window along each row, then down each column (all columns at once,
+/// row by row, so memory is read in order). What lies beyond the picture's edge neither grows into
+/// it nor eats into a figure touching it.
 fn morph(m: &Mask, r: usize, grow: bool) -> Mask {
     if r == 0 {
         return m.clone();
     }
     let (w, h) = (m.width, m.height);
-    let pass = |src: &[u8], along_x: bool| -> Vec<u8> {
-        let mut out = vec![0u8; w * h];
-        let (n, lines) = if along_x { (w, h) } else { (h, w) };
-        let at = |line: usize, k: usize| if along_x { line * w + k } else { k * w + line };
-        for line in 0..lines {
-            // Running count of set pixels in the window [k - r, k + r] within the picture:
-            // what lies beyond its edge neither grows into it nor eats into a figure touching it.
-            let mut count = 0usize;
-            for k in 0..r.min(n) {
-                count += usize::from(src[at(line, k)] != 0);
+    let decide =
+        |count: usize, window: usize| u8::from(if grow { count > 0 } else { count == window });
+    let mut mid = vec![0u8; w * h];
+    for y in 0..h {
+        let row = &m.data[y * w..(y + 1) * w];
+        let out = &mut mid[y * w..(y + 1) * w];
+        let mut count: usize = row[..r.min(w)].iter().map(|&v| usize::from(v != 0)).sum();
+        for x in 0..w {
+            if x + r < w {
+                count += usize::from(row[x + r] != 0);
             }
-            for k in 0..n {
-                if k + r < n {
-                    count += usize::from(src[at(line, k + r)] != 0);
-                }
-                if k > r {
-                    count -= usize::from(src[at(line, k - r - 1)] != 0);
-                }
-                let window = (k + r).min(n - 1) + 1 - k.saturating_sub(r);
-                out[at(line, k)] = if grow {
-                    u8::from(count > 0)
-                } else {
-                    u8::from(count == window)
-                };
+            if x > r {
+                count -= usize::from(row[x - r - 1] != 0);
+            }
+            out[x] = decide(count, (x + r).min(w - 1) + 1 - x.saturating_sub(r));
+        }
+    }
+    let mut data = vec![0u8; w * h];
+    let mut count = vec![0usize; w];
+    for y in 0..r.min(h) {
+        for (c, &v) in count.iter_mut().zip(&mid[y * w..(y + 1) * w]) {
+            *c += usize::from(v != 0);
+        }
+    }
+    for y in 0..h {
+        if y + r < h {
+            for (c, &v) in count.iter_mut().zip(&mid[(y + r) * w..(y + r + 1) * w]) {
+                *c += usize::from(v != 0);
             }
         }
-        out
-    };
-    let mid = pass(&m.data, true);
+        if y > r {
+            for (c, &v) in count.iter_mut().zip(&mid[(y - r - 1) * w..(y - r) * w]) {
+                *c -= usize::from(v != 0);
+            }
+        }
+        let window = (y + r).min(h - 1) + 1 - y.saturating_sub(r);
+        for (o, &c) in data[y * w..(y + 1) * w].iter_mut().zip(&count) {
+            *o = decide(c, window);
+        }
+    }
     Mask {
         width: w,
         height: h,
-        data: pass(&mid, false),
+        data,
     }
 }
 

@@ -14,12 +14,17 @@ pub const WORK_SIDE: u32 = 1400;
 /// The picture at its working size and the scale from picture to working pixels (1 when the
 /// picture is small enough already, and then it is not copied).
 pub fn working(img: &RgbaImage) -> (Cow<'_, RgbaImage>, f64) {
+    working_at(img, WORK_SIDE)
+}
+
+/// The picture shrunk to a long side of at most `side` pixels, and the scale (as [`working`]).
+pub fn working_at(img: &RgbaImage, side: u32) -> (Cow<'_, RgbaImage>, f64) {
     let (w, h) = img.dimensions();
     let long = w.max(h);
-    if long <= WORK_SIDE {
+    if long <= side.max(1) {
         return (Cow::Borrowed(img), 1.0);
     }
-    let s = f64::from(WORK_SIDE) / f64::from(long);
+    let s = f64::from(side.max(1)) / f64::from(long);
     let ww = ((f64::from(w) * s).round() as u32).max(1);
     let wh = ((f64::from(h) * s).round() as u32).max(1);
     // An area average: each working pixel is the mean of the picture pixels it covers, so a thin
