@@ -202,6 +202,7 @@ fn limb(s: f32, bone: f32, turns: &[f32]) -> (RgbaImage, Rig, Pose) {
     let rig = Rig {
         joints: joints.clone(),
         bones: (0..turns.len()).map(|k| [k, k + 1]).collect(),
+        roles: None,
     };
     let mut posed = vec![v(joints[0][0], joints[0][1])];
     let mut angle = 0.0f32;

@@ -67,6 +67,7 @@ fn arm_of(half: f32, density: f32) -> (Model, Rig) {
     let rig = Rig {
         joints: vec![[60.0, 100.0], [240.0, 100.0], [420.0, 100.0]],
         bones: vec![[0, 1], [1, 2]],
+        roles: None,
     };
     (m, rig)
 }
@@ -91,6 +92,7 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
         let rig = Rig {
             joints: vec![[100.0, bottom], [100.0, top]],
             bones: vec![[0, 1]],
+            roles: None,
         };
         let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
         let rest_area = d.area(d.rest());
@@ -109,6 +111,7 @@ fn bottle_keeps_its_area_under_squash_and_stretch() {
     let rig = Rig {
         joints: vec![[100.0, 381.0], [100.0, 29.0]],
         bones: vec![[0, 1]],
+        roles: None,
     };
     let d = Deformer::new(&m, &rig, DeformParams::default()).unwrap();
     let rest_area = d.area(d.rest());
@@ -405,6 +408,7 @@ fn absurd_deformation_settings_are_refused() {
     let short = Rig {
         joints: vec![[100.0, 100.0], [100.6, 100.0]],
         bones: vec![[0, 1]],
+        roles: None,
     };
     assert!(Deformer::new(&m, &short, DeformParams::default()).is_err());
 }
@@ -510,6 +514,7 @@ fn arms_against_the_body() -> (Model, Rig) {
             [438.0, 285.0],
         ],
         bones: vec![[1, 0], [1, 2], [1, 3], [3, 4], [1, 5], [5, 6]],
+        roles: None,
     };
     (m, rig)
 }

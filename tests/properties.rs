@@ -37,6 +37,7 @@ fn rig_strategy() -> impl Strategy<Value = Rig> {
                     .enumerate()
                     .map(|(k, p)| [p.index(k + 1), k + 1])
                     .collect(),
+                roles: None,
             })
     })
 }
@@ -88,7 +89,7 @@ proptest! {
 
     #[test]
     fn wrong_poses_are_errors_not_panics(n in 0usize..9, x in prop::num::f32::ANY) {
-        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]] };
+        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]], roles: None,  };
         let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
         let pose = Pose::new(vec![[x, 50.0]; n]);
         let r = d.deform(&pose);
@@ -107,7 +108,7 @@ proptest! {
         drags in prop::collection::vec(((-50.0f32..250.0, -50.0f32..250.0), (-1e4f32..1e4, -1e4f32..1e4)), 0..4),
         bend in -3.0f32..3.0,
     ) {
-        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]] };
+        let rig = Rig { joints: vec![[40.0, 40.0], [96.0, 100.0], [150.0, 150.0]], bones: vec![[0, 1], [1, 2]], roles: None,  };
         let d = Deformer::new(model(), &rig, DeformParams::default()).unwrap();
         let (c, s) = (bend.cos(), bend.sin());
         let (dx, dy) = (54.0, 50.0);

@@ -139,7 +139,33 @@ enum Command {
         #[arg(long, requires = "correct")]
         track: Option<PathBuf>,
     },
-    /// Put a tracked motion onto another character whose rig has the same bones.
+    /// A drawing, walking: picture → mask → mesh → automatic rig → a built-in motion → GIF.
+    Drawing {
+        /// A photo or scan of a drawing (PNG, JPEG, BMP or GIF), or any character picture.
+        image: PathBuf,
+        /// The built-in motion: walk, run, jump or wave.
+        #[arg(long)]
+        motion: String,
+        /// Use this rig.json instead of the automatic rig.
+        #[arg(long)]
+        rig: Option<PathBuf>,
+        /// Pixels between boundary samples (2–200); by default it follows the character's size.
+        #[arg(long)]
+        density: Option<f32>,
+        /// Background: "transparent" (default) or a colour as RRGGBB.
+        #[arg(long, default_value = "transparent")]
+        background: String,
+        /// Write the animation as a GIF.
+        #[arg(long)]
+        gif: Option<PathBuf>,
+        /// Write a sprite sheet PNG (and its atlas as JSON beside it).
+        #[arg(long)]
+        sheet: Option<PathBuf>,
+        /// Write the poses as keys.json (one key per frame), and the rig used beside it.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Put a tracked motion onto another character's rig.
     Retarget {
         #[arg(long)]
         track: PathBuf,
@@ -644,6 +670,28 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
+        Command::Drawing {
+            image,
+            motion,
+            rig,
+            density,
+            background,
+            gif,
+            sheet,
+            json,
+        } => drawing(DrawingArgs {
+            image,
+            motion,
+            rig,
+            density,
+            background,
+            out: Outputs {
+                gif,
+                sheet,
+                frames: None,
+            },
+            json,
+        }),
         Command::Retarget {
             track,
             init,
@@ -822,6 +870,113 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
     }
+}
+
+struct DrawingArgs {
+    image: PathBuf,
+    motion: String,
+    rig: Option<PathBuf>,
+    density: Option<f32>,
+    background: String,
+    out: Outputs,
+    json: Option<PathBuf>,
+}
+
+/// `skelanim drawing`: the page's flow from Open… to an exported GIF, in one command.
+fn drawing(a: DrawingArgs) -> Result<(), CliError> {
+    let background = parse_background(&a.background)?;
+    if !a.out.any() && a.json.is_none() {
+        return Err(CliError::Input(
+            "say what to write: --gif OUT.gif, --sheet OUT.png or --json KEYS.json".into(),
+        ));
+    }
+    let motion = skelanim::capture::library::stored(&a.motion)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let t = Instant::now();
+    let picture = decode_image(&read_input(&a.image)?)?;
+    let params = ModelParams::default();
+    let model = build_model(
+        &picture,
+        &ModelParams {
+            density: a.density.unwrap_or_else(|| density_for(&picture, &params)),
+            ..params
+        },
+    )?;
+    let (rig, how) = match &a.rig {
+        Some(path) => {
+            let rig: Rig = read_json(path)?;
+            rig.validate()
+                .and_then(|()| rig.check_fits(picture.width(), picture.height()))
+                .map_err(DeformError::from)?;
+            (rig, "given")
+        }
+        None => (
+            skelanim::rig::autorig::auto_rig(&model.skeleton).ok_or_else(|| {
+                CliError::Input(
+                    "no rig could be built from the picture's curve skeleton: give one with --rig"
+                        .into(),
+                )
+            })?,
+            "automatic",
+        ),
+    };
+    let moved = motion
+        .onto_any(&rig)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+    let animation = deformer.animate(&moved.keys, None)?;
+    if let Some(path) = &a.json {
+        let text =
+            serde_json::to_vec_pretty(&moved.keys).map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(path, &text)?;
+        let rig_path = path.with_extension("rig.json");
+        let text = serde_json::to_vec_pretty(&Rig {
+            roles: Some(rig.roles()),
+            ..rig.clone()
+        })
+        .map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(&rig_path, &text)?;
+    }
+    let inverted = animation
+        .iter()
+        .map(|f| deformer.inverted_triangles(&f.positions))
+        .max()
+        .unwrap_or(0);
+    if a.out.any() {
+        let region = &deformer.decomposition().region;
+        let list: Vec<PosedFrame> = animation
+            .iter()
+            .map(|f| PosedFrame {
+                positions: to_f32(&f.positions),
+                order: depth::draw_order(&model.triangles, region, &f.depth),
+            })
+            .collect();
+        write_animation(
+            &a.out,
+            &model,
+            &picture,
+            &list,
+            motion.fps as f32,
+            background,
+        )?;
+    }
+    let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
+    println!(
+        "{} frames of {} on the {how} rig ({} joints, {} bones; {} vertices, background {}), {:.0} ms, at most {inverted} folded triangles in a frame{}",
+        animation.len(),
+        a.motion,
+        rig.joints.len(),
+        rig.bones.len(),
+        model.stats.vertices,
+        model.stats.mask_source,
+        ms(t),
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!("; at rest, with nothing in the motion for them: {}", missing.join(", "))
+        }
+    );
+    Ok(())
 }
 
 /// The frames of a GIF, or of the images in a folder in name order.

@@ -3,9 +3,11 @@
 //! drawn frame by frame with a coloured disc on every joint over a textured background, tracked
 //! by the default tracker from rectangles on its first frame, and stored as the tracked joints
 //! (`assets/motions/*.json`, written by `cargo run --release --example motions`). A motion is
-//! retargeted (§4.2) onto any rig shaped like the sample's.
+//! retargeted (§4.2) onto any rig: bone for bone onto one shaped like the sample's, chain by chain
+//! (by role) onto any other.
 
-use super::retarget::retarget;
+use super::chains::ChainRetarget;
+use super::retarget::retarget_any;
 use super::tracker::{track, TrackParams};
 use super::{CaptureError, Init, Rect, Track, TrackedFrame};
 use crate::rig::{Keys, Rig};
@@ -32,18 +34,24 @@ impl Motion {
     /// carries every frame's bones as they are turned and stretched from rest, and that first
     /// key (the target's own rest) is dropped.
     pub fn onto(&self, target: &Rig) -> Result<Keys, CaptureError> {
+        self.onto_any(target).map(|r| r.keys)
+    }
+
+    /// As [`Motion::onto`], for a rig of any shape (chain by chain, `chains`), with the rig's
+    /// parts the motion has nothing for.
+    pub fn onto_any(&self, target: &Rig) -> Result<ChainRetarget, CaptureError> {
         let mut frames = Vec::with_capacity(self.frames.len() + 1);
         frames.push(TrackedFrame {
             joints: self.rest.clone(),
             confidence: vec![1.0; self.rest.len()],
         });
         frames.extend(self.frames.iter().cloned());
-        let mut keys = retarget(&Track { frames }, &self.bones, target)?;
-        keys.keys.remove(0);
-        for (t, k) in keys.keys.iter_mut().enumerate() {
+        let mut out = retarget_any(&Track { frames }, &self.bones, target)?;
+        out.keys.keys.remove(0);
+        for (t, k) in out.keys.keys.iter_mut().enumerate() {
             k.frame = t as i64;
         }
-        Ok(keys)
+        Ok(out)
     }
 }
 
@@ -273,6 +281,7 @@ pub fn frames_of(name: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rig::roles::Role;
 
     #[test]
     fn every_motion_is_tracked_within_the_target_and_stored_as_captured() {
@@ -323,6 +332,34 @@ mod tests {
                     .sum();
                 assert!(d.sqrt() >= 100.0, "{p:?} {bg:?}");
             }
+        }
+    }
+
+    #[test]
+    fn every_motion_goes_onto_an_automatic_rig_of_another_shape() {
+        // The sample's own picture rigged in one click: not the hand rig's joints and bones.
+        let img = crate::sample::character(512);
+        let model = crate::template::build_model(&img, &Default::default()).unwrap();
+        let rig = crate::rig::autorig::auto_rig(&model.skeleton).unwrap();
+        let hand = crate::sample::rig(512).unwrap();
+        assert_ne!(
+            (rig.joints.len(), rig.bones.len()),
+            (hand.joints.len(), hand.bones.len())
+        );
+        let roles = rig.roles();
+        for role in [
+            Role::Head,
+            Role::ArmLeft,
+            Role::ArmRight,
+            Role::LegLeft,
+            Role::LegRight,
+        ] {
+            assert!(roles.contains_key(&role), "{role:?} in {roles:?}");
+        }
+        for name in NAMES {
+            let keys = stored(name).unwrap().onto(&rig).unwrap();
+            keys.validate(&rig).unwrap();
+            assert_eq!(keys.keys.len(), frames_of(name));
         }
     }
 

@@ -4,6 +4,7 @@
 //! and bones) and track.json (the tracked joints and their confidence per frame).
 
 pub mod background;
+pub mod chains;
 pub mod frames;
 pub mod library;
 mod limb;

@@ -2,11 +2,14 @@
 //! skeleton passes on its length ratio `l_t / l_{t−1}` and angle increment `α_t − α_{t−1}` from
 //! frame to frame, and the target rig's bone takes them on from its rest pose:
 //! `l'_t = l'_{t−1}·Δl`, `α'_t = α'_{t−1} + Δα`. The root joint follows the source root's
-//! displacement, scaled by the ratio of the two skeletons' sizes. The target must have the same
-//! bones (the same joint pairs); otherwise it is refused.
+//! displacement, scaled by the ratio of the two skeletons' sizes. A target with the same bones
+//! (the same joint pairs, or the same tree numbered otherwise) takes them bone for bone; one of
+//! another shape chain by chain (`chains`).
 
+use super::chains::{retarget_chains, ChainRetarget};
 use super::mapping::{map_joints, Skeleton};
 use super::{CaptureError, Track, TrackedFrame};
+use crate::rig::roles::assign;
 use crate::rig::{Key, Keys, Rig};
 use glam::DVec2;
 
@@ -19,8 +22,39 @@ fn vec(p: [f32; 2]) -> DVec2 {
 }
 
 /// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`. A
-/// target whose joints are numbered otherwise is matched joint to joint first (`mapping`).
+/// target whose joints are numbered otherwise is matched joint to joint first (`mapping`); one of
+/// another shape takes the motion chain by chain (`chains`).
 pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
+    retarget_any(track, bones, target).map(|r| r.keys)
+}
+
+/// As [`retarget`], and which of the target's parts the motion had nothing for.
+pub fn retarget_any(
+    track: &Track,
+    bones: &[[usize; 2]],
+    target: &Rig,
+) -> Result<ChainRetarget, CaptureError> {
+    match same_shape(track, bones, target)? {
+        Some(keys) => Ok(ChainRetarget {
+            keys,
+            unmatched: Vec::new(),
+        }),
+        None => {
+            let Some(first) = track.frames.first() else {
+                return Err(CaptureError::Retarget("the track has no frames".into()));
+            };
+            let source = assign(&first.joints, bones);
+            retarget_chains(track, &source, target, &target.roles())
+        }
+    }
+}
+
+/// Formulas 7–8 where the target has the tracked skeleton's shape (`None` where it has not).
+fn same_shape(
+    track: &Track,
+    bones: &[[usize; 2]],
+    target: &Rig,
+) -> Result<Option<Keys>, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
     };
@@ -42,9 +76,9 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
         .all(|b| target.bones.iter().any(|t| same(t, b)));
     let topology_differs = target.joints.len() != n || target.bones.len() != bones.len();
     if matched && !topology_differs {
-        return same_bones(track, bones, target);
+        return same_bones(track, bones, target).map(Some);
     }
-    let map = map_joints(
+    let Some(map) = map_joints(
         &Skeleton {
             joints: &first.joints,
             bones,
@@ -53,15 +87,9 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
             joints: &target.joints,
             bones: &target.bones,
         },
-    )
-    .ok_or_else(|| {
-        CaptureError::Retarget(format!(
-            "the target rig ({} joints, {} bones) is not shaped like the tracked skeleton ({n} joints, {} bones)",
-            target.joints.len(),
-            target.bones.len(),
-            bones.len()
-        ))
-    })?;
+    ) else {
+        return Ok(None);
+    };
     // The track renumbered into the target's joints.
     let renumbered = Track {
         frames: track
@@ -79,7 +107,7 @@ pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Key
             .collect(),
     };
     let bones: Vec<[usize; 2]> = bones.iter().map(|&[a, b]| [map[a], map[b]]).collect();
-    same_bones(&renumbered, &bones, target)
+    same_bones(&renumbered, &bones, target).map(Some)
 }
 
 /// Formulas 7–8 for a target that has the tracked bones.
@@ -187,6 +215,7 @@ mod tests {
         let target = Rig {
             joints: vec![[100.0, 100.0], [100.0, 120.0], [130.0, 120.0]],
             bones: vec![[0, 1], [2, 1]],
+            roles: None,
         };
         let keys = retarget(&track, &bones, &target).unwrap();
         assert_eq!(keys.keys.len(), 3);
@@ -220,6 +249,7 @@ mod tests {
         let renumbered = Rig {
             joints: vec![target.joints[2], target.joints[0], target.joints[1]],
             bones: vec![[1, 2], [0, 2]],
+            roles: None,
         };
         let again = retarget(&track, &bones, &renumbered).unwrap();
         for (k, r) in keys.keys.iter().zip(&again.keys) {
@@ -228,11 +258,14 @@ mod tests {
                 assert!(a.distance(b) < 1e-4, "{a} {b}");
             }
         }
-        // Another shape of tree is refused.
+        // Another shape of tree with no part in common (a lone arm's chain has no role) is
+        // refused with a message.
         let other = Rig {
             joints: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [0.0, 5.0]],
             bones: vec![[0, 1], [0, 2], [0, 3]],
+            roles: None,
         };
-        assert!(retarget(&track, &bones, &other).is_err());
+        let err = retarget(&track, &bones, &other).unwrap_err().to_string();
+        assert!(err.contains("no part in common"), "{err}");
     }
 }

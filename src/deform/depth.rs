@@ -236,6 +236,7 @@ mod tests {
         let rig = Rig {
             joints: vec![[0.0, 0.0], [0.0, 10.0], [0.0, 20.0], [10.0, 0.0]],
             bones: vec![[0, 1], [1, 2], [0, 3]],
+            roles: None,
         };
         assert_eq!(automatic(&rig), vec![0.0, 1.0, 0.0]);
     }

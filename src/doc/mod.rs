@@ -755,6 +755,7 @@ mod tests {
         let mut rig = Rig {
             joints: vec![[128.0, 60.0]],
             bones: vec![],
+            roles: None,
         };
         d.set_rig(Some(rig.clone()), "Place a joint").unwrap();
         assert!(!d.summary().rigged);

@@ -143,6 +143,7 @@ fn reorder(joints: &[DVec2], bones: &[[usize; 2]]) -> Rig {
             .map(|&j| [joints[j].x as f32, joints[j].y as f32])
             .collect(),
         bones: new_bones,
+        roles: None,
     }
 }
 

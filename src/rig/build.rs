@@ -83,6 +83,8 @@ pub fn delete_joint(rig: &Rig, j: usize) -> Rig {
     }
     r.joints.remove(j);
     r.bones.retain(|b| !b.contains(&j));
+    // Its chains changed: their roles are told from the shape again.
+    r.roles = None;
     for b in &mut r.bones {
         for k in b.iter_mut() {
             if *k > j {
@@ -97,6 +99,7 @@ pub fn delete_joint(rig: &Rig, j: usize) -> Rig {
 pub fn add_bone(rig: &Rig, a: usize, b: usize) -> Result<Rig, RigError> {
     let mut r = rig.clone();
     r.bones.push([a, b]);
+    r.roles = None;
     r.validate()?;
     Ok(r)
 }
@@ -105,6 +108,7 @@ pub fn delete_bone(rig: &Rig, b: usize) -> Rig {
     let mut r = rig.clone();
     if b < r.bones.len() {
         r.bones.remove(b);
+        r.roles = None;
     }
     r
 }
@@ -118,6 +122,7 @@ mod tests {
         let r = Rig {
             joints: vec![],
             bones: vec![],
+            roles: None,
         };
         let (r, a) = add_joint(&r, [0.0, 0.0]);
         let (r, b) = add_joint(&r, [10.0, 0.0]);

@@ -320,6 +320,7 @@ mod tests {
         let rig = Rig {
             joints: vec![[42.0, 20.0], [20.0, 195.0], [64.0, 195.0]],
             bones: vec![[0, 1], [0, 2]],
+            roles: None,
         };
         let adj = Rows::adjacency(v.len(), &t);
         let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());
@@ -347,6 +348,7 @@ mod tests {
         let rig = Rig {
             joints: vec![[-20.0, 40.0], [50.0, 40.0], [130.0, 40.0]],
             bones: vec![[0, 1], [1, 2]],
+            roles: None,
         };
         let adj = Rows::adjacency(v.len(), &t);
         let d = decompose(&v, &t, &b, &adj, &rig.rest_frames());

@@ -7,6 +7,7 @@ pub mod decompose;
 pub mod ease;
 pub mod edits;
 pub mod posing;
+pub mod roles;
 pub mod skeleton;
 pub mod thickness;
 pub mod touching;
@@ -49,6 +50,8 @@ pub enum RigError {
     KeyFrame(i64),
     #[error("{0}")]
     BadEdit(String),
+    #[error("{0}")]
+    BadRole(String),
     #[error("joint {joint} at ({x}, {y}) is far outside the {width}×{height} picture")]
     OutsidePicture {
         joint: usize,

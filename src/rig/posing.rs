@@ -288,6 +288,7 @@ mod tests {
                 [0, 8],
                 [8, 9],
             ],
+            roles: None,
         }
     }
 

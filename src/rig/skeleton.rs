@@ -11,6 +11,11 @@ use serde::{Deserialize, Serialize};
 pub struct Rig {
     pub joints: Vec<[f32; 2]>,
     pub bones: Vec<[usize; 2]>,
+    /// What each chain of bones is (head, spine, arms, legs, tail), from the body outward; when
+    /// absent they are told from the rest pose's shape (see [`super::roles`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(test, ts(optional))]
+    pub roles: Option<super::roles::Roles>,
 }
 
 /// New positions of the rig's joints, same order, and the edits made on top of them.
@@ -137,7 +142,17 @@ impl Rig {
                 return Err(RigError::ZeroLengthBone(b));
             }
         }
+        if let Some(roles) = &self.roles {
+            super::roles::validate(roles, n, &self.bones)?;
+        }
         Ok(())
+    }
+
+    /// The rig's roles: its own, else those its rest pose's shape gives.
+    pub fn roles(&self) -> super::roles::Roles {
+        self.roles
+            .clone()
+            .unwrap_or_else(|| super::roles::assign(&self.joints, &self.bones))
     }
 
     /// Checks that the rest joints lie on a `width`×`height` picture (or just off its edge).
@@ -375,6 +390,7 @@ mod tests {
         Rig {
             joints: vec![[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]],
             bones: vec![[0, 1], [1, 2]],
+            roles: None,
         }
     }
 
@@ -406,7 +422,8 @@ mod tests {
         assert_eq!(
             Rig {
                 joints: vec![[0.0, 0.0]],
-                bones: vec![]
+                bones: vec![],
+                roles: None,
             }
             .validate(),
             Err(RigError::NoBones)

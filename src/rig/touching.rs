@@ -126,6 +126,7 @@ mod tests {
         Rig {
             joints: vec![[15.0, 0.0], [15.0, 200.0], [45.0, 0.0], [45.0, 200.0]],
             bones,
+            roles: None,
         }
     }
 
@@ -175,6 +176,7 @@ mod tests {
         let apart = Rig {
             joints: rig.joints.clone(),
             bones: vec![[0, 1], [2, 3]],
+            roles: None,
         };
         assert!(linking_joints(&apart, 0, 1).is_empty());
     }

@@ -959,6 +959,7 @@ impl App {
         self.doc.rig().cloned().unwrap_or(Rig {
             joints: Vec::new(),
             bones: Vec::new(),
+            roles: None,
         })
     }
 

@@ -1,0 +1,402 @@
+//! §4.2 Retargeting onto a rig of another shape (formulas 7–8 spread along chains): the source's
+//! and the target's chains are paired by role (`rig::roles`), and each target bone takes on the
+//! turn and stretch of the stretch of source chain it covers — the same share of the chain's
+//! length at rest — frame after frame. Where the two chains have as many bones, bone k follows
+//! bone k exactly as formulas 7–8 say; a two-bone target arm under a three-bone source arm
+//! follows the chords of the source arm's first and second halves; a three-bone target leg
+//! under a one-bone source leg turns as one piece with it. Target parts with no counterpart keep
+//! their rest angles and lengths and move with what they hang from. The root (the hips, or the
+//! first part both have) follows the source's, scaled by the skeletons' sizes.
+
+use super::{CaptureError, Track};
+use crate::rig::roles::{Role, Roles};
+use crate::rig::{Key, Keys, Rig};
+use glam::DVec2;
+
+fn wrap(a: f64) -> f64 {
+    DVec2::from_angle(a).to_angle()
+}
+
+fn vec(p: [f32; 2]) -> DVec2 {
+    DVec2::new(f64::from(p[0]), f64::from(p[1]))
+}
+
+/// The motion on the target and the target's parts it had nothing for.
+#[derive(Clone, Debug)]
+pub struct ChainRetarget {
+    pub keys: Keys,
+    /// Target roles the source has no chain for (they stay at rest).
+    pub unmatched: Vec<Role>,
+}
+
+/// Where a target chain's joint sits on the source chain: a source bone and how far along it.
+#[derive(Clone, Copy)]
+struct Place {
+    bone: usize,
+    along: f64,
+}
+
+fn chain_length(joints: &[[f32; 2]], chain: &[usize]) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in chain.windows(2) {
+        let last = cum[cum.len() - 1];
+        cum.push(last + vec(joints[w[0]]).distance(vec(joints[w[1]])));
+    }
+    cum
+}
+
+/// The source places of every joint of a target chain: joint k on joint k where the chains have
+/// as many bones, else at the same share of the chain's rest length.
+fn places(
+    src_rest: &[[f32; 2]],
+    src: &[usize],
+    dst_rest: &[[f32; 2]],
+    dst: &[usize],
+) -> Vec<Place> {
+    let (ns, nd) = (src.len() - 1, dst.len() - 1);
+    if ns == nd {
+        return (0..=nd)
+            .map(|k| Place {
+                bone: k.min(ns - 1),
+                along: if k == ns { 1.0 } else { 0.0 },
+            })
+            .collect();
+    }
+    let cs = chain_length(src_rest, src);
+    let cd = chain_length(dst_rest, dst);
+    let (ts, td) = (cs[ns].max(1e-9), cd[nd].max(1e-9));
+    cd.iter()
+        .map(|&d| {
+            let u = d / td * ts;
+            let bone = (0..ns).find(|&b| u <= cs[b + 1]).unwrap_or(ns - 1);
+            let len = (cs[bone + 1] - cs[bone]).max(1e-9);
+            Place {
+                bone,
+                along: ((u - cs[bone]) / len).clamp(0.0, 1.0),
+            }
+        })
+        .collect()
+}
+
+/// A target bone driven by a source chain: the places its two ends sit at, and whether the
+/// chain runs the way the bone is stored.
+#[derive(Clone, Copy)]
+struct Drive<'a> {
+    src: &'a [usize],
+    from: Place,
+    to: Place,
+    forward: bool,
+}
+
+fn point(frame: &[[f32; 2]], chain: &[usize], p: Place) -> DVec2 {
+    let (a, b) = (vec(frame[chain[p.bone]]), vec(frame[chain[p.bone + 1]]));
+    a + (b - a) * p.along
+}
+
+/// The chain roles in the order the root is looked for.
+const ROOTS: [Role; 11] = [
+    Role::Spine,
+    Role::LegLeft,
+    Role::LegRight,
+    Role::LegBackLeft,
+    Role::LegBackRight,
+    Role::Head,
+    Role::ArmLeft,
+    Role::ArmRight,
+    Role::LegFrontLeft,
+    Role::LegFrontRight,
+    Role::Tail,
+];
+
+/// Formulas 7–8 along chains paired by role (see the module's note). `frames[0]` is the pose
+/// the increments are counted from (the source's rest); its key is the target's rest.
+pub fn retarget_chains(
+    track: &Track,
+    source: &Roles,
+    target: &Rig,
+    target_roles: &Roles,
+) -> Result<ChainRetarget, CaptureError> {
+    let Some(first) = track.frames.first() else {
+        return Err(CaptureError::Retarget("the track has no frames".into()));
+    };
+    let names = |r: &Roles| r.keys().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+    let pairs: Vec<(Role, &Vec<usize>, &Vec<usize>)> = target_roles
+        .iter()
+        .filter_map(|(role, dst)| source.get(role).map(|src| (*role, src, dst)))
+        .collect();
+    if pairs.is_empty() {
+        return Err(CaptureError::Retarget(format!(
+            "the motion and the rig have no part in common (the motion's parts: {}; the rig's: {})",
+            if source.is_empty() {
+                "none found".into()
+            } else {
+                names(source)
+            },
+            if target_roles.is_empty() {
+                "none found".into()
+            } else {
+                names(target_roles)
+            },
+        )));
+    }
+    let n = first.joints.len();
+    if pairs.iter().any(|(_, s, _)| s.iter().any(|&j| j >= n)) {
+        return Err(CaptureError::Retarget(
+            "a part of the motion names a joint it does not have".into(),
+        ));
+    }
+    let unmatched = target_roles
+        .keys()
+        .filter(|r| !source.contains_key(r))
+        .copied()
+        .collect();
+    let size = |joints: &[[f32; 2]], chains: &mut dyn Iterator<Item = &Vec<usize>>| {
+        chains
+            .map(|c| chain_length(joints, c).last().copied().unwrap_or(0.0))
+            .sum::<f64>()
+    };
+    let source_size = size(&first.joints, &mut pairs.iter().map(|p| p.1));
+    let target_size = size(&target.joints, &mut pairs.iter().map(|p| p.2));
+    if source_size < 1e-6 || target_size < 1e-6 {
+        return Err(CaptureError::Retarget("a skeleton has no length".into()));
+    }
+    let scale = target_size / source_size;
+    // Each target bone: its rest angle and length, and, if a chain drives it, the two source
+    // places its ends sit at.
+    let bone_of = |a: usize, b: usize| {
+        target
+            .bones
+            .iter()
+            .position(|&[x, y]| (x, y) == (a, b) || (x, y) == (b, a))
+    };
+    let rest_vec =
+        |m: usize| vec(target.joints[target.bones[m][1]]) - vec(target.joints[target.bones[m][0]]);
+    let mut drive: Vec<Option<Drive>> = vec![None; target.bones.len()];
+    for (_, src, dst) in &pairs {
+        let at = places(&first.joints, src, &target.joints, dst);
+        for k in 0..dst.len() - 1 {
+            if let Some(m) = bone_of(dst[k], dst[k + 1]) {
+                // Whether the chord runs the way the bone is stored.
+                let forward = target.bones[m][0] == dst[k];
+                drive[m] = Some(Drive {
+                    src: src.as_slice(),
+                    from: at[k],
+                    to: at[k + 1],
+                    forward,
+                });
+            }
+        }
+    }
+    let chord = |f: &[[f32; 2]], m: usize| {
+        drive[m].map(|d| {
+            let c = point(f, d.src, d.to) - point(f, d.src, d.from);
+            if d.forward {
+                c
+            } else {
+                -c
+            }
+        })
+    };
+    let root_role = ROOTS
+        .iter()
+        .copied()
+        .find(|r| pairs.iter().any(|p| p.0 == *r))
+        .unwrap_or(pairs[0].0);
+    let (src_root, dst_root) = pairs
+        .iter()
+        .find(|p| p.0 == root_role)
+        .map(|p| (p.1[0], p.2[0]))
+        .unwrap_or((pairs[0].1[0], pairs[0].2[0]));
+    let tree = crate::rig::tree::walk(target.joints.len(), &target.bones, [dst_root]);
+    let mut turn = vec![0.0f64; target.bones.len()];
+    let mut keys = Vec::with_capacity(track.frames.len());
+    let mut prev = &first.joints;
+    for (t, f) in track.frames.iter().enumerate() {
+        if f.joints.len() != n || f.joints.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(CaptureError::Retarget(
+                "every tracked frame needs one finite position per joint".into(),
+            ));
+        }
+        let mut vectors: Vec<DVec2> = (0..target.bones.len()).map(rest_vec).collect();
+        for (m, v) in vectors.iter_mut().enumerate() {
+            let (Some(now), Some(before), Some(rest)) =
+                (chord(&f.joints, m), chord(prev, m), chord(&first.joints, m))
+            else {
+                continue;
+            };
+            // Formula 7 frame to frame (so a turn past half a circle is followed), formula 8 on.
+            if t > 0 {
+                turn[m] += wrap(now.to_angle() - before.to_angle());
+            }
+            let ratio = if rest.length() > 1e-9 {
+                now.length() / rest.length()
+            } else {
+                1.0
+            };
+            *v = DVec2::from_angle(turn[m]).rotate(*v) * ratio;
+        }
+        prev = &f.joints;
+        let mut joints: Vec<Option<DVec2>> = vec![None; target.joints.len()];
+        joints[dst_root] = Some(
+            vec(target.joints[dst_root])
+                + (vec(f.joints[src_root]) - vec(first.joints[src_root])) * scale,
+        );
+        for &j in &tree.order {
+            let Some((p, m)) = tree.parent[j] else {
+                continue;
+            };
+            let d = vectors[m];
+            joints[j] = joints[p].map(|q| {
+                if target.bones[m][1] == j {
+                    q + d
+                } else {
+                    q - d
+                }
+            });
+        }
+        let joints = joints
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let p = p.unwrap_or_else(|| vec(target.joints[j]));
+                [p.x as f32, p.y as f32]
+            })
+            .collect();
+        keys.push(Key {
+            frame: t as i64,
+            joints,
+            ..Default::default()
+        });
+    }
+    Ok(ChainRetarget {
+        keys: Keys { keys },
+        unmatched,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::TrackedFrame;
+    use crate::rig::roles::assign;
+
+    fn frame(j: Vec<[f32; 2]>) -> TrackedFrame {
+        let n = j.len();
+        TrackedFrame {
+            joints: j,
+            confidence: vec![1.0; n],
+        }
+    }
+
+    /// A standing figure: hips 0, neck 1, head 2; arms from the neck and legs from the hips, each
+    /// of `arm` and `leg` bones, straight.
+    fn figure(arm: usize, leg: usize, at: DVec2, size: f64) -> Rig {
+        let mut joints = vec![
+            at,
+            at + DVec2::new(0.0, -size),
+            at + DVec2::new(0.0, -1.4 * size),
+        ];
+        let mut bones = vec![[0, 1], [1, 2]];
+        let limb = |joints: &mut Vec<DVec2>,
+                    bones: &mut Vec<[usize; 2]>,
+                    from: usize,
+                    dir: DVec2,
+                    count: usize| {
+            let mut last = from;
+            for k in 1..=count {
+                joints.push(joints[from] + dir * (size * k as f64 / count as f64));
+                bones.push([last, joints.len() - 1]);
+                last = joints.len() - 1;
+            }
+        };
+        limb(&mut joints, &mut bones, 1, DVec2::new(-0.8, 0.45), arm);
+        limb(&mut joints, &mut bones, 1, DVec2::new(0.8, 0.45), arm);
+        limb(&mut joints, &mut bones, 0, DVec2::new(-0.3, 0.95), leg);
+        limb(&mut joints, &mut bones, 0, DVec2::new(0.3, 0.95), leg);
+        Rig {
+            joints: joints.iter().map(|p| [p.x as f32, p.y as f32]).collect(),
+            bones,
+            roles: None,
+        }
+    }
+
+    /// The rig's joints with every bone of the chain `role` turned by `a` about its first joint.
+    fn turned(rig: &Rig, roles: &Roles, role: Role, a: f64) -> Vec<[f32; 2]> {
+        let mut j = rig.joints.clone();
+        let chain = &roles[&role];
+        let pivot = vec(j[chain[0]]);
+        for &k in &chain[1..] {
+            let p = pivot + DVec2::from_angle(a).rotate(vec(j[k]) - pivot);
+            j[k] = [p.x as f32, p.y as f32];
+        }
+        j
+    }
+
+    #[test]
+    fn chains_of_other_lengths_turn_as_the_source_chain_turns() {
+        // A source with three-bone arms and legs; a target with two-bone arms and one-bone legs.
+        let src = figure(3, 3, DVec2::new(200.0, 300.0), 100.0);
+        let dst = figure(2, 1, DVec2::new(500.0, 500.0), 150.0);
+        let (sr, dr) = (
+            assign(&src.joints, &src.bones),
+            assign(&dst.joints, &dst.bones),
+        );
+        assert_eq!(sr.len(), 6, "{sr:?}");
+        assert_eq!(dr.len(), 6, "{dr:?}");
+        // The source raises its left arm 60° as one piece and swings its right leg 20°.
+        let raised = turned(&src, &sr, Role::ArmLeft, -std::f64::consts::FRAC_PI_3);
+        let mut swung = src.clone();
+        swung.joints = raised;
+        let both = turned(&swung, &sr, Role::LegRight, 0.349);
+        let track = Track {
+            frames: vec![frame(src.joints.clone()), frame(both)],
+        };
+        let out = retarget_chains(&track, &sr, &dst, &dr).unwrap();
+        assert!(out.unmatched.is_empty());
+        let k = &out.keys.keys;
+        assert_eq!(k[0].joints, dst.joints);
+        // Every bone of the target's left arm turned by 60°, its right leg by 20°, the rest not.
+        let angle = |f: &[[f32; 2]], [a, b]: [usize; 2]| (vec(f[b]) - vec(f[a])).to_angle();
+        for (m, &b) in dst.bones.iter().enumerate() {
+            let d = wrap(angle(&k[1].joints, b) - angle(&dst.joints, b)).to_degrees();
+            let in_chain = |r: Role| {
+                dr[&r]
+                    .windows(2)
+                    .any(|w| (w[0], w[1]) == (b[0], b[1]) || (w[1], w[0]) == (b[0], b[1]))
+            };
+            let want = if in_chain(Role::ArmLeft) {
+                -60.0
+            } else if in_chain(Role::LegRight) {
+                20.0
+            } else {
+                0.0
+            };
+            assert!((d - want).abs() < 0.1, "bone {m}: {d}° want {want}°");
+            let len = |f: &[[f32; 2]]| (vec(f[b[1]]) - vec(f[b[0]])).length();
+            assert!((len(&k[1].joints) / len(&dst.joints) - 1.0).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn parts_with_no_counterpart_stay_at_rest_and_are_named() {
+        let src = figure(2, 2, DVec2::new(200.0, 300.0), 100.0);
+        let dst = figure(2, 2, DVec2::new(200.0, 300.0), 100.0);
+        let mut sr = assign(&src.joints, &src.bones);
+        sr.remove(&Role::ArmLeft);
+        let dr = assign(&dst.joints, &dst.bones);
+        let track = Track {
+            frames: vec![frame(src.joints.clone()), frame(src.joints.clone())],
+        };
+        let out = retarget_chains(&track, &sr, &dst, &dr).unwrap();
+        assert_eq!(out.unmatched, vec![Role::ArmLeft]);
+        // Nothing in common at all is refused with the parts named.
+        let none: Roles = [(Role::Tail, vec![0, 1])].into();
+        let err = retarget_chains(&track, &none, &dst, &dr)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("no part in common") && err.contains("tail"),
+            "{err}"
+        );
+    }
+}
