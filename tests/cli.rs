@@ -1037,8 +1037,8 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
     );
     assert!(std::fs::metadata(p("bar.gif")).unwrap().len() > 1000);
 
-    // A rig of another shape (a star, not a chain), a broken GIF and a bad mode are refused
-    // with one line.
+    // A rig of another shape with no part in common (a star, not a chain: neither has a chain
+    // that plays a role), a broken GIF and a bad mode are refused with one line.
     std::fs::write(
         p("other.json"),
         r#"{"joints": [[50,80],[210,80],[370,80],[210,160]], "bones": [[0,1],[0,2],[0,3]]}"#,
@@ -1057,7 +1057,7 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
         "--gif",
         &p("x.gif"),
     ];
-    assert_bad_input(&args, "is not shaped like the tracked skeleton");
+    assert_bad_input(&args, "no part in common");
     std::fs::write(p("broken.gif"), b"GIF89a\x01\x00").unwrap();
     assert_bad_input(
         &[

@@ -93,6 +93,36 @@ fn point(frame: &[[f32; 2]], chain: &[usize], p: Place) -> DVec2 {
     a + (b - a) * p.along
 }
 
+/// A pose from its root's place and every bone's vector (from its first joint to its second),
+/// laid out along `tree` (walked from `root` over `bones`); joints in other trees than the
+/// root's keep their `rest` places.
+pub(super) fn lay_out(
+    tree: &crate::rig::tree::JointTree,
+    bones: &[[usize; 2]],
+    rest: &[[f32; 2]],
+    root: usize,
+    root_at: DVec2,
+    vector: impl Fn(usize) -> DVec2,
+) -> Vec<[f32; 2]> {
+    let mut joints: Vec<Option<DVec2>> = vec![None; rest.len()];
+    joints[root] = Some(root_at);
+    for &j in &tree.order {
+        let Some((p, m)) = tree.parent[j] else {
+            continue;
+        };
+        let d = vector(m);
+        joints[j] = joints[p].map(|q| if bones[m][1] == j { q + d } else { q - d });
+    }
+    joints
+        .iter()
+        .zip(rest)
+        .map(|(p, r)| {
+            let p = p.unwrap_or_else(|| vec(*r));
+            [p.x as f32, p.y as f32]
+        })
+        .collect()
+}
+
 /// The chain roles in the order the root is looked for.
 const ROOTS: [Role; 11] = [
     Role::Spine,
@@ -236,32 +266,16 @@ pub fn retarget_chains(
             *v = DVec2::from_angle(turn[m]).rotate(*v) * ratio;
         }
         prev = &f.joints;
-        let mut joints: Vec<Option<DVec2>> = vec![None; target.joints.len()];
-        joints[dst_root] = Some(
-            vec(target.joints[dst_root])
-                + (vec(f.joints[src_root]) - vec(first.joints[src_root])) * scale,
+        let root_at = vec(target.joints[dst_root])
+            + (vec(f.joints[src_root]) - vec(first.joints[src_root])) * scale;
+        let joints = lay_out(
+            &tree,
+            &target.bones,
+            &target.joints,
+            dst_root,
+            root_at,
+            |m| vectors[m],
         );
-        for &j in &tree.order {
-            let Some((p, m)) = tree.parent[j] else {
-                continue;
-            };
-            let d = vectors[m];
-            joints[j] = joints[p].map(|q| {
-                if target.bones[m][1] == j {
-                    q + d
-                } else {
-                    q - d
-                }
-            });
-        }
-        let joints = joints
-            .iter()
-            .enumerate()
-            .map(|(j, p)| {
-                let p = p.unwrap_or_else(|| vec(target.joints[j]));
-                [p.x as f32, p.y as f32]
-            })
-            .collect();
         keys.push(Key {
             frame: t as i64,
             joints,

@@ -6,7 +6,7 @@
 //! (the same joint pairs, or the same tree numbered otherwise) takes them bone for bone; one of
 //! another shape chain by chain (`chains`).
 
-use super::chains::{retarget_chains, ChainRetarget};
+use super::chains::{lay_out, retarget_chains, ChainRetarget};
 use super::mapping::{map_joints, Skeleton};
 use super::{CaptureError, Track, TrackedFrame};
 use crate::rig::roles::assign;
@@ -158,27 +158,11 @@ fn same_bones(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys,
             }
             prev = &f.joints;
         }
-        let mut joints: Vec<Option<DVec2>> = vec![None; n];
-        joints[root] = Some(
-            vec(target.joints[root]) + (vec(f.joints[root]) - vec(first.joints[root])) * scale,
-        );
-        for &j in &tree.order {
-            let Some((p, m)) = tree.parent[j] else {
-                continue;
-            };
-            let d = DVec2::from_angle(angle[m]) * length[m];
-            // The bone's vector runs from its first joint to its second.
-            joints[j] = joints[p].map(|q| if bones[m][1] == j { q + d } else { q - d });
-        }
-        // Joints in other trees than the root's keep the target's rest positions, moved along.
-        let joints = joints
-            .iter()
-            .enumerate()
-            .map(|(j, p)| {
-                let p = p.unwrap_or_else(|| vec(target.joints[j]));
-                [p.x as f32, p.y as f32]
-            })
-            .collect();
+        let root_at =
+            vec(target.joints[root]) + (vec(f.joints[root]) - vec(first.joints[root])) * scale;
+        let joints = lay_out(&tree, bones, &target.joints, root, root_at, |m| {
+            DVec2::from_angle(angle[m]) * length[m]
+        });
         keys.push(Key {
             frame: t as i64,
             joints,

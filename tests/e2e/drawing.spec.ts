@@ -1,0 +1,51 @@
+// A user's own drawing, as a new user would bring it: a photo of a pencil figure on a sheet of
+// paper lying on a table opens as a drawing on paper (not the sheet), rigs in one click, and a
+// built-in walk goes onto that automatic rig — shaped unlike the sample's — in one more.
+import { expect, test } from "@playwright/test";
+import { difference, makePng, openPage, pixels, revision, revisionAbove } from "./helpers";
+
+/** Distance from `p` to the capsule from `a` to `b` of radius `r` (negative inside). */
+function capsule(p: [number, number], a: [number, number], b: [number, number], r: number): number {
+  const [abx, aby] = [b[0] - a[0], b[1] - a[1]];
+  const t = Math.max(0, Math.min(1, ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / Math.max(1e-6, abx * abx + aby * aby)));
+  return Math.hypot(p[0] - a[0] - abx * t, p[1] - a[1] - aby * t) - r;
+}
+
+function pencilPhoto(): Buffer {
+  return makePng(900, 700, (x, y) => {
+    if (!(x >= 150 && x < 750 && y >= 40 && y < 680)) return [95, 70, 45, 255];
+    const paper = 246 - (60 * (x - 150)) / 600;
+    const p: [number, number] = [x, y];
+    const d = Math.min(
+      capsule(p, [450, 150], [450, 150], 45),
+      capsule(p, [450, 230], [450, 400], 55),
+      capsule(p, [420, 250], [300, 340], 18),
+      capsule(p, [480, 250], [600, 340], 18),
+      capsule(p, [430, 420], [390, 620], 20),
+      capsule(p, [470, 420], [510, 620], 20),
+    );
+    const v = Math.abs(d) < 2 ? paper * 0.4 : paper;
+    return [v, v, v - 6, 255];
+  });
+}
+
+test("a photographed pencil drawing opens as a drawing on paper, rigs in one click and walks", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "my-drawing.png", mimeType: "image/png", buffer: pencilPhoto() });
+  await expect(page.locator("#status")).toContainText("drawing on paper");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  const rev = await revision(page);
+  await page.locator("#library-motion").selectOption("walk");
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#message")).toBeHidden();
+  await expect(page.locator("#frames .frame.key")).toHaveCount(24);
+  // The character moves between frames of the walk.
+  await page.locator('#frames [data-frame="0"]').click();
+  const first = await pixels(page);
+  await page.screenshot({ path: info.outputPath("walk-0.png") });
+  await page.locator('#frames [data-frame="6"]').click();
+  await expect.poll(async () => difference(first, await pixels(page))).toBeGreaterThan(0.002);
+  await page.screenshot({ path: info.outputPath("walk-6.png") });
+});
