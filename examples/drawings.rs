@@ -386,11 +386,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let found = foreground_with(&work, MaskMode::Auto, 48.0);
             let (mode, score) = match found {
                 Ok(r) => {
-                    let mode = match r.source {
-                        skelanim::template::mask::MaskSource::Alpha => "alpha",
-                        skelanim::template::mask::MaskSource::Keyed { .. } => "keyed",
-                        skelanim::template::mask::MaskSource::Paper { .. } => "paper",
-                    };
+                    let mode = r.source.name();
                     let found =
                         RgbaImage::from_fn(r.mask.width as u32, r.mask.height as u32, |x, y| {
                             let on = r.mask.data[y as usize * r.mask.width + x as usize] != 0;

@@ -1387,3 +1387,58 @@ fn drawing_goes_from_a_photo_to_a_walking_gif_in_one_command() {
         "say what to write",
     );
 }
+
+#[test]
+fn a_mask_picture_says_where_the_character_is() {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    // A picture whose background cannot be keyed (noise everywhere) and a mask of a disc in it.
+    let picture = RgbaImage::from_fn(200, 160, |x, y| {
+        let v = ((x * 7919 + y * 104_729) % 251) as u8;
+        Rgba([v, 255 - v, v / 2, 255])
+    });
+    let mask = RgbaImage::from_fn(200, 160, |x, y| {
+        let inside = (x as f32 - 100.0).hypot(y as f32 - 80.0) < 50.0;
+        Rgba(if inside { [255; 4] } else { [0, 0, 0, 255] })
+    });
+    let img = save(&picture, d.path(), "noise.png");
+    let m = save(&mask, d.path(), "mask.png");
+    let o = skelanim(&[
+        "model",
+        img.to_str().unwrap(),
+        "--mask",
+        m.to_str().unwrap(),
+        "--json",
+        &p("m.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let model: Value = serde_json::from_slice(&std::fs::read(p("m.json")).unwrap()).unwrap();
+    assert_eq!(model["stats"]["mask_source"], "given");
+    let area = model["stats"]["mesh_area"].as_f64().unwrap();
+    let disc = std::f64::consts::PI * 50.0 * 50.0;
+    assert!((area / disc - 1.0).abs() < 0.05, "{area} against {disc}");
+    let wrong = save(&RgbaImage::new(100, 100), d.path(), "small.png");
+    assert_bad_input(
+        &[
+            "model",
+            img.to_str().unwrap(),
+            "--mask",
+            wrong.to_str().unwrap(),
+        ],
+        "same size",
+    );
+    let empty = save(
+        &RgbaImage::from_pixel(200, 160, Rgba([0, 0, 0, 255])),
+        d.path(),
+        "black.png",
+    );
+    assert_bad_input(
+        &[
+            "model",
+            img.to_str().unwrap(),
+            "--mask",
+            empty.to_str().unwrap(),
+        ],
+        "no character found",
+    );
+}

@@ -10,7 +10,7 @@ use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
-use skelanim::template::{build_model, density_for, Model, ModelParams, TemplateError};
+use skelanim::template::{build_model_masked, density_masked, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -26,16 +26,51 @@ struct Cli {
     command: Command,
 }
 
+/// How the picture is meshed: the density, and a mask picture that says where the character is.
+#[derive(clap::Args)]
+struct Meshing {
+    /// Pixels between boundary samples (2–200); by default 12, or coarser for a big character,
+    /// so the mesh has a few thousand vertices.
+    #[arg(long)]
+    density: Option<f32>,
+    /// A mask picture of the same size (white = character) instead of the automatic background.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+}
+
+impl Meshing {
+    /// The model of `picture`, meshed as asked (`tolerance` for an automatic colour key).
+    fn model(&self, picture: &image::RgbaImage, tolerance: f32) -> Result<Model, CliError> {
+        let given = match &self.mask {
+            Some(path) => Some(
+                decode_image(&read_input(path)?)
+                    .map_err(|e| CliError::Input(format!("the mask {}: {e}", path.display())))?,
+            ),
+            None => None,
+        };
+        let params = ModelParams {
+            tolerance,
+            ..ModelParams::default()
+        };
+        let density = self
+            .density
+            .unwrap_or_else(|| density_masked(picture, given.as_ref(), &params));
+        Ok(build_model_masked(
+            picture,
+            given.as_ref(),
+            &ModelParams { density, ..params },
+        )?)
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Build the template model: silhouette, triangle mesh and curve skeleton.
     Model {
         /// PNG, JPEG, BMP or GIF (first frame).
         image: PathBuf,
-        /// Pixels between boundary samples (2–200); by default 12, or coarser for a big
-        /// character, so the mesh has a few thousand vertices.
-        #[arg(long)]
-        density: Option<f32>,
+        #[command(flatten)]
+        meshing: Meshing,
         /// Background colour tolerance for pictures without transparency (0–442).
         #[arg(long, default_value_t = ModelParams::default().tolerance)]
         tolerance: f32,
@@ -64,9 +99,8 @@ enum Command {
         /// Weights of the silhouette-shape and edge-length terms of Stage 2 (normalised to sum to 1).
         #[arg(long, value_parser = parse_weights)]
         weights: Option<(f64, f64)>,
-        /// Pixels between boundary samples (2–200); by default it follows the character's size.
-        #[arg(long)]
-        density: Option<f32>,
+        #[command(flatten)]
+        meshing: Meshing,
         /// Write the deformed mesh as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -96,9 +130,8 @@ enum Command {
         /// Frames per second (default: the project's, else 12).
         #[arg(long)]
         fps: Option<f32>,
-        /// Pixels between boundary samples (2–200); by default it follows the character's size.
-        #[arg(long)]
-        density: Option<f32>,
+        #[command(flatten)]
+        meshing: Meshing,
         /// Background: "transparent" (default) or a colour as RRGGBB.
         #[arg(long, default_value = "transparent")]
         background: String,
@@ -149,9 +182,8 @@ enum Command {
         /// Use this rig.json instead of the automatic rig.
         #[arg(long)]
         rig: Option<PathBuf>,
-        /// Pixels between boundary samples (2–200); by default it follows the character's size.
-        #[arg(long)]
-        density: Option<f32>,
+        #[command(flatten)]
+        meshing: Meshing,
         /// Background: "transparent" (default) or a colour as RRGGBB.
         #[arg(long, default_value = "transparent")]
         background: String,
@@ -179,9 +211,8 @@ enum Command {
         rig: PathBuf,
         #[arg(long, default_value_t = 12.0)]
         fps: f32,
-        /// Pixels between boundary samples (2–200); by default it follows the character's size.
-        #[arg(long)]
-        density: Option<f32>,
+        #[command(flatten)]
+        meshing: Meshing,
         /// Write the animation as a GIF.
         #[arg(long)]
         gif: PathBuf,
@@ -256,7 +287,7 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError>
 fn load_rigged(
     image: &Path,
     rig: &Path,
-    density: Option<f32>,
+    meshing: &Meshing,
     check: impl FnOnce(&Rig, [u32; 2]) -> Result<(), RigError>,
 ) -> Result<(image::RgbaImage, Rig, Model), CliError> {
     let picture = decode_image(&read_input(image)?)?;
@@ -265,14 +296,7 @@ fn load_rigged(
         .and_then(|()| rig.check_fits(picture.width(), picture.height()))
         .and_then(|()| check(&rig, [picture.width(), picture.height()]))
         .map_err(DeformError::from)?;
-    let params = ModelParams::default();
-    let model = build_model(
-        &picture,
-        &ModelParams {
-            density: density.unwrap_or_else(|| density_for(&picture, &params)),
-            ..params
-        },
-    )?;
+    let model = meshing.model(&picture, ModelParams::default().tolerance)?;
     Ok((picture, rig, model))
 }
 
@@ -448,24 +472,14 @@ fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Model {
             image,
-            density,
+            meshing,
             tolerance,
             json,
             png,
         } => {
             let picture = decode_image(&read_input(&image)?)?;
             let start = Instant::now();
-            let params = ModelParams {
-                tolerance,
-                ..ModelParams::default()
-            };
-            let mut model = build_model(
-                &picture,
-                &ModelParams {
-                    density: density.unwrap_or_else(|| density_for(&picture, &params)),
-                    ..params
-                },
-            )?;
+            let mut model = meshing.model(&picture, tolerance)?;
             model.stats.build_ms = start.elapsed().as_secs_f64() * 1e3;
             if let Some(path) = &json {
                 let text =
@@ -498,12 +512,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
             stage1_only,
             no_area_preservation,
             weights,
-            density,
+            meshing,
             json,
             png,
         } => {
             let pose: Pose = read_json(&pose)?;
-            let (picture, rig, model) = load_rigged(&image, &rig, density, |r, [w, h]| {
+            let (picture, rig, model) = load_rigged(&image, &rig, &meshing, |r, [w, h]| {
                 r.check_pose_within(&pose.joints, w, h)
                     .and_then(|()| pose.edits.validate(r))
             })?;
@@ -674,7 +688,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             image,
             motion,
             rig,
-            density,
+            meshing,
             background,
             gif,
             sheet,
@@ -683,7 +697,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             image,
             motion,
             rig,
-            density,
+            meshing,
             background,
             out: Outputs {
                 gif,
@@ -698,7 +712,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             target,
             rig,
             fps,
-            density,
+            meshing,
             gif,
             json,
         } => {
@@ -709,7 +723,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             let tracked: skelanim::capture::Track = read_json(&track)?;
             let init: skelanim::capture::Init = read_json(&init)?;
-            let (picture, rig, model) = load_rigged(&target, &rig, density, |_, _| Ok(()))?;
+            let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
             let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig)
                 .map_err(|e| CliError::Input(e.to_string()))?;
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
@@ -746,7 +760,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             keys,
             inbetweens,
             fps,
-            density,
+            meshing,
             background,
             gif,
             sheet,
@@ -816,7 +830,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             };
             let keys: Keys = read_json(&keys)?;
             let (picture, rig, model) =
-                load_rigged(&input, &rig, density, |r, _| keys.validate(r))?;
+                load_rigged(&input, &rig, &meshing, |r, _| keys.validate(r))?;
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let animation = deformer.animate(&keys, inbetweens)?;
             let solve_ms = ms(t);
@@ -876,7 +890,7 @@ struct DrawingArgs {
     image: PathBuf,
     motion: String,
     rig: Option<PathBuf>,
-    density: Option<f32>,
+    meshing: Meshing,
     background: String,
     out: Outputs,
     json: Option<PathBuf>,
@@ -894,14 +908,9 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::Input(e.to_string()))?;
     let t = Instant::now();
     let picture = decode_image(&read_input(&a.image)?)?;
-    let params = ModelParams::default();
-    let model = build_model(
-        &picture,
-        &ModelParams {
-            density: a.density.unwrap_or_else(|| density_for(&picture, &params)),
-            ..params
-        },
-    )?;
+    let model = a
+        .meshing
+        .model(&picture, ModelParams::default().tolerance)?;
     let (rig, how) = match &a.rig {
         Some(path) => {
             let rig: Rig = read_json(path)?;

@@ -67,6 +67,20 @@ pub enum MaskSource {
     Paper {
         stroke: f32,
     },
+    /// A mask picture the user gave.
+    Given,
+}
+
+impl MaskSource {
+    /// The name the status line and `model --json`'s `mask_source` give it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            MaskSource::Alpha => "alpha",
+            MaskSource::Keyed { .. } => "keyed",
+            MaskSource::Paper { .. } => "paper",
+            MaskSource::Given => "given",
+        }
+    }
 }
 
 #[derive(Clone, Debug)]

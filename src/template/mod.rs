@@ -11,7 +11,10 @@ pub mod skeleton;
 pub mod work;
 
 pub use mask::MaskMode;
-pub use model::{build_model, default_density, density_for, Model, ModelParams, ModelStats};
+pub use model::{
+    build_model, build_model_masked, default_density, density_for, density_masked, Model,
+    ModelParams, ModelStats,
+};
 
 /// Everything that can go wrong turning a picture into a template model.
 #[derive(Debug, thiserror::Error)]
@@ -28,6 +31,11 @@ pub enum TemplateError {
     NoForeground,
     #[error("this does not look like a drawing on paper: no light sheet with strokes on it was found (try Automatic or a colour key)")]
     NoPaper,
+    #[error("the mask picture is {}×{} pixels but the picture is {}×{}: it must be the same size (white = character)", mask.0, mask.1, picture.0, picture.1)]
+    MaskSize {
+        mask: (u32, u32),
+        picture: (u32, u32),
+    },
     #[error("the density must be between {min} and {max} pixels, got {0}", min = model::MIN_DENSITY, max = model::MAX_DENSITY)]
     BadDensity(f32),
     #[error("the tolerance must be between 0 and 442, got {0}")]

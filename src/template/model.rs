@@ -1,7 +1,7 @@
 //! §3.1–3.2 The template-model pipeline: picture → mask → silhouette → CDT mesh → curve skeleton.
 
 use super::contour::{signed_area, silhouette};
-use super::mask::{foreground_with, MaskMode, MaskSource};
+use super::mask::{foreground_with, largest_component, Mask, MaskMode, MaskReport, MaskSource};
 use super::mesh::{min_angle_deg, triangle_area, triangulate};
 use super::skeleton::{curve_skeleton, CurveSkeleton};
 use super::work::{working, working_at};
@@ -62,7 +62,7 @@ pub struct ModelStats {
     /// Foreground pieces found before the largest was kept, and the pixels dropped with the rest.
     pub components: usize,
     pub dropped_pixels: usize,
-    /// "alpha", "keyed" or "paper" (a drawing on paper).
+    /// "alpha", "keyed", "paper" (a drawing on paper) or "given" (a mask picture).
     pub mask_source: String,
     /// The colour keyed out, when the background was keyed.
     #[serde(default)]
@@ -123,6 +123,20 @@ pub fn default_density(foreground_pixels: f64) -> f32 {
 /// The default density for `img` under `params`' background settings (see [`default_density`]);
 /// the settings' own density if the character cannot be found (the build will say why).
 pub fn density_for(img: &RgbaImage, params: &ModelParams) -> f32 {
+    density_masked(img, None, params)
+}
+
+/// As [`density_for`], for the character a mask picture gives where there is one.
+pub fn density_masked(img: &RgbaImage, given: Option<&RgbaImage>, params: &ModelParams) -> f32 {
+    if let Some(m) = given {
+        return match given_mask(m, img.dimensions()) {
+            Ok(r) => {
+                let s = r.mask.width as f64 / f64::from(img.width().max(1));
+                default_density(r.mask.count() as f64 / (s * s))
+            }
+            Err(_) => params.density,
+        };
+    }
     // The area is all it needs: a copy far smaller than the working size tells it.
     let (work, s) = working_at(img, ESTIMATE_SIDE);
     match foreground_with(&work, params.mask, params.tolerance) {
@@ -134,9 +148,55 @@ pub fn density_for(img: &RgbaImage, params: &ModelParams) -> f32 {
 /// The template model of `img`, analysed at its working size (see [`working`]) and given back in
 /// the picture's own pixels; `params.density` is in picture pixels too.
 pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, TemplateError> {
+    build_model_masked(img, None, params)
+}
+
+/// The character as a mask picture says (white, or light, is the character; the largest piece
+/// is kept), at `work`'s size: what the user painted or brought instead of the automatic mask.
+fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<MaskReport, TemplateError> {
+    if given.dimensions() != picture {
+        return Err(TemplateError::MaskSize {
+            mask: given.dimensions(),
+            picture,
+        });
+    }
+    let (small, _) = working(given);
+    let raw = Mask {
+        width: small.width() as usize,
+        height: small.height() as usize,
+        data: small
+            .pixels()
+            .map(|p| {
+                let light = u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) >= 3 * 128;
+                u8::from(light && p[3] >= 128)
+            })
+            .collect(),
+    };
+    let (mask, components, dropped_pixels) = largest_component(&raw);
+    if mask.count() == 0 {
+        return Err(TemplateError::NoForeground);
+    }
+    Ok(MaskReport {
+        mask,
+        source: MaskSource::Given,
+        components,
+        dropped_pixels,
+    })
+}
+
+/// As [`build_model`], with the character taken from `given` (a mask picture of the picture's
+/// size, white = character) where there is one.
+pub fn build_model_masked(
+    img: &RgbaImage,
+    given: Option<&RgbaImage>,
+    params: &ModelParams,
+) -> Result<Model, TemplateError> {
     params.validate()?;
     let (work, s) = working(img);
-    let report = foreground_with(&work, params.mask, params.tolerance)?;
+    let report = match given {
+        Some(m) => given_mask(m, img.dimensions())?,
+        None => foreground_with(&work, params.mask, params.tolerance)?,
+    };
     let density = f64::from(params.density) * s;
     let triangles = (report.mask.count() as f64 / (0.433 * density * density)) as u64;
     if triangles > MAX_TRIANGLES {
@@ -178,11 +238,7 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
         mesh_area: area * square,
         components: report.components,
         dropped_pixels: (report.dropped_pixels as f64 * square).round() as usize,
-        mask_source: match report.source {
-            MaskSource::Alpha => "alpha".into(),
-            MaskSource::Keyed { .. } => "keyed".into(),
-            MaskSource::Paper { .. } => "paper".into(),
-        },
+        mask_source: report.source.name().into(),
         key_colour: match report.source {
             MaskSource::Keyed { colour } => Some(colour),
             _ => None,
