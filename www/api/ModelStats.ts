@@ -14,7 +14,7 @@ mesh_area: number,
  */
 components: number, dropped_pixels: number, 
 /**
- * "alpha", "keyed" or "paper" (a drawing on paper).
+ * "alpha", "keyed", "paper" (a drawing on paper) or "given" (a mask picture).
  */
 mask_source: string, 
 /**
