@@ -349,8 +349,9 @@ export class Engine {
     return this.guard(() => f());
   }
 
-  applyLibraryMotion(name: string): void {
-    this.guard((app) => app.apply_library_motion(name));
+  /** Puts a built-in motion on the character; returns the parts it had nothing for. */
+  applyLibraryMotion(name: string): string {
+    return this.guard((app) => app.apply_library_motion(name));
   }
   goTo(frame: number): void {
     this.guard((app) => app.go_to(frame));

@@ -445,15 +445,18 @@ impl App {
         self.put_motion(&track, &bones, fps)
     }
 
-    /// Puts the built-in motion `name` (walk, run, jump, wave) on the character.
-    pub fn apply_library_motion(&mut self, name: &str) -> Result<(), JsError> {
+    /// Puts the built-in motion `name` (walk, run, jump, wave) on the character; returns the
+    /// names of the rig's parts the motion had nothing for (they stay at rest), comma-separated.
+    pub fn apply_library_motion(&mut self, name: &str) -> Result<String, JsError> {
         let motion = crate::capture::library::stored(name).map_err(js_err)?;
         let rig = self
             .doc
             .rig()
             .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
-        let keys = motion.onto(rig).map_err(js_err)?;
-        self.put_keys(keys, motion.fps as f32)
+        let moved = motion.onto_any(rig).map_err(js_err)?;
+        let unmatched: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
+        self.put_keys(moved.keys, motion.fps as f32)?;
+        Ok(unmatched.join(", "))
     }
 
     /// The keys as keys.json.

@@ -41,6 +41,7 @@ test("a photographed pencil drawing opens as a drawing on paper, rigs in one cli
   await revisionAbove(page, rev);
   await expect(page.locator("#message")).toBeHidden();
   await expect(page.locator("#frames .frame.key")).toHaveCount(24);
+  await expect(page.locator("#hint")).toContainText("The walk is on the character");
   // The character moves between frames of the walk.
   await page.locator('#frames [data-frame="0"]').click();
   const first = await pixels(page);

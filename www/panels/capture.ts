@@ -493,13 +493,15 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     const e = act.engine();
     const name = byId<HTMLSelectElement>("library-motion").value;
     if (!e) return;
+    let resting = "";
     try {
-      e.applyLibraryMotion(name);
+      resting = e.applyLibraryMotion(name);
     } catch (err) {
       store.set({ message: `Cannot put the ${name} on this character: ${errorText(err)}. Your work is kept.` });
       return;
     }
-    act.applied(`The ${name} is on the character. Press Play (Space) to see it.`);
+    const rest = resting ? ` Nothing in it moves the ${resting.replaceAll("_", " ")}: those stay at rest.` : "";
+    act.applied(`The ${name} is on the character. Press Play (Space) to see it.${rest}`);
   });
 
   return { isOpen: () => !layer.hidden };
