@@ -126,6 +126,13 @@ async function readAll(db: IDBDatabase): Promise<Saved[]> {
   return out.sort((a, b) => b.key - a.key);
 }
 
+/** Deletes the pictures no save refers to (`used` holds the keys of those that one does). */
+async function dropUnused(pictures: IDBObjectStore, used: Set<number>): Promise<void> {
+  for (const p of (await request(pictures.getAllKeys())).map(Number)) {
+    if (!used.has(p)) pictures.delete(p);
+  }
+}
+
 /** A save that cannot be restored, as a project file the user can keep (the picture inside). */
 export function savedAsFile(s: Saved): string {
   try {
@@ -336,9 +343,7 @@ export class Autosave {
       if (drop.has(k)) saves.delete(k);
       else if (typeof r?.picture === "number") used.add(r.picture);
     }
-    for (const p of (await request(pictures.getAllKeys())).map(Number)) {
-      if (!used.has(p)) pictures.delete(p);
-    }
+    await dropUnused(pictures, used);
     tx.addEventListener("complete", () => (this.pictureKey = pictureKey));
   }
 
@@ -348,10 +353,7 @@ export class Autosave {
     const records = (await request(tx.objectStore(SAVES).getAll())) as SaveRecord[];
     const used = new Set(records.map((r) => r.picture).filter((p): p is number => typeof p === "number"));
     if (this.pictureKey !== null) used.add(this.pictureKey);
-    const pictures = tx.objectStore(PICTURES);
-    for (const p of (await request(pictures.getAllKeys())).map(Number)) {
-      if (!used.has(p)) pictures.delete(p);
-    }
+    await dropUnused(tx.objectStore(PICTURES), used);
     await done(tx);
   }
 }

@@ -98,8 +98,7 @@ pub struct Model {
 
 /// Most triangles a model may have: a mesh this size still poses at an interactive rate.
 pub const MAX_TRIANGLES: u64 = 200_000;
-/// Vertices a default mesh aims at, whatever the picture's resolution (about a quarter of a
-/// triangle per square of `density`² — see [`default_density`]).
+/// Vertices a default mesh aims at, whatever the picture's resolution (see [`default_density`]).
 const DEFAULT_VERTICES: f64 = 3000.0;
 
 /// Long side of the copy the default density is estimated on.
@@ -111,7 +110,7 @@ const ESTIMATE_SIDE: u32 = 500;
 pub fn default_density(foreground_pixels: f64) -> f32 {
     let base = ModelParams::default().density;
     // A mesh refined to triangles of area ≤ density²/2 has about area / (0.5·density²)
-    // vertices (half as many vertices as triangles, each triangle about a quarter of the cap).
+    // vertices: half as many vertices as triangles, each triangle about half the cap.
     let d = (foreground_pixels / (0.5 * DEFAULT_VERTICES)).sqrt() as f32;
     if d.is_finite() {
         d.clamp(base, MAX_DENSITY).round()
@@ -152,7 +151,7 @@ pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, Templ
 }
 
 /// The character as a mask picture says (white, or light, is the character; the largest piece
-/// is kept), at `work`'s size: what the user painted or brought instead of the automatic mask.
+/// is kept), at the working size: what the user brought instead of the automatic mask.
 fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<MaskReport, TemplateError> {
     if given.dimensions() != picture {
         return Err(TemplateError::MaskSize {
@@ -192,11 +191,12 @@ pub fn build_model_masked(
     params: &ModelParams,
 ) -> Result<Model, TemplateError> {
     params.validate()?;
-    let (work, s) = working(img);
+    // A given mask is shrunk on its own; the picture is then not needed at the working size.
     let report = match given {
         Some(m) => given_mask(m, img.dimensions())?,
-        None => foreground_with(&work, params.mask, params.tolerance)?,
+        None => foreground_with(&working(img).0, params.mask, params.tolerance)?,
     };
+    let s = report.mask.width as f64 / f64::from(img.width().max(1));
     let density = f64::from(params.density) * s;
     let triangles = (report.mask.count() as f64 / (0.433 * density * density)) as u64;
     if triangles > MAX_TRIANGLES {
