@@ -10,7 +10,7 @@ use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
-use skelanim::template::{build_model_masked, density_masked, Model, ModelParams, TemplateError};
+use skelanim::template::{build_model_with, Extras, Model, ModelParams, TemplateError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -50,16 +50,15 @@ impl Meshing {
         };
         let params = ModelParams {
             tolerance,
+            density: self.density.unwrap_or(ModelParams::default().density),
             ..ModelParams::default()
         };
-        let density = self
-            .density
-            .unwrap_or_else(|| density_masked(picture, given.as_ref(), &params));
-        Ok(build_model_masked(
-            picture,
-            given.as_ref(),
-            &ModelParams { density, ..params },
-        )?)
+        let extras = Extras {
+            given: given.as_ref(),
+            auto_density: self.density.is_none(),
+            ..Extras::default()
+        };
+        Ok(build_model_with(picture, &params, extras)?)
     }
 }
 

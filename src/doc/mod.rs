@@ -16,7 +16,7 @@ use crate::deform::{depth, DeformError, DeformParams, Deformer};
 use crate::rig::{posing, Key, Pose, Rig, RigError, Tune};
 use crate::sample;
 use crate::template::mask::decode_image;
-use crate::template::{build_model, density_for, Model, ModelParams, TemplateError};
+use crate::template::{build_model_with, Extras, MaskStroke, Model, ModelParams, TemplateError};
 use glam::DVec2;
 use image::RgbaImage;
 use std::cell::RefCell;
@@ -49,6 +49,8 @@ struct State {
     /// built-in sample, which is drawn again instead).
     source: Option<Arc<[u8]>>,
     params: ModelParams,
+    /// Brush strokes painted over the mask by hand, in order.
+    strokes: Arc<Vec<MaskStroke>>,
     /// The rig as far as the user has built it: joints may still lack bones.
     rig: Option<Rig>,
     /// The key poses, in frame order (one frame each). The pose being edited is the key at the
@@ -92,7 +94,37 @@ pub struct Document {
     picture_serial: u64,
     /// Keys solved (both stages and their edits) under the current deformer, for in-betweens.
     solved: RefCell<Vec<SolvedKey>>,
+    /// Models of recent states and models built elsewhere (the page's worker), so undo and a
+    /// model offered ahead of its command need no build.
+    models: Vec<(ModelKey, Model)>,
 }
+
+/// What a model is built from: the picture (by identity), its settings and the brush strokes.
+#[derive(Clone, Debug)]
+struct ModelKey {
+    picture: Arc<RgbaImage>,
+    params: ModelParams,
+    strokes: Arc<Vec<MaskStroke>>,
+}
+
+impl ModelKey {
+    fn of(s: &State) -> Self {
+        ModelKey {
+            picture: s.picture.clone(),
+            params: s.params,
+            strokes: s.strokes.clone(),
+        }
+    }
+
+    fn same(&self, s: &State) -> bool {
+        Arc::ptr_eq(&self.picture, &s.picture)
+            && self.params == s.params
+            && *self.strokes == *s.strokes
+    }
+}
+
+/// Models kept besides the current one.
+const MODELS_KEPT: usize = 4;
 
 /// Side of the built-in sample picture.
 pub const SAMPLE_SIZE: u32 = 512;
@@ -149,13 +181,14 @@ pub struct Summary {
 
 impl Document {
     pub fn from_picture(picture: RgbaImage, params: ModelParams) -> Result<Self, TemplateError> {
-        let model = build_model(&picture, &params)?;
+        let model = build_model_with(&picture, &params, Extras::default())?;
         let shape = rest_shape(&model);
         Ok(Document {
             state: State {
                 picture: Arc::new(picture),
                 source: None,
                 params,
+                strokes: Arc::default(),
                 rig: None,
                 keys: Vec::new(),
                 deform: DeformParams::default(),
@@ -172,6 +205,7 @@ impl Document {
             frame: 0,
             picture_serial: 0,
             solved: RefCell::new(Vec::new()),
+            models: Vec::new(),
         })
     }
 
@@ -188,20 +222,36 @@ impl Document {
     // ---- commands (each one undo step) ----
 
     /// Replaces the picture with the decoded bytes; the rig and pose are for the old picture and
-    /// go with it (undo brings them back).
+    /// go with it (undo brings them back). The density follows the new character's size.
     pub fn open(&mut self, bytes: &[u8]) -> Result<(), DocError> {
         let picture = decode_image(bytes)?;
+        let model = build_model_with(&picture, &ModelParams::default(), auto_density())?;
+        self.open_built(picture, bytes.into(), model)
+    }
+
+    /// [`Document::open`] for a picture decoded and modelled elsewhere (the page's worker, with
+    /// [`build_model_with`] and [`auto_density`]): `source` the file's bytes, `model` its model.
+    pub fn open_built(
+        &mut self,
+        picture: RgbaImage,
+        source: Arc<[u8]>,
+        model: Model,
+    ) -> Result<(), DocError> {
+        if (model.width, model.height) != picture.dimensions() {
+            return Err(DocError::Json("the model is not of this picture".into()));
+        }
         let mut s = self.state.clone();
-        // A new picture has its own background; the density follows its character's size.
-        let fresh = ModelParams::default();
+        // A new picture has its own background, no brush strokes, and the density chosen for it.
         s.params = ModelParams {
-            density: density_for(&picture, &fresh),
-            ..fresh
+            density: model.stats.density,
+            ..ModelParams::default()
         };
         s.picture = Arc::new(picture);
-        s.source = Some(bytes.into());
+        s.source = Some(source);
+        s.strokes = Arc::default();
         s.rig = None;
         s.keys.clear();
+        self.keep_model(ModelKey::of(&s), model);
         self.command("Open picture", s)
     }
 
@@ -213,6 +263,7 @@ impl Document {
         s.picture = Arc::new(sample::character(SAMPLE_SIZE));
         s.source = None;
         s.params = ModelParams::default();
+        s.strokes = Arc::default();
         s.rig = Some(rig);
         s.keys.clear();
         s.timeline = Timeline::default();
@@ -229,6 +280,52 @@ impl Document {
         let mut s = self.state.clone();
         s.params = params;
         self.command("Change the mesh", s)
+    }
+
+    /// Paints a brush stroke over the mask (adding to the character or erasing from it) and
+    /// re-meshes: one undo step. The rig and pose stay.
+    pub fn paint_mask(&mut self, stroke: MaskStroke) -> Result<(), DocError> {
+        stroke.check().map_err(DocError::Json)?;
+        let label = if stroke.add {
+            "Add to the mask"
+        } else {
+            "Erase from the mask"
+        };
+        let mut s = self.state.clone();
+        s.strokes = Arc::new(s.strokes.iter().cloned().chain([stroke]).collect());
+        self.command(label, s)
+    }
+
+    /// The brush strokes painted over the mask, in order.
+    pub fn mask_strokes(&self) -> &[MaskStroke] {
+        &self.state.strokes
+    }
+
+    /// Takes a model built elsewhere (the page's worker) for the picture on screen — the one
+    /// [`Document::picture_serial`] named when the build was asked for — with these settings
+    /// and strokes, so the command that asks for it needs no build. A model for another picture
+    /// is refused.
+    pub fn offer_model(
+        &mut self,
+        picture_serial: u64,
+        params: ModelParams,
+        strokes: Vec<MaskStroke>,
+        model: Model,
+    ) -> Result<(), DocError> {
+        if picture_serial != self.picture_serial
+            || (model.width, model.height) != self.state.picture.dimensions()
+        {
+            return Err(DocError::Json(
+                "the model was built for another picture".into(),
+            ));
+        }
+        let key = ModelKey {
+            picture: self.state.picture.clone(),
+            params,
+            strokes: Arc::new(strokes),
+        };
+        self.keep_model(key, model);
+        Ok(())
     }
 
     /// Sets the rig (`None` removes it). A rig still being built may have joints and no bones;
@@ -566,6 +663,19 @@ impl Document {
 
     // ---- internals ----
 
+    /// Keeps `model` as the one for `key`, dropping the oldest beyond [`MODELS_KEPT`].
+    fn keep_model(&mut self, key: ModelKey, model: Model) {
+        self.models.retain(|(k, _)| {
+            !(Arc::ptr_eq(&k.picture, &key.picture)
+                && k.params == key.params
+                && k.strokes == key.strokes)
+        });
+        self.models.push((key, model));
+        if self.models.len() > MODELS_KEPT {
+            self.models.remove(0);
+        }
+    }
+
     /// Enters `next` as a new undo step named `label`.
     fn command(&mut self, label: &'static str, next: State) -> Result<(), DocError> {
         if next == self.state {
@@ -584,12 +694,17 @@ impl Document {
 
     /// Makes `next` the state and rebuilds what derives from it; on failure nothing changes.
     fn enter(&mut self, next: State) -> Result<(), DocError> {
-        let remesh =
-            !Arc::ptr_eq(&next.picture, &self.state.picture) || next.params != self.state.params;
-        let model = if remesh {
-            Some(build_model(&next.picture, &next.params)?)
-        } else {
+        let remesh = !ModelKey::of(&self.state).same(&next);
+        let model = if !remesh {
             None
+        } else if let Some(i) = self.models.iter().position(|(k, _)| k.same(&next)) {
+            Some(self.models[i].1.clone())
+        } else {
+            let extras = Extras {
+                strokes: &next.strokes,
+                ..Extras::default()
+            };
+            Some(build_model_with(&next.picture, &next.params, extras)?)
         };
         let model_ref = model.as_ref().unwrap_or(&self.model);
         let rebuild = remesh || next.rig != self.state.rig || next.deform != self.state.deform;
@@ -619,7 +734,8 @@ impl Document {
             }
         }
         if let Some(m) = model {
-            self.model = m;
+            let old = std::mem::replace(&mut self.model, m);
+            self.keep_model(ModelKey::of(&self.state), old);
         }
         if rebuild {
             self.solved.borrow_mut().clear();
@@ -633,6 +749,14 @@ impl Document {
         self.committed = self.committed_shape();
         self.shape = self.committed.clone();
         Ok(())
+    }
+}
+
+/// The extras a newly opened picture is built with: its density follows its character's size.
+pub fn auto_density() -> Extras<'static> {
+    Extras {
+        auto_density: true,
+        ..Extras::default()
     }
 }
 
@@ -774,5 +898,90 @@ mod tests {
         let before = d.depth().unwrap();
         d.bring_to_front([128.0, 70.0]).unwrap();
         assert_ne!(d.depth().unwrap(), before);
+    }
+
+    /// Two discs apart on white: the big one is the character; a brush stroke joining them
+    /// brings the small one in.
+    fn two_discs() -> RgbaImage {
+        RgbaImage::from_fn(300, 200, |x, y| {
+            let d = |cx: f32, cy: f32| ((x as f32 - cx).powi(2) + (y as f32 - cy).powi(2)).sqrt();
+            if d(100.0, 100.0) < 60.0 || d(230.0, 100.0) < 30.0 {
+                image::Rgba([40, 90, 200, 255])
+            } else {
+                image::Rgba([255, 255, 255, 255])
+            }
+        })
+    }
+
+    #[test]
+    fn a_brush_stroke_is_one_undo_step_saved_with_the_project() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        d.open(&png(&two_discs())).unwrap();
+        let alone = d.model().stats.mask_pixels;
+        let bridge = MaskStroke {
+            add: true,
+            radius: 12.0,
+            points: vec![[150.0, 100.0], [210.0, 100.0]],
+        };
+        d.paint_mask(bridge.clone()).unwrap();
+        let joined = d.model().stats.mask_pixels;
+        // The small disc (about 2,800 px) and the bridge come in.
+        assert!(joined > alone + 2500, "{alone} → {joined}");
+        assert_eq!(d.summary().undo.as_deref(), Some("Add to the mask"));
+        // Undo brings the model back from those kept, as it was.
+        let with_bridge = d.model().clone();
+        d.undo().unwrap();
+        assert_eq!(d.model().stats.mask_pixels, alone);
+        d.redo().unwrap();
+        assert_eq!(d.model(), &with_bridge);
+        // The stroke is part of the project.
+        let text = serde_json::to_vec(&d.project(true)).unwrap();
+        let back = Document::restore(Project::parse(&text).unwrap(), None).unwrap();
+        assert_eq!(back.mask_strokes(), &[bridge][..]);
+        assert_eq!(back.model().stats.mask_pixels, joined);
+        // A stroke that is not one changes nothing.
+        let bad = MaskStroke {
+            add: false,
+            radius: f32::NAN,
+            points: vec![[1.0, 1.0]],
+        };
+        assert!(d.paint_mask(bad).is_err());
+        assert_eq!(d.model(), &with_bridge);
+    }
+
+    #[test]
+    fn a_model_built_elsewhere_is_taken_only_for_the_picture_on_screen() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        let picture = two_discs();
+        let model = build_model_with(&picture, &ModelParams::default(), auto_density()).unwrap();
+        d.open_built(picture.clone(), png(&picture).into(), model.clone())
+            .unwrap();
+        assert_eq!(d.model(), &model);
+        assert_eq!(d.params().density, model.stats.density);
+        // A model offered for the settings asked next is the one entered.
+        let params = ModelParams {
+            density: 20.0,
+            ..d.params()
+        };
+        let mut offered = build_model_with(&picture, &params, Extras::default()).unwrap();
+        offered.stats.build_ms = 123.0;
+        let serial = d.picture_serial();
+        d.offer_model(serial, params, Vec::new(), offered.clone())
+            .unwrap();
+        d.set_params(params).unwrap();
+        assert_eq!(d.model(), &offered);
+        // One for a picture no longer on screen is refused.
+        d.open_sample().unwrap();
+        assert!(d.offer_model(serial, params, Vec::new(), offered).is_err());
+        // A model of another size is not the picture's.
+        let other = build_model_with(
+            &sample::character(128),
+            &ModelParams::default(),
+            Extras::default(),
+        )
+        .unwrap();
+        assert!(d
+            .open_built(picture.clone(), png(&picture).into(), other)
+            .is_err());
     }
 }

@@ -9,7 +9,7 @@ use crate::deform::DeformParams;
 use crate::rig::{Key, Rig};
 use crate::sample;
 use crate::template::mask::decode_image;
-use crate::template::ModelParams;
+use crate::template::{MaskStroke, ModelParams};
 use base64::Engine as _;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -32,6 +32,9 @@ pub struct Project {
     pub sample: bool,
     #[serde(default)]
     pub params: ModelParams,
+    /// Brush strokes painted over the mask by hand, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mask_strokes: Vec<MaskStroke>,
     #[serde(default)]
     pub rig: Option<Rig>,
     #[serde(default)]
@@ -86,6 +89,7 @@ impl Document {
             },
             sample: s.source.is_none(),
             params: s.params,
+            mask_strokes: s.strokes.to_vec(),
             rig: s.rig.clone(),
             keys: s.keys.clone(),
             deform: s.deform,
@@ -127,10 +131,16 @@ impl Document {
             None => sample::character(super::SAMPLE_SIZE),
         };
         project.timeline.validate()?;
+        for stroke in &project.mask_strokes {
+            stroke
+                .check()
+                .map_err(|e| DocError::Json(format!("the project's mask: {e}")))?;
+        }
         let state = State {
             picture: Arc::new(image),
             source: bytes,
             params: project.params,
+            strokes: Arc::new(project.mask_strokes),
             rig: project.rig,
             keys: project.keys,
             deform: project.deform,

@@ -302,13 +302,22 @@ impl Renderer {
         } else {
             img
         };
-        let mut data = img.as_raw().clone();
-        for p in data.chunks_exact_mut(4) {
-            let a = u16::from(p[3]);
-            for c in &mut p[..3] {
-                *c = ((u16::from(*c) * a + 127) / 255) as u8;
+        // Premultiplied alpha; an opaque picture (every photo) is its own premultiplied form.
+        let opaque = img.as_raw().chunks_exact(4).all(|p| p[3] == 255);
+        let premultiplied;
+        let data = if opaque {
+            img.as_raw()
+        } else {
+            let mut d = img.as_raw().clone();
+            for p in d.chunks_exact_mut(4) {
+                let a = u16::from(p[3]);
+                for c in &mut p[..3] {
+                    *c = ((u16::from(*c) * a + 127) / 255) as u8;
+                }
             }
-        }
+            premultiplied = d;
+            &premultiplied
+        };
         let size = wgpu::Extent3d {
             width: img.width(),
             height: img.height(),
@@ -333,7 +342,7 @@ impl Renderer {
                 view_formats: &[],
             },
             wgpu::util::TextureDataOrder::LayerMajor,
-            &data,
+            data,
         );
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         self.texture_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {

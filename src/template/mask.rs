@@ -121,9 +121,8 @@ pub fn decode_image(bytes: &[u8]) -> Result<RgbaImage, TemplateError> {
     // A broken EXIF block is no reason to refuse the picture: it is shown as stored.
     let orientation = image::ImageDecoder::orientation(&mut decoder)
         .unwrap_or(image::metadata::Orientation::NoTransforms);
-    let mut img = image::DynamicImage::from_decoder(decoder).map_err(err)?;
-    img.apply_orientation(orientation);
-    Ok(img.to_rgba8())
+    let img = image::DynamicImage::from_decoder(decoder).map_err(err)?;
+    Ok(super::orient::orient(img, orientation))
 }
 
 pub fn check_size(w: u32, h: u32) -> Result<(), TemplateError> {
@@ -191,6 +190,30 @@ pub fn foreground_with(
     mode: MaskMode,
     tolerance: f32,
 ) -> Result<MaskReport, TemplateError> {
+    let (raw, source) = raw_foreground(img, mode, tolerance)?;
+    largest_piece(&raw, source)
+}
+
+/// The largest piece of `raw` as the character's mask; none at all is refused.
+pub fn largest_piece(raw: &Mask, source: MaskSource) -> Result<MaskReport, TemplateError> {
+    let (mask, components, dropped_pixels) = largest_component(raw);
+    if mask.count() == 0 {
+        return Err(TemplateError::NoForeground);
+    }
+    Ok(MaskReport {
+        mask,
+        source,
+        components,
+        dropped_pixels,
+    })
+}
+
+/// Every pixel `mode` takes for the character, in all its pieces, and how it was told.
+pub fn raw_foreground(
+    img: &RgbaImage,
+    mode: MaskMode,
+    tolerance: f32,
+) -> Result<(Mask, MaskSource), TemplateError> {
     let (w, h) = (img.width() as usize, img.height() as usize);
     if w == 0 || h == 0 {
         return Err(TemplateError::NoForeground);
@@ -227,16 +250,7 @@ pub fn foreground_with(
             MaskSource::Keyed { colour },
         )
     };
-    let (mask, components, dropped_pixels) = largest_component(&raw);
-    if mask.count() == 0 {
-        return Err(TemplateError::NoForeground);
-    }
-    Ok(MaskReport {
-        mask,
-        source,
-        components,
-        dropped_pixels,
-    })
+    Ok((raw, source))
 }
 
 /// The paper reading of `img`, where the automatic choice should take it: the picture reads as

@@ -2,18 +2,20 @@
 //! polygons, the constrained Delaunay mesh inside them, and the curve skeleton whose endpoints
 //! and branch points suggest where the joints go.
 
+pub mod brush;
 pub mod contour;
 pub mod mask;
 pub mod mesh;
 pub(crate) mod model;
+pub mod orient;
 pub mod paper;
 pub mod skeleton;
 pub mod work;
 
+pub use brush::MaskStroke;
 pub use mask::MaskMode;
 pub use model::{
-    build_model, build_model_masked, default_density, density_for, density_masked, Model,
-    ModelParams, ModelStats,
+    build_model, build_model_with, default_density, Extras, Model, ModelParams, ModelStats,
 };
 
 /// Everything that can go wrong turning a picture into a template model.

@@ -1,10 +1,11 @@
 //! §3.1–3.2 The template-model pipeline: picture → mask → silhouette → CDT mesh → curve skeleton.
 
+use super::brush::{paint, MaskStroke};
 use super::contour::{signed_area, silhouette};
-use super::mask::{foreground_with, largest_component, Mask, MaskMode, MaskReport, MaskSource};
+use super::mask::{largest_piece, raw_foreground, Mask, MaskMode, MaskSource};
 use super::mesh::{min_angle_deg, triangle_area, triangulate};
 use super::skeleton::{curve_skeleton, CurveSkeleton};
-use super::work::{working, working_at};
+use super::work::working;
 use super::TemplateError;
 use glam::DVec2;
 use image::RgbaImage;
@@ -101,9 +102,6 @@ pub const MAX_TRIANGLES: u64 = 200_000;
 /// Vertices a default mesh aims at, whatever the picture's resolution (see [`default_density`]).
 const DEFAULT_VERTICES: f64 = 3000.0;
 
-/// Long side of the copy the default density is estimated on.
-const ESTIMATE_SIDE: u32 = 500;
-
 /// The density a newly opened picture starts at: 12 px (the sample's), or coarser for a big
 /// character, so a default mesh has a few thousand vertices whatever the picture's resolution.
 /// `foreground_pixels` is the character's area in picture pixels.
@@ -119,40 +117,15 @@ pub fn default_density(foreground_pixels: f64) -> f32 {
     }
 }
 
-/// The default density for `img` under `params`' background settings (see [`default_density`]);
-/// the settings' own density if the character cannot be found (the build will say why).
-pub fn density_for(img: &RgbaImage, params: &ModelParams) -> f32 {
-    density_masked(img, None, params)
-}
-
-/// As [`density_for`], for the character a mask picture gives where there is one.
-pub fn density_masked(img: &RgbaImage, given: Option<&RgbaImage>, params: &ModelParams) -> f32 {
-    if let Some(m) = given {
-        return match given_mask(m, img.dimensions()) {
-            Ok(r) => {
-                let s = r.mask.width as f64 / f64::from(img.width().max(1));
-                default_density(r.mask.count() as f64 / (s * s))
-            }
-            Err(_) => params.density,
-        };
-    }
-    // The area is all it needs: a copy far smaller than the working size tells it.
-    let (work, s) = working_at(img, ESTIMATE_SIDE);
-    match foreground_with(&work, params.mask, params.tolerance) {
-        Ok(r) => default_density(r.mask.count() as f64 / (s * s)),
-        Err(_) => params.density,
-    }
-}
-
 /// The template model of `img`, analysed at its working size (see [`working`]) and given back in
 /// the picture's own pixels; `params.density` is in picture pixels too.
 pub fn build_model(img: &RgbaImage, params: &ModelParams) -> Result<Model, TemplateError> {
-    build_model_masked(img, None, params)
+    build_model_with(img, params, Extras::default())
 }
 
-/// The character as a mask picture says (white, or light, is the character; the largest piece
-/// is kept), at the working size: what the user brought instead of the automatic mask.
-fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<MaskReport, TemplateError> {
+/// The character as a mask picture says (white, or light, is the character), at the working
+/// size, in all its pieces: what the user brought instead of the automatic mask.
+fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<Mask, TemplateError> {
     if given.dimensions() != picture {
         return Err(TemplateError::MaskSize {
             mask: given.dimensions(),
@@ -160,7 +133,7 @@ fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<MaskReport, Temp
         });
     }
     let (small, _) = working(given);
-    let raw = Mask {
+    Ok(Mask {
         width: small.width() as usize,
         height: small.height() as usize,
         data: small
@@ -170,39 +143,48 @@ fn given_mask(given: &RgbaImage, picture: (u32, u32)) -> Result<MaskReport, Temp
                 u8::from(light && p[3] >= 128)
             })
             .collect(),
-    };
-    let (mask, components, dropped_pixels) = largest_component(&raw);
-    if mask.count() == 0 {
-        return Err(TemplateError::NoForeground);
-    }
-    Ok(MaskReport {
-        mask,
-        source: MaskSource::Given,
-        components,
-        dropped_pixels,
     })
 }
 
-/// As [`build_model`], with the character taken from `given` (a mask picture of the picture's
-/// size, white = character) where there is one.
-pub fn build_model_masked(
+/// What a model is built from besides the picture and its settings.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Extras<'a> {
+    /// A mask picture of the picture's size (white = character) instead of the automatic
+    /// background.
+    pub given: Option<&'a RgbaImage>,
+    /// Brush strokes painted over the mask, in order (see [`super::brush`]).
+    pub strokes: &'a [MaskStroke],
+    /// The density follows the character's size ([`default_density`]) instead of
+    /// `params.density`; the one chosen is in the model's stats.
+    pub auto_density: bool,
+}
+
+/// As [`build_model`], with a mask picture, brush strokes or the automatic density.
+pub fn build_model_with(
     img: &RgbaImage,
-    given: Option<&RgbaImage>,
     params: &ModelParams,
+    extras: Extras,
 ) -> Result<Model, TemplateError> {
     params.validate()?;
     // A given mask is shrunk on its own; the picture is then not needed at the working size.
-    let report = match given {
-        Some(m) => given_mask(m, img.dimensions())?,
-        None => foreground_with(&working(img).0, params.mask, params.tolerance)?,
+    let (mut raw, source) = match extras.given {
+        Some(m) => (given_mask(m, img.dimensions())?, MaskSource::Given),
+        None => raw_foreground(&working(img).0, params.mask, params.tolerance)?,
     };
-    let s = report.mask.width as f64 / f64::from(img.width().max(1));
-    let density = f64::from(params.density) * s;
+    let s = raw.width as f64 / f64::from(img.width().max(1));
+    paint(&mut raw, extras.strokes, s);
+    let report = largest_piece(&raw, source)?;
+    let chosen = if extras.auto_density {
+        default_density(report.mask.count() as f64 / (s * s))
+    } else {
+        params.density
+    };
+    let density = f64::from(chosen) * s;
     let triangles = (report.mask.count() as f64 / (0.433 * density * density)) as u64;
     if triangles > MAX_TRIANGLES {
         let least = (report.mask.count() as f64 / (0.433 * MAX_TRIANGLES as f64)).sqrt() / s;
         return Err(TemplateError::TooDense {
-            density: params.density,
+            density: chosen,
             triangles,
             least: least.ceil() as f32,
         });
@@ -246,7 +228,7 @@ pub fn build_model_masked(
         min_angle_deg: min_angle,
         angle_ok_fraction: ok as f64 / mesh.triangles.len().max(1) as f64,
         refinement_complete: mesh.refinement_complete,
-        density: params.density,
+        density: chosen,
         work_scale: s,
         build_ms: 0.0,
     };

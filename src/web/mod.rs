@@ -6,10 +6,12 @@
 
 mod capture;
 mod export;
+mod modeller;
 mod timing;
 mod viewport;
 
 pub use capture::{Capture, TrackJob};
+pub use modeller::Modeller;
 pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
@@ -18,7 +20,7 @@ use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT}
 use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
 use crate::rig::{autorig, build, posing, Ease, Keys, Pose, Rig, Tune};
-use crate::template::{MaskMode, ModelParams};
+use crate::template::{MaskMode, MaskStroke, Model, ModelParams};
 use wasm_bindgen::prelude::*;
 
 /// Most onion skins each side of the current frame.
@@ -241,7 +243,7 @@ impl App {
             let t0 = now_ms();
             self.doc.open(bytes).map_err(js_err)?;
             self.new_deformer();
-            self.doc.model_mut().stats.build_ms = now_ms() - t0;
+            self.built_since(t0);
             self.mode = Mode::Rig;
             self.picture_dirty = true;
             self.after_edit();
@@ -297,6 +299,80 @@ impl App {
                 "this JSON is neither a rig (joints and bones) nor a pose (joints)",
             ))
         }
+    }
+
+    /// Opens a picture decoded and modelled by the page's model worker (`Modeller::open`):
+    /// `source` the file's bytes (kept for saving), `rgba` its pixels, `model` its model (JSON).
+    pub fn open_built(
+        &mut self,
+        source: &[u8],
+        rgba: Vec<u8>,
+        width: u32,
+        height: u32,
+        model: &str,
+    ) -> Result<(), JsError> {
+        let picture = image::RgbaImage::from_raw(width, height, rgba)
+            .ok_or_else(|| JsError::new("the picture's pixels do not fill its size"))?;
+        let model: Model = serde_json::from_str(model).map_err(js_err)?;
+        self.doc
+            .open_built(picture, source.into(), model)
+            .map_err(js_err)?;
+        self.new_deformer();
+        self.mode = Mode::Rig;
+        self.picture_dirty = true;
+        self.after_edit();
+        Ok(())
+    }
+
+    /// Takes a model the worker built (`Modeller::build`) for the picture `serial` named, under
+    /// `params` and the brush strokes (JSON), for the command that asks for it next.
+    pub fn offer_model(
+        &mut self,
+        serial: u32,
+        params: JsValue,
+        strokes: &str,
+        model: &str,
+    ) -> Result<(), JsError> {
+        let params: ModelParams = serde_wasm_bindgen::from_value(params).map_err(js_err)?;
+        let strokes: Vec<MaskStroke> = serde_json::from_str(strokes).map_err(js_err)?;
+        let model: Model = serde_json::from_str(model).map_err(js_err)?;
+        self.doc
+            .offer_model(u64::from(serial), params, strokes, model)
+            .map_err(js_err)
+    }
+
+    /// The brush strokes painted over the mask, as JSON (a list of `MaskStroke`).
+    pub fn mask_strokes(&self) -> Result<String, JsError> {
+        serde_json::to_string(self.doc.mask_strokes()).map_err(js_err)
+    }
+
+    /// Adds to the mask (`add`) or erases from it along `stroke` (flat image points) with a
+    /// brush of `radius` image pixels, and re-meshes: one undo step.
+    pub fn paint_mask(&mut self, add: bool, radius: f32, stroke: &[f32]) -> Result<(), JsError> {
+        let stroke = MaskStroke {
+            add,
+            radius,
+            points: points(stroke)?,
+        };
+        self.new_deformer();
+        let t0 = now_ms();
+        self.doc.paint_mask(stroke).map_err(js_err)?;
+        self.built_since(t0);
+        self.after_edit();
+        Ok(())
+    }
+
+    /// The picture's pixels (RGBA, row by row) and its size, to give the model worker.
+    pub fn picture_rgba(&self) -> Vec<u8> {
+        self.doc.picture().as_raw().clone()
+    }
+
+    pub fn picture_width(&self) -> u32 {
+        self.doc.picture().width()
+    }
+
+    pub fn picture_height(&self) -> u32 {
+        self.doc.picture().height()
     }
 
     // ---- §3.5 export ----
@@ -949,11 +1025,20 @@ impl App {
         self.touch_all();
     }
 
+    /// A model built here since `t0` is stamped with its build time; one built by the worker,
+    /// or kept from before, already has its own.
+    fn built_since(&mut self, t0: f64) {
+        let stats = &mut self.doc.model_mut().stats;
+        if stats.build_ms == 0.0 {
+            stats.build_ms = now_ms() - t0;
+        }
+    }
+
     fn remesh(&mut self, params: ModelParams) -> Result<(), JsError> {
         self.new_deformer();
         let t0 = now_ms();
         self.doc.set_params(params).map_err(js_err)?;
-        self.doc.model_mut().stats.build_ms = now_ms() - t0;
+        self.built_since(t0);
         self.after_edit();
         Ok(())
     }
