@@ -154,13 +154,14 @@ export class Engine {
     }
   }
 
-  /** Draws a frame; a lost device starts the recovery instead. */
-  render(): void {
+  /** Draws a frame; a lost device starts the recovery instead. True while a new picture is
+   * still being sent to the GPU: draw again next frame. */
+  render(): boolean {
     try {
-      this.guard((app) => app.render());
+      return this.guard((app) => app.render());
     } catch (e) {
-      if (e instanceof EngineBroken) return;
-      void this.checkDevice();
+      if (!(e instanceof EngineBroken)) void this.checkDevice();
+      return false;
     }
   }
 
@@ -181,6 +182,34 @@ export class Engine {
   // files
   openFile(bytes: Uint8Array): OpenedKind {
     return this.guard((app) => app.open_file(bytes)) as OpenedKind;
+  }
+  /** Opens a picture the model worker decoded and modelled (see `model/client.ts`). */
+  openBuilt(source: Uint8Array, rgba: Uint8Array, width: number, height: number, model: string): void {
+    this.guard((app) => app.open_built(source, rgba, width, height, model));
+  }
+  /** A model the worker built for picture `serial` under these settings and strokes. */
+  offerModel(serial: number, params: ModelParams, strokes: string, model: string): void {
+    this.guard((app) => app.offer_model(serial, params, strokes, model));
+  }
+  /** The brush strokes painted over the mask (JSON). */
+  maskStrokes(): string {
+    return this.guard((app) => app.mask_strokes());
+  }
+  /** What the model on screen is built from besides the picture: its settings and strokes. */
+  modelBasis(): string {
+    return JSON.stringify(this.params()) + this.maskStrokes();
+  }
+  paintMask(add: boolean, radius: number, stroke: number[]): void {
+    this.guard((app) => app.paint_mask(add, radius, new Float32Array(stroke)));
+  }
+  pictureRgba(): Uint8Array {
+    return this.guard((app) => app.picture_rgba());
+  }
+  pictureWidth(): number {
+    return this.guard((app) => app.picture_width());
+  }
+  pictureHeight(): number {
+    return this.guard((app) => app.picture_height());
   }
   rigJson(): string {
     return this.guard((app) => app.rig_json());

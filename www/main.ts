@@ -15,10 +15,13 @@ import { timelinePanel, type Playback } from "./panels/timeline";
 import { toolbar } from "./panels/toolbar";
 import { viewPanel } from "./panels/view";
 import { Input } from "./input";
+import { Modelling, Superseded, type Remesh } from "./model/client";
 import { SketchLayer } from "./sketch-layer";
 import { defaultView, Store, type ToolId } from "./store";
 import { tool, tools } from "./tools";
 import type { ToolContext } from "./tools/tool";
+import type { MaskMode, ModelParams } from "./engine";
+import type { MaskStroke } from "./api/MaskStroke";
 
 const store = new Store({
   tool: "pose",
@@ -26,6 +29,8 @@ const store = new Store({
   zoom: 1,
   pan: [0, 0],
   dragRadius: 30,
+  brushRadius: 6,
+  busy: null,
   hint: "",
   message: null,
   summary: null,
@@ -44,7 +49,7 @@ function redraw(): void {
   frameQueued = true;
   requestAnimationFrame(() => {
     frameQueued = false;
-    engine?.render();
+    if (engine?.render()) redraw();
   });
 }
 
@@ -91,6 +96,94 @@ function changed(): void {
 }
 
 let ctx: ToolContext | null = null;
+const modelling = new Modelling(() => engine);
+
+/** Re-meshes off the page's thread (see `model/client.ts`); a refusal becomes the message line
+ * (prefixed), and the work stays. */
+function remesh(
+  kind: Remesh["kind"],
+  target: Remesh["target"],
+  apply: Remesh["apply"],
+  prefix: string,
+  settled: () => void = () => {},
+): void {
+  store.set({ busy: "Building the mesh…" });
+  modelling.remesh({
+    kind,
+    target,
+    apply,
+    done: (err) => {
+      if (!modelling.busy) store.set({ busy: null });
+      settled();
+      if (err instanceof Superseded || err instanceof EngineBroken) return;
+      store.set({ message: err ? `${prefix}${errorText(err)}` : null });
+      changed();
+    },
+  });
+}
+
+/** A settings change to re-mesh with: the document's settings with `patch`, its strokes. */
+function withParams(patch: Partial<ModelParams>): Remesh["target"] {
+  return (e) => ({ params: { ...e.params(), ...patch }, strokes: e.maskStrokes() });
+}
+
+function setMask(m: MaskMode): void {
+  remesh("mask", withParams({ mask: m }), (e) => e.setMask(m), "Cannot find the character that way: ");
+}
+
+function paintMask(add: boolean, radius: number, points: [number, number][], settled: () => void): void {
+  const pts = points.map(([x, y]) => [Math.fround(x), Math.fround(y)] as [number, number]);
+  remesh(
+    "stroke",
+    (e) => {
+      const strokes = JSON.parse(e.maskStrokes()) as MaskStroke[];
+      strokes.push({ add, radius: Math.fround(radius), points: pts });
+      return { params: e.params(), strokes: JSON.stringify(strokes) };
+    },
+    (e) => e.paintMask(add, radius, pts.flat()),
+    add ? "Cannot add that to the mask: " : "Cannot erase that from the mask: ",
+    settled,
+  );
+}
+
+/** Opens a picture file: decoded and modelled in the worker (the page keeps drawing), then
+ * entered; the sync call where there is no worker. A newer picture supersedes it. */
+async function openPicture(name: string, bytes: Uint8Array): Promise<boolean> {
+  const e = engine;
+  if (!e) return false;
+  store.set({ busy: `Opening ${name}…`, message: null });
+  try {
+    const opened = await modelling.open(bytes);
+    if (opened) {
+      try {
+        e.openBuilt(bytes, opened.rgba, opened.width, opened.height, opened.model);
+        modelling.holds(e.pictureSerial());
+      } catch (err) {
+        modelling.holds(-1);
+        throw err;
+      }
+    } else {
+      e.openFile(bytes);
+    }
+    store.set({ busy: null });
+    return true;
+  } catch (err) {
+    if (err instanceof Superseded) return false;
+    store.set({ busy: null });
+    if (!(err instanceof EngineBroken)) store.set({ message: `Could not open “${name}”: ${errorText(err)}. Your work is kept.` });
+    changed();
+    return false;
+  }
+}
+
+/** A picture rather than a project or a JSON file: anything that does not start with `{`. */
+function isPicture(bytes: Uint8Array): boolean {
+  for (const b of bytes) {
+    if (b === 0x7b) return false;
+    if (![0x20, 0x09, 0x0a, 0x0d].includes(b)) return true;
+  }
+  return true;
+}
 
 function pick(id: ToolId): void {
   if (!engine) return;
@@ -242,6 +335,9 @@ async function main(): Promise<void> {
       changed();
     },
     pickRadius: () => 14 * (window.devicePixelRatio || 1) * e.imagePxPerDevicePx(),
+    imagePxPerCssPx: () => (window.devicePixelRatio || 1) * e.imagePxPerDevicePx(),
+    setMask,
+    paintMask,
   };
   store.set({ backend: e.backend });
   document.body.dataset.renderer = e.backend;
@@ -260,7 +356,16 @@ async function main(): Promise<void> {
     resetPose,
   });
   files(store, stage, {
-    open: (name, bytes) => {
+    open: async (name, bytes) => {
+      if (isPicture(bytes)) {
+        if (await openPicture(name, bytes)) {
+          store.set({ label: name, zoom: 1, pan: [0, 0] });
+          camera();
+          pick("joint");
+          changed();
+        }
+        return;
+      }
       let kind = "";
       if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
         store.set({ message: null });
@@ -306,19 +411,11 @@ async function main(): Promise<void> {
         return null;
       }
     },
-    setDensity: (d) => {
-      attempt(() => e.setDensity(d), `Cannot re-mesh at ${d} px: `);
-      changed();
-    },
-    setTolerance: (t) => {
-      attempt(() => e.setTolerance(t), "Cannot key the background: ");
-      changed();
-    },
-    setMask: (m) => {
-      attempt(() => e.setMask(m), "Cannot find the character that way: ");
-      changed();
-    },
+    setDensity: (d) => remesh("density", withParams({ density: d }), (en) => en.setDensity(d), `Cannot re-mesh at ${d} px: `),
+    setTolerance: (t) => remesh("tolerance", withParams({ tolerance: t }), (en) => en.setTolerance(t), "Cannot key the background: "),
+    setMask,
     pickColour: () => pick("eyedropper"),
+    pickBrush: (add) => pick(add ? "brush" : "eraser"),
   });
   viewPanel(
     store,
@@ -406,6 +503,7 @@ async function main(): Promise<void> {
     // the handle panic. Pointer input still goes through the real events.
     Object.assign(window, { skelanim: { engine: e, store, autosave } });
   }
+  modelling.warm();
   document.body.dataset.ready = "1";
 }
 

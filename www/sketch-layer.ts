@@ -51,6 +51,31 @@ export class SketchLayer {
     c.stroke();
   }
 
+  /** Brush strokes as painted: round, as wide as the brush, green where they add to the mask
+   * and red where they erase. Radii are in image pixels. */
+  brush(strokes: { add: boolean; radius: number; points: [number, number][] }[]): void {
+    const c = this.ctx;
+    const e = this.engine();
+    if (!c || !e) return;
+    c.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    this.canvas.hidden = false;
+    const k = e.imagePxPerDevicePx();
+    c.lineCap = "round";
+    c.lineJoin = "round";
+    for (const s of strokes) {
+      c.lineWidth = (2 * s.radius) / k;
+      c.strokeStyle = s.add ? "rgba(40, 180, 90, 0.55)" : "rgba(220, 50, 50, 0.55)";
+      c.beginPath();
+      // One point is a dab: a zero-length line with round caps.
+      [...s.points, s.points[s.points.length - 1]].forEach((p, i) => {
+        const [x, y] = this.toScreen(p);
+        if (i === 0) c.moveTo(x, y);
+        else c.lineTo(x, y);
+      });
+      c.stroke();
+    }
+  }
+
   line(a: [number, number], b: [number, number]): void {
     this.stroke([a, b]);
   }

@@ -3,7 +3,7 @@
 // change, so they never keep copies of their own.
 import type { ModelStats, Summary, ViewOptions } from "./engine";
 
-export type ToolId = "joint" | "bone" | "pose" | "sketch" | "depth" | "curve" | "drag" | "eyedropper";
+export type ToolId = "joint" | "bone" | "pose" | "sketch" | "depth" | "curve" | "drag" | "eyedropper" | "brush" | "eraser";
 
 export interface UiState {
   tool: ToolId;
@@ -13,6 +13,10 @@ export interface UiState {
   pan: [number, number];
   /** Falloff radius of the point-drag tool, in image pixels. */
   dragRadius: number;
+  /** Radius of the mask brush and eraser, in CSS pixels on screen. */
+  brushRadius: number;
+  /** What the model worker is doing ("Opening photo.jpg…"), or null when it is idle. */
+  busy: string | null;
   /** What the current tool does and what to try next. */
   hint: string;
   /** An error or notice for the user; null hides it. */

@@ -539,6 +539,11 @@ impl Document {
         &self.state.picture
     }
 
+    /// The picture, shared (the renderer sends it to the GPU over several frames).
+    pub fn picture_shared(&self) -> Arc<RgbaImage> {
+        self.state.picture.clone()
+    }
+
     pub fn params(&self) -> ModelParams {
         self.state.params
     }

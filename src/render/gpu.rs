@@ -5,7 +5,7 @@ use super::scene::{ColorVertex, Fit, TexVertex};
 use super::DRAW_WGSL;
 use bytemuck::{Pod, Zeroable};
 use image::RgbaImage;
-use wgpu::util::DeviceExt;
+use std::sync::Arc;
 
 /// A GPU buffer that is written in place and only replaced when the data outgrows it, so a frame
 /// of posing uploads positions without creating anything. Buffers are never created mapped: a
@@ -69,6 +69,30 @@ pub const CLEAR: wgpu::Color = wgpu::Color {
     a: 1.0,
 };
 
+/// A picture on its way to the GPU, a band of rows at a time (straight alpha, at the size sent).
+struct Upload {
+    texture: wgpu::Texture,
+    data: Arc<RgbaImage>,
+    next_row: u32,
+}
+
+/// `rgba` with premultiplied alpha, written into `scratch` — or `rgba` itself when it is opaque
+/// (every photo is its own premultiplied form).
+fn premultiplied<'a>(rgba: &'a [u8], scratch: &'a mut Vec<u8>) -> &'a [u8] {
+    if rgba.chunks_exact(4).all(|p| p[3] == 255) {
+        return rgba;
+    }
+    scratch.clear();
+    scratch.extend_from_slice(rgba);
+    for p in scratch.chunks_exact_mut(4) {
+        let a = u16::from(p[3]);
+        for c in &mut p[..3] {
+            *c = ((u16::from(*c) * a + 127) / 255) as u8;
+        }
+    }
+    scratch
+}
+
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -86,6 +110,9 @@ pub struct Renderer {
     mesh_group: wgpu::BindGroup,
     backdrop_group: wgpu::BindGroup,
     texture_group: Option<wgpu::BindGroup>,
+    /// A picture still being sent to the GPU, and the band of it being premultiplied.
+    upload: Option<Upload>,
+    band: Vec<u8>,
     vertices: GrowBuffer,
     indices: GrowBuffer,
     index_count: u32,
@@ -252,6 +279,8 @@ impl Renderer {
             mesh_group,
             backdrop_group,
             texture_group: None,
+            upload: None,
+            band: Vec::new(),
             vertices: GrowBuffer::new("mesh vertices", wgpu::BufferUsages::VERTEX),
             indices: GrowBuffer::new("mesh indices", wgpu::BufferUsages::INDEX),
             index_count: 0,
@@ -289,62 +318,101 @@ impl Renderer {
     /// Uploads the picture (straight alpha) as a premultiplied texture, shrunk if the device
     /// cannot hold it at full size.
     pub fn set_image(&mut self, img: &RgbaImage) {
+        self.begin_image(Arc::new(img.clone()));
+        while !self.upload_image(usize::MAX) {}
+    }
+
+    /// Starts uploading the picture as [`Renderer::set_image`] does, to be sent a band of rows
+    /// at a time by [`Renderer::upload_image`]; until it is all there, the character is not
+    /// drawn (the overlay is).
+    pub fn begin_image(&mut self, img: Arc<RgbaImage>) {
         let max = self.device.limits().max_texture_dimension_2d.max(1);
-        let shrunk;
-        let img = if img.width() > max || img.height() > max {
+        let data = if img.width() > max || img.height() > max {
             let s = max as f32 / img.width().max(img.height()) as f32;
             let (w, h) = (
                 ((img.width() as f32 * s) as u32).max(1),
                 ((img.height() as f32 * s) as u32).max(1),
             );
-            shrunk = image::imageops::resize(img, w, h, image::imageops::FilterType::Triangle);
-            &shrunk
+            Arc::new(image::imageops::resize(
+                img.as_ref(),
+                w,
+                h,
+                image::imageops::FilterType::Triangle,
+            ))
         } else {
             img
         };
-        // Premultiplied alpha; an opaque picture (every photo) is its own premultiplied form.
-        let opaque = img.as_raw().chunks_exact(4).all(|p| p[3] == 255);
-        let premultiplied;
-        let data = if opaque {
-            img.as_raw()
-        } else {
-            let mut d = img.as_raw().clone();
-            for p in d.chunks_exact_mut(4) {
-                let a = u16::from(p[3]);
-                for c in &mut p[..3] {
-                    *c = ((u16::from(*c) * a + 127) / 255) as u8;
-                }
-            }
-            premultiplied = d;
-            &premultiplied
-        };
-        let size = wgpu::Extent3d {
-            width: img.width(),
-            height: img.height(),
-            depth_or_array_layers: 1,
-        };
         // Sample in the target's encoding, so the bytes written out are the picture's bytes.
-        let tex_format = if self.format.is_srgb() {
+        let format = if self.format.is_srgb() {
             wgpu::TextureFormat::Rgba8UnormSrgb
         } else {
             wgpu::TextureFormat::Rgba8Unorm
         };
-        let texture = self.device.create_texture_with_data(
-            &self.queue,
-            &wgpu::TextureDescriptor {
-                label: Some("picture"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: tex_format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("picture"),
+            size: wgpu::Extent3d {
+                width: data.width(),
+                height: data.height(),
+                depth_or_array_layers: 1,
             },
-            wgpu::util::TextureDataOrder::LayerMajor,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        self.texture_group = None;
+        self.upload = Some(Upload {
+            texture,
             data,
+            next_row: 0,
+        });
+    }
+
+    /// Sends the next rows of the picture begun by [`Renderer::begin_image`], about `budget`
+    /// bytes (at least one row); true once the whole picture is on the GPU (or none was begun).
+    pub fn upload_image(&mut self, budget: usize) -> bool {
+        let Some(up) = &mut self.upload else {
+            return true;
+        };
+        let (w, h) = up.data.dimensions();
+        let row_bytes = 4 * w as usize;
+        let rows = ((budget / row_bytes.max(1)).max(1) as u32).min(h - up.next_row);
+        let start = up.next_row as usize * row_bytes;
+        self.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &up.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: 0,
+                    y: up.next_row,
+                    z: 0,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            premultiplied(
+                &up.data.as_raw()[start..start + rows as usize * row_bytes],
+                &mut self.band,
+            ),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row_bytes as u32),
+                rows_per_image: Some(rows),
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: rows,
+                depth_or_array_layers: 1,
+            },
         );
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        up.next_row += rows;
+        if up.next_row < h {
+            return false;
+        }
+        let view = up
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
         self.texture_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("picture"),
             layout: &self.texture_layout,
@@ -359,6 +427,8 @@ impl Renderer {
                 },
             ],
         }));
+        self.upload = None;
+        true
     }
 
     /// The textured mesh and the image size it was built on (for the backdrop quad).

@@ -26,6 +26,10 @@ use wasm_bindgen::prelude::*;
 /// Most onion skins each side of the current frame.
 const MAX_ONION: u32 = 5;
 
+/// Bytes of a new picture sent to the GPU each frame: a 12-megapixel photo goes in about twelve
+/// frames, none of them held up long.
+const PICTURE_BYTES_PER_FRAME: usize = 4 << 20;
+
 /// Margin around the fitted picture, in CSS pixels.
 const MARGIN_CSS_PX: f32 = 12.0;
 /// Stage 2 runs while dragging when the last refinement took at most this long (ms): well inside
@@ -195,8 +199,9 @@ impl App {
         1.0 / self.fit().scale.max(1e-6)
     }
 
-    /// Draws one frame, uploading only what changed. Fails if the device was lost.
-    pub fn render(&mut self) -> Result<(), JsError> {
+    /// Draws one frame, uploading only what changed. Fails if the device was lost. True while a
+    /// new picture is still on its way to the GPU (a band of it each frame): draw again.
+    pub fn render(&mut self) -> Result<bool, JsError> {
         if let Some(why) = self.device_lost() {
             return Err(JsError::new(&format!(
                 "the graphics device was lost ({why})"
@@ -207,8 +212,9 @@ impl App {
         self.upload(&fit);
         let t1 = now_ms();
         let Some(g) = &mut self.gpu else {
-            return Ok(());
+            return Ok(false);
         };
+        let more = !g.renderer.upload_image(PICTURE_BYTES_PER_FRAME);
         if self.vertices_dirty || self.triangles_dirty || self.overlay_dirty {
             self.timings.upload_ms = t1 - t0;
         }
@@ -220,9 +226,9 @@ impl App {
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 g.surface.configure(g.renderer.device(), &g.config);
-                return Ok(());
+                return Ok(more);
             }
-            _ => return Ok(()),
+            _ => return Ok(more),
         };
         let view = frame
             .texture
@@ -230,7 +236,7 @@ impl App {
         g.renderer
             .render(&view, &fit, self.view.texture, self.view.backdrop);
         g.renderer.queue().present(frame);
-        Ok(())
+        Ok(more)
     }
 
     // ---- files ----
@@ -1145,7 +1151,7 @@ impl App {
             return;
         };
         if self.picture_dirty {
-            g.renderer.set_image(self.doc.picture());
+            g.renderer.begin_image(self.doc.picture_shared());
             let m = self.doc.model();
             g.renderer.set_mesh(
                 &textured(&m.vertices, &m.vertices, [m.width, m.height]),

@@ -1,5 +1,6 @@
 // The picture panel: mesh density, and a background the user can fix — automatic, alpha, a
-// drawing on paper, or a colour key picked with the eyedropper — with its tolerance. Each change re-meshes at once.
+// drawing on paper, or a colour key picked with the eyedropper — with its tolerance, and the mask
+// brush and eraser with their size. Each change re-meshes at once, off the page's thread.
 import type { MaskMode, ModelParams } from "../engine";
 import type { Store } from "../store";
 import { byId } from "./dom";
@@ -10,6 +11,8 @@ export interface MeshActions {
   setTolerance(t: number): void;
   setMask(m: MaskMode): void;
   pickColour(): void;
+  /** Picks the mask brush (`add`) or the eraser. */
+  pickBrush(add: boolean): void;
 }
 
 /** Runs `f` at most once per animation frame with the latest value. */
@@ -52,7 +55,17 @@ export function meshPanel(store: Store, act: MeshActions): void {
     act.setMask(m);
   });
   byId("pick-key").addEventListener("click", act.pickColour);
+  const brush = byId<HTMLButtonElement>("tool-brush");
+  const eraser = byId<HTMLButtonElement>("tool-eraser");
+  const size = byId<HTMLInputElement>("brush-size");
+  const sizeValue = byId<HTMLOutputElement>("brush-size-value");
+  brush.addEventListener("click", () => act.pickBrush(true));
+  eraser.addEventListener("click", () => act.pickBrush(false));
+  size.addEventListener("input", () => store.set({ brushRadius: Number(size.value) / 2 }));
   store.subscribe((s) => {
+    brush.setAttribute("aria-pressed", String(s.tool === "brush"));
+    eraser.setAttribute("aria-pressed", String(s.tool === "eraser"));
+    sizeValue.textContent = `${Math.round(s.brushRadius * 2)} px`;
     const p = act.params();
     if (p) {
       mode.value = p.mask.mode;

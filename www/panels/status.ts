@@ -26,6 +26,12 @@ export function statusPanel(store: Store): void {
     const st = s.stats;
     const sum = s.summary;
     if (!st) return;
+    status.classList.toggle("busy", s.busy !== null);
+    if (s.busy) {
+      status.textContent = s.busy;
+      status.title = s.busy;
+      return;
+    }
     const parts = [`${s.label}: ${st.vertices} vertices · ${st.triangles} triangles · built in ${st.build_ms.toFixed(1)} ms (${sourceText(st.mask_source)})`];
     if (st.components > 1) parts.push(`kept the largest of ${st.components} pieces`);
     if (sum && sum.joints > 0) parts.push(`${count(sum.joints, "joint")} · ${count(sum.bones, "bone")}`);

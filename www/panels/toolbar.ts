@@ -16,7 +16,8 @@ export function toolbar(store: Store, act: ToolbarActions): void {
   const rig = byId<HTMLElement>("rig-tools");
   const pose = byId<HTMLElement>("pose-tools");
   const buttons = new Map<string, HTMLButtonElement>();
-  for (const t of tools.filter((t) => t.id !== "eyedropper")) {
+  // The eyedropper and the mask brushes live in the Picture panel.
+  for (const t of tools.filter((t) => !["eyedropper", "brush", "eraser"].includes(t.id))) {
     const b = document.createElement("button");
     b.className = "tool";
     b.id = `tool-${t.id}`;

@@ -14,8 +14,7 @@ export const eyedropperTool: Tool = {
       ctx.store.set({ hint: "Click on the picture itself, on its background." });
       return;
     }
-    ctx.engine.setMask({ mode: "key", colour: c });
-    ctx.changed();
+    ctx.setMask({ mode: "key", colour: c });
   },
   move() {},
   up() {},

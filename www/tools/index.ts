@@ -1,5 +1,6 @@
 // Every pointer tool, in toolbar order.
 import { boneTool } from "./bone";
+import { brushTool, eraserTool } from "./brush";
 import { curveTool } from "./curve";
 import { depthTool } from "./depth";
 import { dragTool } from "./drag";
@@ -10,7 +11,7 @@ import { sketchTool } from "./sketch";
 import type { Tool } from "./tool";
 import type { ToolId } from "../store";
 
-export const tools: Tool[] = [jointTool, boneTool, poseTool, sketchTool, depthTool, curveTool, dragTool, eyedropperTool];
+export const tools: Tool[] = [jointTool, boneTool, poseTool, sketchTool, depthTool, curveTool, dragTool, eyedropperTool, brushTool, eraserTool];
 
 export function tool(id: ToolId): Tool {
   return tools.find((t) => t.id === id) ?? poseTool;

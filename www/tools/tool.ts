@@ -1,6 +1,6 @@
 // What every pointer tool is: a mode (rig or pose), a key, a hint, and down/move/up handlers that
 // turn pointer events (already in image pixels) into calls on the engine.
-import type { Engine } from "../engine";
+import type { Engine, MaskMode } from "../engine";
 import type { Store, ToolId } from "../store";
 import type { SketchLayer } from "../sketch-layer";
 
@@ -23,6 +23,13 @@ export interface ToolContext {
   fail(e: unknown): void;
   /** A pick radius of about 14 CSS pixels, in image pixels. */
   pickRadius(): number;
+  /** Image pixels per CSS pixel at the current zoom. */
+  imagePxPerCssPx(): number;
+  /** Keys out a background colour, re-meshing off the page's thread. */
+  setMask(mode: MaskMode): void;
+  /** Paints a stroke over the mask (adding or erasing), re-meshing off the page's thread;
+   * `settled` is called once it is in or refused. */
+  paintMask(add: boolean, radius: number, points: [number, number][], settled: () => void): void;
 }
 
 export interface Tool {
