@@ -67,7 +67,9 @@ export function meshPanel(store: Store, act: MeshActions): void {
     eraser.setAttribute("aria-pressed", String(s.tool === "eraser"));
     sizeValue.textContent = `${Math.round(s.brushRadius * 2)} px`;
     const p = act.params();
-    if (p) {
+    // While a change is being built the document still has the settings before it: the
+    // controls keep what the user set.
+    if (p && s.busy === null) {
       mode.value = p.mask.mode;
       density.value = String(p.density);
       densityValue.textContent = `${p.density} px`;
