@@ -8,6 +8,7 @@
 import { chromium } from "playwright-core";
 import { execSync } from "node:child_process";
 import { PNG } from "pngjs";
+import { watchFrames } from "./page-frames.mjs";
 
 const executablePath = process.env.CHROMIUM_PATH ?? execSync("command -v chromium", { encoding: "utf8" }).trim();
 const url = process.argv[2] ?? "http://127.0.0.1:4173/?test";
@@ -17,17 +18,6 @@ const backends = {
   webgl: common,
 };
 
-/** Watches animation frames in the page; returns the longest gap seen since the last call. */
-const watchFrames = () => {
-  window.__gap = 0;
-  let prev = performance.now();
-  const tick = (now) => {
-    window.__gap = Math.max(window.__gap, now - prev);
-    prev = now;
-    requestAnimationFrame(tick);
-  };
-  requestAnimationFrame(tick);
-};
 
 async function key(page, frame, to) {
   await page.locator(`#frames [data-frame="${frame}"]`).click();

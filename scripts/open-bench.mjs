@@ -7,6 +7,7 @@ import { chromium } from "playwright-core";
 import { execSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { basename } from "node:path";
+import { watchFrames } from "./page-frames.mjs";
 
 const args = process.argv.slice(2);
 const at = args.indexOf("--url");
@@ -27,30 +28,21 @@ try {
     const page = await browser.newPage();
     await page.goto(`${url}?test`);
     await page.waitForSelector("body[data-ready='1']", { timeout: 120_000 });
-    // The longest wait between two animation frames from now on.
-    await page.evaluate(() => {
-      const w = window;
-      w.gap = 0;
-      let last = performance.now();
-      const tick = (t) => {
-        w.gap = Math.max(w.gap, t - last);
-        last = t;
-        requestAnimationFrame(tick);
-      };
-      requestAnimationFrame(tick);
-    });
+    // The page settles first (the model worker compiles its wasm), so only the open is timed.
+    await page.waitForTimeout(3000);
+    await page.evaluate(watchFrames);
     const before = await page.evaluate(() => document.body.dataset.revision);
     const t0 = Date.now();
     await page.locator("#open-file").setInputFiles({ name: basename(file), mimeType: "image/jpeg", buffer: readFileSync(file) });
     await page.waitForFunction((r) => document.body.dataset.revision !== r && /vertices/.test(document.getElementById("status")?.textContent ?? ""), before, { timeout: 120_000 });
     const openMs = Date.now() - t0;
-    const openGap = await page.evaluate(() => window.gap);
-    await page.evaluate(() => (window.gap = 0));
+    const openGap = await page.evaluate(() => window.__gap);
+    await page.evaluate(() => (window.__gap = 0));
     const t1 = Date.now();
     await page.getByRole("button", { name: "Auto rig" }).click();
     await page.waitForSelector("#tool-pose[aria-pressed='true']", { timeout: 120_000 });
     const rigMs = Date.now() - t1;
-    const rigGap = await page.evaluate(() => window.gap);
+    const rigGap = await page.evaluate(() => window.__gap);
     const status = await page.locator("#status").textContent();
     const message = await page.locator("#message").textContent();
     rows.push({ picture: basename(file), open_ms: openMs, open_longest_frame_gap_ms: Math.round(openGap), auto_rig_ms: rigMs, rig_longest_frame_gap_ms: Math.round(rigGap), status: status?.trim(), message: message?.trim() || undefined });

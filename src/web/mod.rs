@@ -360,12 +360,7 @@ impl App {
             radius,
             points: points(stroke)?,
         };
-        self.new_deformer();
-        let t0 = now_ms();
-        self.doc.paint_mask(stroke).map_err(js_err)?;
-        self.built_since(t0);
-        self.after_edit();
-        Ok(())
+        self.remesh(|d| d.paint_mask(stroke))
     }
 
     /// The picture's pixels (RGBA, row by row) and its size, to give the model worker.
@@ -648,7 +643,7 @@ impl App {
             density,
             ..self.doc.params()
         };
-        self.remesh(params)
+        self.remesh(|d| d.set_params(params))
     }
 
     pub fn set_tolerance(&mut self, tolerance: f32) -> Result<(), JsError> {
@@ -656,7 +651,7 @@ impl App {
             tolerance,
             ..self.doc.params()
         };
-        self.remesh(params)
+        self.remesh(|d| d.set_params(params))
     }
 
     /// How the background is found: a `MaskMode` object.
@@ -666,7 +661,7 @@ impl App {
             mask,
             ..self.doc.params()
         };
-        self.remesh(params)
+        self.remesh(|d| d.set_params(params))
     }
 
     /// The picture's colour at an image point (the eyedropper), or `None` off the picture.
@@ -1040,10 +1035,14 @@ impl App {
         }
     }
 
-    fn remesh(&mut self, params: ModelParams) -> Result<(), JsError> {
+    /// A change that re-meshes (settings, brush strokes), timed.
+    fn remesh(
+        &mut self,
+        change: impl FnOnce(&mut Document) -> Result<(), DocError>,
+    ) -> Result<(), JsError> {
         self.new_deformer();
         let t0 = now_ms();
-        self.doc.set_params(params).map_err(js_err)?;
+        change(&mut self.doc).map_err(js_err)?;
         self.built_since(t0);
         self.after_edit();
         Ok(())
