@@ -116,10 +116,10 @@ impl ModelKey {
         }
     }
 
-    fn same(&self, s: &State) -> bool {
-        Arc::ptr_eq(&self.picture, &s.picture)
-            && self.params == s.params
-            && *self.strokes == *s.strokes
+    fn same(&self, other: &ModelKey) -> bool {
+        Arc::ptr_eq(&self.picture, &other.picture)
+            && self.params == other.params
+            && (Arc::ptr_eq(&self.strokes, &other.strokes) || self.strokes == other.strokes)
     }
 }
 
@@ -225,12 +225,13 @@ impl Document {
     /// go with it (undo brings them back). The density follows the new character's size.
     pub fn open(&mut self, bytes: &[u8]) -> Result<(), DocError> {
         let picture = decode_image(bytes)?;
-        let model = build_model_with(&picture, &ModelParams::default(), auto_density())?;
+        let model = build_model_with(&picture, &ModelParams::default(), Extras::auto_density())?;
         self.open_built(picture, bytes.into(), model)
     }
 
     /// [`Document::open`] for a picture decoded and modelled elsewhere (the page's worker, with
-    /// [`build_model_with`] and [`auto_density`]): `source` the file's bytes, `model` its model.
+    /// [`build_model_with`] and [`Extras::auto_density`]): `source` the file's bytes, `model` its
+    /// model.
     pub fn open_built(
         &mut self,
         picture: RgbaImage,
@@ -670,11 +671,7 @@ impl Document {
 
     /// Keeps `model` as the one for `key`, dropping the oldest beyond [`MODELS_KEPT`].
     fn keep_model(&mut self, key: ModelKey, model: Model) {
-        self.models.retain(|(k, _)| {
-            !(Arc::ptr_eq(&k.picture, &key.picture)
-                && k.params == key.params
-                && k.strokes == key.strokes)
-        });
+        self.models.retain(|(k, _)| !k.same(&key));
         self.models.push((key, model));
         if self.models.len() > MODELS_KEPT {
             self.models.remove(0);
@@ -699,10 +696,11 @@ impl Document {
 
     /// Makes `next` the state and rebuilds what derives from it; on failure nothing changes.
     fn enter(&mut self, next: State) -> Result<(), DocError> {
-        let remesh = !ModelKey::of(&self.state).same(&next);
+        let wanted = ModelKey::of(&next);
+        let remesh = !ModelKey::of(&self.state).same(&wanted);
         let model = if !remesh {
             None
-        } else if let Some(i) = self.models.iter().position(|(k, _)| k.same(&next)) {
+        } else if let Some(i) = self.models.iter().position(|(k, _)| k.same(&wanted)) {
             Some(self.models[i].1.clone())
         } else {
             let extras = Extras {
@@ -754,14 +752,6 @@ impl Document {
         self.committed = self.committed_shape();
         self.shape = self.committed.clone();
         Ok(())
-    }
-}
-
-/// The extras a newly opened picture is built with: its density follows its character's size.
-pub fn auto_density() -> Extras<'static> {
-    Extras {
-        auto_density: true,
-        ..Extras::default()
     }
 }
 
@@ -958,7 +948,8 @@ mod tests {
     fn a_model_built_elsewhere_is_taken_only_for_the_picture_on_screen() {
         let mut d = Document::sample(ModelParams::default()).unwrap();
         let picture = two_discs();
-        let model = build_model_with(&picture, &ModelParams::default(), auto_density()).unwrap();
+        let model =
+            build_model_with(&picture, &ModelParams::default(), Extras::auto_density()).unwrap();
         d.open_built(picture.clone(), png(&picture).into(), model.clone())
             .unwrap();
         assert_eq!(d.model(), &model);

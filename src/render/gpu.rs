@@ -318,7 +318,12 @@ impl Renderer {
     /// Uploads the picture (straight alpha) as a premultiplied texture, shrunk if the device
     /// cannot hold it at full size.
     pub fn set_image(&mut self, img: &RgbaImage) {
-        self.begin_image(Arc::new(img.clone()));
+        self.set_shared_image(Arc::new(img.clone()));
+    }
+
+    /// [`Renderer::set_image`] for a picture the caller shares (no copy is made).
+    pub fn set_shared_image(&mut self, img: Arc<RgbaImage>) {
+        self.begin_image(img);
         while !self.upload_image(usize::MAX) {}
     }
 

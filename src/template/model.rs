@@ -159,6 +159,16 @@ pub struct Extras<'a> {
     pub auto_density: bool,
 }
 
+impl Extras<'static> {
+    /// What a newly opened picture is built with: its density follows its character's size.
+    pub fn auto_density() -> Self {
+        Extras {
+            auto_density: true,
+            ..Extras::default()
+        }
+    }
+}
+
 /// As [`build_model`], with a mask picture, brush strokes or the automatic density.
 pub fn build_model_with(
     img: &RgbaImage,

@@ -87,7 +87,7 @@ impl Export {
         let mut renderer = Renderer::new(device, queue, FORMAT);
         let target = Readback::new(&renderer, size)?;
         let m = doc.model();
-        renderer.set_image(doc.picture());
+        renderer.set_shared_image(doc.picture_shared());
         renderer.set_mesh(
             &textured(&m.vertices, &m.vertices, [m.width, m.height]),
             &m.triangles,

@@ -364,8 +364,9 @@ impl App {
     }
 
     /// The picture's pixels (RGBA, row by row) and its size, to give the model worker.
-    pub fn picture_rgba(&self) -> Vec<u8> {
-        self.doc.picture().as_raw().clone()
+    pub fn picture_rgba(&self) -> js_sys::Uint8Array {
+        // Copied once, straight out of the wasm memory.
+        self.doc.picture().as_raw().as_slice().into()
     }
 
     pub fn picture_width(&self) -> u32 {

@@ -4,7 +4,6 @@
 //! has to enter them.
 
 use super::{js_err, now_ms};
-use crate::doc::auto_density;
 use crate::template::mask::decode_image;
 use crate::template::{build_model_with, Extras, MaskStroke, Model, ModelParams};
 use image::RgbaImage;
@@ -34,17 +33,19 @@ impl Modeller {
     pub fn open(&mut self, bytes: &[u8]) -> Result<String, JsError> {
         let t0 = now_ms();
         let picture = decode_image(bytes).map_err(js_err)?;
-        let model =
-            build_model_with(&picture, &ModelParams::default(), auto_density()).map_err(js_err)?;
+        let model = build_model_with(&picture, &ModelParams::default(), Extras::auto_density())
+            .map_err(js_err)?;
         self.picture = Some(picture);
         model_json(model, t0)
     }
 
     /// The picture's pixels (RGBA, row by row), to send to the page.
-    pub fn rgba(&self) -> Vec<u8> {
-        self.picture
-            .as_ref()
-            .map_or_else(Vec::new, |p| p.as_raw().clone())
+    pub fn rgba(&self) -> js_sys::Uint8Array {
+        // Copied once, straight out of the wasm memory.
+        self.picture.as_ref().map_or_else(
+            || js_sys::Uint8Array::new_with_length(0),
+            |p| p.as_raw().as_slice().into(),
+        )
     }
 
     pub fn width(&self) -> u32 {

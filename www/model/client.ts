@@ -4,7 +4,7 @@
 // - A newer picture wins: opening one ends whatever the worker was doing.
 // - Re-meshes run one at a time. Settings coalesce (only the latest waiting one runs); brush
 //   strokes queue, so none is lost. A result is entered only if the document is still as it was
-//   when the build started; otherwise the next job, built on the newer state, takes over.
+//   when the build started; otherwise (an undo meanwhile) it is built again on the newer state.
 // - Without workers (or after a worker fails to start) every job runs on the page's thread.
 import type { Engine, ModelParams } from "../engine";
 import type { ModelReply, ModelRequest } from "./worker";
@@ -118,7 +118,8 @@ export class Modelling {
     // A newer picture wins: whatever was under way is for a picture that is going.
     if (this.running) this.stop();
     for (const job of this.queue.splice(0)) job.done(new Superseded());
-    const asked = this.ask({ kind: "open", bytes: bytes.slice() });
+    // Posted as a copy: the page keeps the file's bytes to save with the project.
+    const asked = this.ask({ kind: "open", bytes });
     if (!asked) return null;
     // Re-meshes asked meanwhile wait until the page has entered the new picture (`holds`).
     let release = () => {};
@@ -179,8 +180,13 @@ export class Modelling {
         const r = await asked;
         if ("error" in r) throw r.error === "" ? new Superseded() : new Error(r.error);
         if (!("built" in r)) throw new Error("the model worker answered out of turn");
-        // Entered only onto the state it was built from; the next job covers any newer one.
-        if (e.pictureSerial() !== serial || e.modelBasis() !== basis) throw new Superseded();
+        // Entered only onto the state it was built from. Another picture makes it moot; a
+        // change made meanwhile (an undo) has it built again on the state as it is now.
+        if (e.pictureSerial() !== serial) throw new Superseded();
+        if (e.modelBasis() !== basis) {
+          this.queue.unshift(job);
+          return;
+        }
         e.offerModel(serial, params, strokes, r.built);
       }
       job.apply(e);
