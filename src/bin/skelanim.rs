@@ -919,7 +919,7 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
             (rig, "given")
         }
         None => (
-            skelanim::rig::autorig::auto_rig(&model.skeleton).ok_or_else(|| {
+            skelanim::rig::autorig::auto_rig_of(&model).ok_or_else(|| {
                 CliError::Input(
                     "no rig could be built from the picture's curve skeleton: give one with --rig"
                         .into(),
@@ -969,8 +969,12 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
         )?;
     }
     let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
+    let turns = motion
+        .turn_error(&rig, &moved.keys)
+        .map(|e| format!(", bones turning within {e:.1}° of the motion's"))
+        .unwrap_or_default();
     println!(
-        "{} frames of {} on the {how} rig ({} joints, {} bones; {} vertices, background {}), {:.0} ms, at most {inverted} folded triangles in a frame{}",
+        "{} frames of {} on the {how} rig ({} joints, {} bones; {} vertices, background {}), {:.0} ms, at most {inverted} folded triangles in a frame{turns}{}",
         animation.len(),
         a.motion,
         rig.joints.len(),

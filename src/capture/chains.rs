@@ -5,7 +5,8 @@
 //! bone k exactly as formulas 7–8 say; a two-bone target arm under a three-bone source arm
 //! follows the chords of the source arm's first and second halves; a three-bone target leg
 //! under a one-bone source leg turns as one piece with it. Target parts with no counterpart keep
-//! their rest angles and lengths and move with what they hang from. The root (the hips, or the
+//! their rest angles and lengths and move with what they hang from; an animal's legs with no
+//! counterpart take a figure's arms and legs (`Role::stand_in`), and the other way round. The root (the hips, or the
 //! first part both have) follows the source's, scaled by the skeletons' sizes.
 
 use super::{CaptureError, Track};
@@ -150,9 +151,16 @@ pub fn retarget_chains(
         return Err(CaptureError::Retarget("the track has no frames".into()));
     };
     let names = |r: &Roles| r.keys().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+    // A role the source lacks is driven by its stand-in (a figure's arms for an animal's front
+    // legs, and so on), if the source has that.
+    let driver = |role: &Role| {
+        source
+            .get(role)
+            .or_else(|| role.stand_in().and_then(|r| source.get(&r)))
+    };
     let pairs: Vec<(Role, &Vec<usize>, &Vec<usize>)> = target_roles
         .iter()
-        .filter_map(|(role, dst)| source.get(role).map(|src| (*role, src, dst)))
+        .filter_map(|(role, dst)| driver(role).map(|src| (*role, src, dst)))
         .collect();
     if pairs.is_empty() {
         return Err(CaptureError::Retarget(format!(
@@ -177,7 +185,7 @@ pub fn retarget_chains(
     }
     let unmatched = target_roles
         .keys()
-        .filter(|r| !source.contains_key(r))
+        .filter(|r| driver(r).is_none())
         .copied()
         .collect();
     let size = |joints: &[[f32; 2]], chains: &mut dyn Iterator<Item = &Vec<usize>>| {
@@ -286,6 +294,51 @@ pub fn retarget_chains(
         keys: Keys { keys },
         unmatched,
     })
+}
+
+/// How far, at most, a bone of `target` in `keys` strays from formula 7's angle increment of the
+/// stretch of source chain it follows (the whole bone where the chains have as many bones), in
+/// degrees: the check that the limbs move as in the source. `frames` are the source's poses,
+/// one per key, each measured from `rest`, as the keys are from the target's rest. `None` if
+/// the two share no part.
+pub fn turn_error(
+    rest: &[[f32; 2]],
+    frames: &[super::TrackedFrame],
+    source: &Roles,
+    target: &Rig,
+    keys: &Keys,
+) -> Option<f64> {
+    let angle = |f: &[[f32; 2]], a: usize, b: usize| (vec(f[b]) - vec(f[a])).to_angle();
+    let mut worst: Option<f64> = None;
+    for (role, dst) in target.roles() {
+        let Some(src) = source
+            .get(&role)
+            .or_else(|| role.stand_in().and_then(|r| source.get(&r)))
+        else {
+            continue;
+        };
+        if src.iter().any(|&j| j >= rest.len()) || dst.iter().any(|&j| j >= target.joints.len()) {
+            continue;
+        }
+        let at = places(rest, src, &target.joints, &dst);
+        for k in 0..dst.len() - 1 {
+            let chord =
+                |f: &[[f32; 2]]| (point(f, src, at[k + 1]) - point(f, src, at[k])).to_angle();
+            for (frame, key) in frames.iter().zip(&keys.keys) {
+                if frame.joints.len() != rest.len() || key.joints.len() != target.joints.len() {
+                    return None;
+                }
+                let want = wrap(chord(&frame.joints) - chord(rest));
+                let got = wrap(
+                    angle(&key.joints, dst[k], dst[k + 1])
+                        - angle(&target.joints, dst[k], dst[k + 1]),
+                );
+                let e = wrap(want - got).abs().to_degrees();
+                worst = Some(worst.map_or(e, |w| w.max(e)));
+            }
+        }
+    }
+    worst
 }
 
 #[cfg(test)]

@@ -1,12 +1,15 @@
 //! §3.2 "Some end points of the curve skeleton branches can be used as skeletal joints directly":
 //! a rig built in one click from the curve skeleton. Its endpoints and branch points become
 //! joints, its polylines bones, and a polyline that bends (a knee, an elbow, a tail's curl) or runs
-//! long is split where it bends most, or evenly, so every limb can turn in the middle.
+//! long is split where it bends most, or evenly, so every limb can turn in the middle. Inner
+//! joints that fall within the body's half-width of each other (two branch points where one
+//! limb meets a wide body) are one joint, so no bone lies wholly inside a junction.
 
 use super::Rig;
 use glam::DVec2;
 
 use crate::template::skeleton::CurveSkeleton;
+use crate::template::Model;
 
 /// A polyline bends at a point further than this share of its chord from the chord…
 const BEND_SHARE: f64 = 0.12;
@@ -16,6 +19,78 @@ const BEND_MIN_PX: f64 = 3.0;
 const LONG_SHARE: f64 = 0.3;
 /// Joints closer than this many pixels are one joint.
 const MERGE_PX: f64 = 1.5;
+
+/// Builds a rig from the model's curve skeleton, with inner joints closer together than the
+/// body's half-width at them merged; `None` if it has no polyline long enough for a bone.
+pub fn auto_rig_of(model: &Model) -> Option<Rig> {
+    let rig = auto_rig(&model.skeleton)?;
+    let v = |i: u32| {
+        let p = model.vertices[i as usize];
+        DVec2::new(f64::from(p[0]), f64::from(p[1]))
+    };
+    let outline: Vec<(DVec2, DVec2)> = model
+        .boundary
+        .iter()
+        .flat_map(|l| (0..l.len()).map(move |k| (l[k], l[(k + 1) % l.len()])))
+        .map(|(a, b)| (v(a), v(b)))
+        .collect();
+    let half_width = |p: DVec2| {
+        outline
+            .iter()
+            .map(|&(a, b)| crate::geom::segment_distance(p, a, b))
+            .fold(f64::INFINITY, f64::min)
+    };
+    Some(merge_close(rig, half_width))
+}
+
+/// Merges, shortest first, every bone whose two ends are inner joints (not tips) lying within
+/// `half_width` of each other: the joint with more bones stays where it is (both bones' count
+/// alike: the middle). Tips are never merged, so no limb is lost.
+fn merge_close(mut rig: Rig, half_width: impl Fn(DVec2) -> f64) -> Rig {
+    loop {
+        let n = rig.joints.len();
+        let mut degree = vec![0usize; n];
+        for &[a, b] in &rig.bones {
+            degree[a] += 1;
+            degree[b] += 1;
+        }
+        let mut joints: Vec<DVec2> = rig
+            .joints
+            .iter()
+            .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+            .collect();
+        let close = rig
+            .bones
+            .iter()
+            .filter(|&&[a, b]| degree[a] >= 2 && degree[b] >= 2)
+            .map(|&[a, b]| (a, b, joints[a].distance(joints[b])))
+            .filter(|&(a, b, d)| d < half_width(joints[a]).min(half_width(joints[b])))
+            .min_by(|x, y| x.2.total_cmp(&y.2));
+        let Some((a, b, _)) = close else {
+            return rig;
+        };
+        let (keep, gone) = if degree[b] > degree[a] {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        if degree[a] == degree[b] {
+            joints[keep] = (joints[a] + joints[b]) * 0.5;
+        }
+        let bones: Vec<[usize; 2]> = rig
+            .bones
+            .iter()
+            .map(|&[x, y]| {
+                [
+                    if x == gone { keep } else { x },
+                    if y == gone { keep } else { y },
+                ]
+            })
+            .filter(|&[x, y]| x != y)
+            .collect();
+        rig = reorder(&joints, &bones);
+    }
+}
 
 /// Builds a rig from the curve skeleton, or `None` if it has no polyline long enough for a bone.
 /// The joint with the most bones nearest the middle comes first, so a drag of it moves the whole
@@ -205,6 +280,38 @@ mod tests {
     use crate::sample;
     use crate::template::mask::Mask;
     use crate::template::{build_model, Model, ModelParams};
+
+    #[test]
+    fn two_branch_points_closer_than_the_body_is_wide_are_one_joint_and_no_tip_is_lost() {
+        // Shoulders (0) and hips (1) 8 px apart in a body 40 px wide: one hub with four limbs.
+        let rig = Rig {
+            joints: vec![
+                [100.0, 100.0],
+                [100.0, 108.0],
+                [60.0, 60.0],
+                [140.0, 60.0],
+                [60.0, 160.0],
+                [140.0, 160.0],
+            ],
+            bones: vec![[0, 1], [0, 2], [0, 3], [1, 4], [1, 5]],
+            roles: None,
+        };
+        let merged = merge_close(rig.clone(), |_| 20.0);
+        assert_eq!(merged.joints.len(), 5);
+        assert_eq!(merged.bones.len(), 4);
+        assert!(
+            merged.joints.contains(&[100.0, 104.0]),
+            "{:?}",
+            merged.joints
+        );
+        for tip in [[60.0, 60.0], [140.0, 60.0], [60.0, 160.0], [140.0, 160.0]] {
+            assert!(merged.joints.contains(&tip));
+        }
+        assert!(merged.validate().is_ok());
+        // In a body thinner than the bone is long, nothing merges.
+        let kept = merge_close(rig, |_| 5.0);
+        assert_eq!((kept.joints.len(), kept.bones.len()), (6, 5));
+    }
     use image::{Rgba, RgbaImage};
 
     fn picture(w: u32, h: u32, inside: impl Fn(f64, f64) -> bool) -> RgbaImage {

@@ -61,8 +61,68 @@ impl Role {
     }
 }
 
+impl Role {
+    /// The role of a name in rig.json, if it is one.
+    pub fn from_name(name: &str) -> Option<Role> {
+        Role::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// The part that moves like this one on a body of the other kind, for a motion that has no
+    /// chain of this role: an animal's front legs swing as a figure's arms do, its back legs as
+    /// a figure's legs, and the other way round.
+    pub fn stand_in(self) -> Option<Role> {
+        Some(match self {
+            Role::ArmLeft => Role::LegFrontLeft,
+            Role::ArmRight => Role::LegFrontRight,
+            Role::LegLeft => Role::LegBackLeft,
+            Role::LegRight => Role::LegBackRight,
+            Role::LegFrontLeft => Role::ArmLeft,
+            Role::LegFrontRight => Role::ArmRight,
+            Role::LegBackLeft => Role::LegLeft,
+            Role::LegBackRight => Role::LegRight,
+            Role::Head | Role::Spine | Role::Tail => return None,
+        })
+    }
+}
+
 /// Each role's chain: its joints in order from the body outward (the spine from the hips up).
 pub type Roles = BTreeMap<Role, Vec<usize>>;
+
+/// A chain of bones as the page shows it: its joints, its role if it has one, and where along
+/// it (halfway, in the pose given) its name is written.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Part {
+    pub joints: Vec<usize>,
+    pub role: Option<Role>,
+    pub at: [f32; 2],
+}
+
+/// Every chain of a rig with its role, halfway along each in the pose `joints`.
+pub fn parts(roles: &Roles, joints: &[[f32; 2]], bones: &[[usize; 2]]) -> Vec<Part> {
+    chains(joints.len(), bones)
+        .into_iter()
+        .map(|c| {
+            let p: Vec<Vec2> = c.iter().map(|&j| at(joints, j)).collect();
+            let length: f32 = p.windows(2).map(|w| w[0].distance(w[1])).sum();
+            let mut left = length / 2.0;
+            let mut mid = p[0];
+            for w in p.windows(2) {
+                let d = w[0].distance(w[1]);
+                if d >= left {
+                    mid = w[0].lerp(w[1], if d > 0.0 { left / d } else { 0.0 });
+                    break;
+                }
+                left -= d;
+            }
+            Part {
+                role: role_of(roles, &c),
+                joints: c,
+                at: mid.into(),
+            }
+        })
+        .collect()
+}
 
 /// The chains of a forest of bones: maximal runs whose inner joints join exactly two bones, each
 /// from a joint that does not (a hub or an end) along its bones.
@@ -274,6 +334,61 @@ pub fn assign(joints: &[[f32; 2]], bones: &[[usize; 2]]) -> Roles {
     roles
 }
 
+/// The chain that bone `b` lies on (see [`chains`]), or `None` for a bone the rig lacks.
+pub fn chain_of_bone(n: usize, bones: &[[usize; 2]], b: usize) -> Option<Vec<usize>> {
+    let &[x, y] = bones.get(b)?;
+    chains(n, bones).into_iter().find(|c| {
+        c.windows(2)
+            .any(|w| (w[0], w[1]) == (x, y) || (w[0], w[1]) == (y, x))
+    })
+}
+
+/// Whether two chains run over the same joints, either way round.
+fn same_chain(a: &[usize], b: &[usize]) -> bool {
+    a == b || a.iter().rev().eq(b.iter())
+}
+
+/// The role a chain plays in `roles`, if any.
+pub fn role_of(roles: &Roles, chain: &[usize]) -> Option<Role> {
+    roles
+        .iter()
+        .find(|(_, c)| same_chain(c, chain))
+        .map(|(&r, _)| r)
+}
+
+/// `roles` with `chain` given `role` (or none): a role belongs to one chain and a chain plays one
+/// role, so whatever held either before lets go. The chain is turned to run as roles do — from
+/// the body out to a tip, the spine from its lower end up (picture y down).
+pub fn with_role(
+    roles: &Roles,
+    joints: &[[f32; 2]],
+    bones: &[[usize; 2]],
+    chain: &[usize],
+    role: Option<Role>,
+) -> Roles {
+    let mut out: Roles = roles
+        .iter()
+        .filter(|&(&r, c)| Some(r) != role && !same_chain(c, chain))
+        .map(|(&r, c)| (r, c.clone()))
+        .collect();
+    let (Some(role), Some(&first), Some(&last)) = (role, chain.first(), chain.last()) else {
+        return out;
+    };
+    let degree = |j: usize| bones.iter().filter(|b| b.contains(&j)).count();
+    let y = |j: usize| joints.get(j).map_or(0.0, |p| p[1]);
+    let backwards = if role == Role::Spine {
+        y(first) < y(last)
+    } else {
+        degree(first) == 1 && degree(last) != 1
+    };
+    let mut c = chain.to_vec();
+    if backwards {
+        c.reverse();
+    }
+    out.insert(role, c);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,6 +451,39 @@ mod tests {
         .map(|r| roles[r][1])
         .collect();
         assert_eq!(legs, vec![5, 3, 9, 7]);
+    }
+
+    #[test]
+    fn naming_a_chain_moves_the_role_to_it_and_turns_it_outward() {
+        let rig = crate::sample::rig(512).unwrap();
+        let roles = assign(&rig.joints, &rig.bones);
+        // Bone 3–4 lies on the right arm's chain.
+        let b = rig
+            .bones
+            .iter()
+            .position(|&b| b == [3, 4] || b == [4, 3])
+            .unwrap();
+        let chain = chain_of_bone(rig.joints.len(), &rig.bones, b).unwrap();
+        assert!(same_chain(&chain, &[1, 3, 4, 5]));
+        assert_eq!(role_of(&roles, &chain), Some(Role::ArmRight));
+        // Called the left arm, it is; the chain that was the left arm has no role now.
+        let tip_first: Vec<usize> = vec![5, 4, 3, 1];
+        let named = with_role(
+            &roles,
+            &rig.joints,
+            &rig.bones,
+            &tip_first,
+            Some(Role::ArmLeft),
+        );
+        assert_eq!(named[&Role::ArmLeft], vec![1, 3, 4, 5]);
+        assert!(!named.contains_key(&Role::ArmRight));
+        assert_eq!(role_of(&named, &[1, 6, 7, 8]), None);
+        assert!(validate(&named, rig.joints.len(), &rig.bones).is_ok());
+        // Named nothing, it lets go of its role; the spine runs from its lower end up.
+        let none = with_role(&named, &rig.joints, &rig.bones, &chain, None);
+        assert_eq!(role_of(&none, &chain), None);
+        let spine = with_role(&none, &rig.joints, &rig.bones, &[1, 2], Some(Role::Spine));
+        assert_eq!(spine[&Role::Spine], vec![2, 1]);
     }
 
     #[test]

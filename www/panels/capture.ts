@@ -491,17 +491,19 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   // ---- the motion library ----
   byId("apply-library").addEventListener("click", () => {
     const e = act.engine();
-    const name = byId<HTMLSelectElement>("library-motion").value;
+    const select = byId<HTMLSelectElement>("library-motion");
+    const name = select.value;
+    const label = (select.selectedOptions[0]?.textContent ?? name).toLowerCase();
     if (!e) return;
     let resting = "";
     try {
       resting = e.applyLibraryMotion(name);
     } catch (err) {
-      store.set({ message: `Cannot put the ${name} on this character: ${errorText(err)}. Your work is kept.` });
+      store.set({ message: `Cannot put the ${label} on this character: ${errorText(err)}. Your work is kept.` });
       return;
     }
     const rest = resting ? ` Nothing in it moves the ${resting.replaceAll("_", " ")}: those stay at rest.` : "";
-    act.applied(`The ${name} is on the character. Press Play (Space) to see it.${rest}`);
+    act.applied(`The ${label} is on the character. Press Play (Space) to see it.${rest}`);
   });
 
   return { isOpen: () => !layer.hidden };

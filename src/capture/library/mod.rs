@@ -1,10 +1,12 @@
-//! §4 A built-in motion library, captured by the project itself: each motion (walk, run, jump,
-//! wave) is a stick figure with the sample character's skeleton, moved by a few sine curves,
-//! drawn frame by frame with a coloured disc on every joint over a textured background, tracked
+//! §4 A built-in motion library, captured by the project itself: each motion is a stick figure
+//! (the sample character's skeleton, or a four-legged animal's) moved by a few sine curves
+//! (`poses`), drawn frame by frame with a coloured disc on every joint over a textured background, tracked
 //! by the default tracker from rectangles on its first frame, and stored as the tracked joints
 //! (`assets/motions/*.json`, written by `cargo run --release --example motions`). A motion is
 //! retargeted (§4.2) onto any rig: bone for bone onto one shaped like the sample's, chain by chain
 //! (by role) onto any other.
+
+mod poses;
 
 use super::chains::ChainRetarget;
 use super::retarget::retarget_any;
@@ -14,7 +16,6 @@ use crate::rig::{Keys, Rig};
 use glam::Vec2;
 use image::{Rgba, RgbaImage};
 use serde::{Deserialize, Serialize};
-use std::f32::consts::TAU;
 
 /// A stored motion: its skeleton's bones, its rate and the tracked joints per frame.
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
@@ -53,9 +54,27 @@ impl Motion {
         }
         Ok(out)
     }
+
+    /// How far, at most, a bone of `target` strays in `keys` (this motion on it, one key a
+    /// frame) from the turn of the motion's part it follows, in degrees (`chains::turn_error`).
+    pub fn turn_error(&self, target: &Rig, keys: &Keys) -> Option<f64> {
+        let source = crate::rig::roles::assign(&self.rest, &self.bones);
+        super::chains::turn_error(&self.rest, &self.frames, &source, target, keys)
+    }
 }
 
-pub const NAMES: [&str; 4] = ["walk", "run", "jump", "wave"];
+/// The motions, humanoid ones first; `animal_walk` is performed by a four-legged animal.
+pub const NAMES: [&str; 9] = [
+    "walk",
+    "run",
+    "jump",
+    "wave",
+    "dance",
+    "jacks",
+    "zombie",
+    "hop",
+    "animal_walk",
+];
 const FPS: u32 = 24;
 /// The figure is drawn at half the sample's 512 px, lowered on a taller canvas so a jump stays in
 /// the picture.
@@ -66,78 +85,23 @@ const CANVAS: (u32, u32) = (256, 320);
 /// The stored motion called `name`.
 pub fn stored(name: &str) -> Result<Motion, CaptureError> {
     let text = match name {
-        "walk" => include_str!("../../assets/motions/walk.json"),
-        "run" => include_str!("../../assets/motions/run.json"),
-        "jump" => include_str!("../../assets/motions/jump.json"),
-        "wave" => include_str!("../../assets/motions/wave.json"),
-        _ => {
-            return Err(CaptureError::Retarget(format!(
-                "there is no motion called {name:?} (there are {})",
-                NAMES.join(", ")
-            )))
-        }
+        "walk" => include_str!("../../../assets/motions/walk.json"),
+        "run" => include_str!("../../../assets/motions/run.json"),
+        "jump" => include_str!("../../../assets/motions/jump.json"),
+        "wave" => include_str!("../../../assets/motions/wave.json"),
+        "dance" => include_str!("../../../assets/motions/dance.json"),
+        "jacks" => include_str!("../../../assets/motions/jacks.json"),
+        "zombie" => include_str!("../../../assets/motions/zombie.json"),
+        "hop" => include_str!("../../../assets/motions/hop.json"),
+        "animal_walk" => include_str!("../../../assets/motions/animal_walk.json"),
+        _ => return Err(unknown(name)),
     };
     serde_json::from_str(text).map_err(|e| CaptureError::Retarget(format!("motion {name}: {e}")))
 }
 
-/// The sample's bones, by joint: 0 head, 1 neck, 2 pelvis, 3–5 left arm, 6–8 right arm, 9–11 left
-/// leg, 12–14 right leg. Each motion turns bones (radians from rest, inherited down the limb) and
-/// moves the pelvis, as a function of the phase `p` in 0..1.
-struct Pose {
-    turn: [f32; 14],
-    lift: Vec2,
-}
-
-fn figure_pose(name: &str, p: f32) -> Pose {
-    let s = (TAU * p).sin();
-    let c = (TAU * p).cos();
-    let mut turn = [0.0f32; 14];
-    let mut lift = Vec2::ZERO;
-    // Bone indices: 0 head, 1 spine, 2 L shoulder, 3 L upper arm, 4 L forearm, 5 R shoulder,
-    // 6 R upper arm, 7 R forearm, 8 L hip, 9 L thigh, 10 L shin, 11 R hip, 12 R thigh, 13 R shin.
-    match name {
-        "walk" | "run" => {
-            let (leg, knee, arm, elbow, bob) = if name == "run" {
-                (0.45, 0.8, 0.5, 1.0, 10.0)
-            } else {
-                (0.25, 0.45, 0.3, 0.25, 4.0)
-            };
-            turn[9] = leg * s;
-            turn[12] = -leg * s;
-            // The knee bends while its leg swings forward.
-            turn[10] = -knee * (0.5 + 0.5 * c).powi(2);
-            turn[13] = knee * (0.5 - 0.5 * c).powi(2);
-            turn[3] = -arm * s;
-            turn[6] = arm * s;
-            turn[4] = -elbow;
-            turn[7] = elbow;
-            lift = Vec2::new(0.0, -bob * (2.0 * TAU * p).cos().abs());
-        }
-        "jump" => {
-            // Crouch, spring up with the arms swung up, land and crouch again.
-            let air = (TAU * p - TAU * 0.25).sin().max(0.0).powi(2);
-            let crouch = (1.0 - air) * (0.5 - 0.5 * c);
-            turn[9] = 0.5 * crouch;
-            turn[10] = -crouch;
-            turn[12] = -0.5 * crouch;
-            turn[13] = crouch;
-            turn[3] = 1.6 * air;
-            turn[6] = -1.6 * air;
-            lift = Vec2::new(0.0, 40.0 * crouch - 90.0 * air);
-        }
-        _ => {
-            // Wave: the right arm up, its forearm swinging.
-            turn[6] = -2.0;
-            turn[7] = -0.5 + 0.6 * s;
-            turn[3] = 0.1 * s;
-        }
-    }
-    Pose { turn, lift }
-}
-
-/// The joints of `rig` (the sample's) at phase `p` of motion `name`, at the drawing's scale.
-fn joints_at(rig: &Rig, name: &str, p: f32) -> Vec<Vec2> {
-    let pose = figure_pose(name, p);
+/// The joints of `rig` (the figure performing `name`) at phase `p`, at the drawing's scale.
+fn joints_at(rig: &Rig, root: usize, name: &str, p: f32) -> Result<Vec<Vec2>, CaptureError> {
+    let pose = poses::pose(name, p).ok_or_else(|| unknown(name))?;
     let rest: Vec<Vec2> = rig
         .joints
         .iter()
@@ -145,9 +109,9 @@ fn joints_at(rig: &Rig, name: &str, p: f32) -> Vec<Vec2> {
         .collect();
     let mut out = rest.clone();
     let mut angle = vec![0.0f32; rig.joints.len()];
-    out[2] = rest[2] + pose.lift * SCALE;
-    // From the pelvis outwards, each joint turned by its bone's turn plus its parent's.
-    let tree = crate::rig::tree::walk(rig.joints.len(), &rig.bones, [2]);
+    out[root] = rest[root] + pose.lift * SCALE;
+    // From the root outwards, each joint turned by its bone's turn plus its parent's.
+    let tree = crate::rig::tree::walk(rig.joints.len(), &rig.bones, [root]);
     for &j in &tree.order {
         let Some((parent, bone)) = tree.parent[j] else {
             continue;
@@ -156,7 +120,14 @@ fn joints_at(rig: &Rig, name: &str, p: f32) -> Vec<Vec2> {
         angle[j] = total;
         out[j] = out[parent] + Vec2::from_angle(total).rotate(rest[j] - rest[parent]);
     }
-    out
+    Ok(out)
+}
+
+fn unknown(name: &str) -> CaptureError {
+    CaptureError::Retarget(format!(
+        "there is no motion called {name:?} (there are {})",
+        NAMES.join(", ")
+    ))
 }
 
 /// Fifteen clearly different joint colours: every pair at least 80 apart in RGB, and each at
@@ -214,10 +185,11 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
             "a motion needs at least one frame".into(),
         ));
     }
-    let rig = crate::sample::rig(512).map_err(|e| CaptureError::Track(e.to_string()))?;
-    let truth: Vec<Vec<Vec2>> = (0..frames)
-        .map(|t| joints_at(&rig, name, t as f32 / frames as f32))
-        .collect();
+    let figure = poses::figure_of(name);
+    let rig = figure.rig()?;
+    let truth = (0..frames)
+        .map(|t| joints_at(&rig, figure.root(), name, t as f32 / frames as f32))
+        .collect::<Result<Vec<_>, _>>()?;
     let images: Vec<RgbaImage> = truth.iter().map(|j| draw(&rig, j)).collect();
     let init = Init {
         rects: truth[0]
@@ -234,7 +206,7 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
             ..TrackParams::default()
         },
     )?;
-    // Stored at the sample's own scale, so the root's displacement means the same on it.
+    // Stored at the figure's own scale (the sample's), so the root's displacement means the same on it.
     let frames = tracked
         .frames
         .into_iter()
@@ -269,12 +241,13 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
 /// The search radius for the library clips: a running foot moves up to about 15 px a frame.
 const RADIUS: u32 = 24;
 
-/// Frames of one whole cycle of each motion at 24 fps: a second, a second and a half for the jump.
+/// Frames of one whole cycle of each motion at 24 fps: a second; a second and a half for the jump
+/// and the animal's walk; two for the dance and the zombie's shuffle.
 pub fn frames_of(name: &str) -> usize {
-    if name == "jump" {
-        36
-    } else {
-        24
+    match name {
+        "jump" | "animal_walk" => 36,
+        "dance" | "zombie" => 48,
+        _ => 24,
     }
 }
 
@@ -282,6 +255,17 @@ pub fn frames_of(name: &str) -> usize {
 mod tests {
     use super::*;
     use crate::rig::roles::Role;
+
+    #[test]
+    fn the_motion_panel_offers_every_built_in_motion_one_click_away() {
+        let page = include_str!("../../../index.html");
+        for name in NAMES {
+            assert!(
+                page.contains(&format!("<option value=\"{name}\">")),
+                "index.html has no option for {name}"
+            );
+        }
+    }
 
     #[test]
     fn every_motion_is_tracked_within_the_target_and_stored_as_captured() {
@@ -340,7 +324,7 @@ mod tests {
         // The sample's own picture rigged in one click: not the hand rig's joints and bones.
         let img = crate::sample::character(512);
         let model = crate::template::build_model(&img, &Default::default()).unwrap();
-        let rig = crate::rig::autorig::auto_rig(&model.skeleton).unwrap();
+        let rig = crate::rig::autorig::auto_rig_of(&model).unwrap();
         let hand = crate::sample::rig(512).unwrap();
         assert_ne!(
             (rig.joints.len(), rig.bones.len()),
@@ -361,6 +345,46 @@ mod tests {
             keys.validate(&rig).unwrap();
             assert_eq!(keys.keys.len(), frames_of(name));
         }
+    }
+
+    #[test]
+    fn a_figures_motion_goes_onto_an_animal_and_the_animals_onto_a_figure() {
+        // How far each of a chain's joints travels over the motion.
+        let travel = |keys: &Keys, chain: &[usize]| {
+            chain
+                .iter()
+                .map(|&j| {
+                    let xs = keys.keys.iter().map(|k| k.joints[j][0]);
+                    let ys = keys.keys.iter().map(|k| k.joints[j][1]);
+                    let span = |v: Vec<f32>| {
+                        v.iter().copied().fold(f32::MIN, f32::max)
+                            - v.iter().copied().fold(f32::MAX, f32::min)
+                    };
+                    span(xs.collect()).max(span(ys.collect()))
+                })
+                .fold(0.0f32, f32::max)
+        };
+        let animal = poses::Figure::FourLegged.rig().unwrap();
+        let walk = stored("walk").unwrap().onto_any(&animal).unwrap();
+        // The figure's legs drive the back legs, its arms the front legs; nothing drives a tail.
+        assert_eq!(walk.unmatched, vec![Role::Tail]);
+        let roles = animal.roles();
+        for role in [
+            Role::LegFrontLeft,
+            Role::LegFrontRight,
+            Role::LegBackLeft,
+            Role::LegBackRight,
+        ] {
+            assert!(travel(&walk.keys, &roles[&role]) > 10.0, "{role:?}");
+        }
+        let figure = crate::sample::rig(512).unwrap();
+        let trot = stored("animal_walk").unwrap().onto_any(&figure).unwrap();
+        assert!(trot.unmatched.is_empty(), "{:?}", trot.unmatched);
+        let roles = figure.roles();
+        for role in [Role::ArmLeft, Role::ArmRight, Role::LegLeft, Role::LegRight] {
+            assert!(travel(&trot.keys, &roles[&role]) > 10.0, "{role:?}");
+        }
+        trot.keys.validate(&figure).unwrap();
     }
 
     #[test]
