@@ -6,6 +6,9 @@
 //! while the thresholds were set; `heldout` (felt-tip figures with stick limbs, crayon fills,
 //! animals, harder light, seeds 101–106) was made apart and only measured. Each set has phone
 //! photos (a table around the sheet, light falling off, a shadow, an EXIF rotation) and scans.
+//! Two sets of animals drawn at random (`other_animal`): `animals` (seeds 201, 203) showed the
+//! sheet found as its hull and strokes closed along a scan's edge were needed, and was looked at
+//! while fixing that; `animals-apart` (seeds 205–209) was made after the fix and only measured.
 //!
 //! `cargo run --release --example drawings [-- OUT_DIR]` writes the pictures and masks (default
 //! `target/drawings`) and prints the IoU table.
@@ -116,6 +119,35 @@ fn animal(r: &mut Rand) -> Figure {
             0.02,
         ),
     ];
+    Figure {
+        parts,
+        sticks: Vec::new(),
+        fill: None,
+    }
+}
+
+/// Another animal, for the animals' set: proportions drawn at random — a short or long body,
+/// legs short (a cat) to long (a horse), a neck up to a big or small head, a tail up or down.
+fn other_animal(r: &mut Rand) -> Figure {
+    let y = r.range(0.5, 0.6);
+    let (back, front) = (r.range(0.22, 0.32), r.range(0.62, 0.75));
+    let body = r.range(0.07, 0.11);
+    let leg = r.range(0.2, 0.34);
+    let head = v(front + r.range(0.08, 0.14), y - r.range(0.12, 0.22));
+    let mut parts = vec![
+        Part::Capsule(v(back, y), v(front, y), body),
+        Part::Disc(head, r.range(0.06, 0.09)),
+        Part::Capsule(v(front - 0.02, y - 0.03), head, 0.04),
+        Part::Capsule(
+            v(back - 0.05, y - 0.02),
+            v(back - r.range(0.1, 0.18), y - r.range(-0.1, 0.2)),
+            0.022,
+        ),
+    ];
+    for x in [back + 0.01, back + 0.1, front - 0.1, front - 0.01] {
+        let foot = v(x + r.range(-0.03, 0.03), y + body * 0.5 + leg);
+        parts.push(Part::Capsule(v(x, y + body * 0.5), foot, 0.032));
+    }
     Figure {
         parts,
         sticks: Vec::new(),
@@ -282,10 +314,11 @@ fn jpeg(img: &RgbImage, orientation: u16) -> Result<Vec<u8>, Box<dyn std::error:
 }
 
 fn shots(set: &str) -> Vec<(Shot, u64)> {
-    let seeds: Vec<u64> = if set == "tuned" {
-        (1..=6).collect()
-    } else {
-        (101..=106).collect()
+    let seeds: Vec<u64> = match set {
+        "tuned" => (1..=6).collect(),
+        "animals" => vec![201, 203],
+        "animals-apart" => (205..=209).collect(),
+        _ => (101..=106).collect(),
     };
     seeds
         .into_iter()
@@ -293,7 +326,9 @@ fn shots(set: &str) -> Vec<(Shot, u64)> {
             let mut r = Rand(seed * 7919);
             let k = seed % 6;
             let heldout = set != "tuned";
-            let figure = if heldout && k == 4 {
+            let figure = if set.starts_with("animals") {
+                other_animal(&mut r)
+            } else if heldout && k == 4 {
                 animal(&mut r)
             } else {
                 let mut f = humanoid(&mut r, heldout && k % 2 == 1);
@@ -367,7 +402,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/drawings"));
     std::fs::create_dir_all(&out)?;
     println!("| set | picture | mode | IoU |\n|---|---|---|---|");
-    for set in ["tuned", "heldout"] {
+    for set in ["tuned", "heldout", "animals", "animals-apart"] {
         let mut sum = 0.0;
         let mut worst: f64 = 1.0;
         let list = shots(set);

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Every built-in motion on the automatic rig of every generated drawing, as a new user would run
-it (`skelanim drawing`): refusals, the most folded triangles in any frame, the time, and the share
-of the mesh's vertices in joint areas (Stage 2's unknowns, at the first key).
+it (`skelanim drawing`): refusals, the most folded triangles in any frame, how far the bones turn
+from the motion's own increments (the CLI's check of formula 7 per chain), the time, and the
+share of the mesh's vertices in joint areas (Stage 2's unknowns, at the first key).
 
     cargo build --release && cargo run --release --example drawings && python3 scripts/drawings-table.py [DIR]
 
@@ -15,7 +16,7 @@ import subprocess
 import sys
 import tempfile
 
-MOTIONS = ["walk", "run", "jump", "wave"]
+MOTIONS = ["walk", "run", "jump", "wave", "dance", "jacks", "zombie", "hop", "animal_walk"]
 BIN = pathlib.Path("target/release/skelanim")
 
 
@@ -26,8 +27,8 @@ def run(args):
 def main():
     folder = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/drawings")
     pictures = sorted(p for p in folder.iterdir() if p.suffix in (".jpg", ".png") and ".mask" not in p.name and ".found" not in p.name)
-    print("| picture | motion | result | most folded triangles | ms | joint-area vertices |")
-    print("|---|---|---|---|---|---|")
+    print("| picture | motion | result | most folded triangles | turn error ° | ms | joint-area vertices |")
+    print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for pic in pictures:
             for motion in MOTIONS:
@@ -35,11 +36,12 @@ def main():
                 r = run(["drawing", str(pic), "--motion", motion, "--json", str(keys)])
                 if r.returncode != 0:
                     line = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"
-                    print(f"| {pic.stem} | {motion} | refused: {line} | | | |")
+                    print(f"| {pic.stem} | {motion} | refused: {line} | | | | |")
                     continue
                 out = r.stdout.strip().splitlines()[-1]
                 folds = re.search(r"at most (\d+) folded", out)
                 ms = re.search(r"(\d+) ms", out)
+                turn = re.search(r"within ([\d.]+)°", out)
                 share = ""
                 rig = keys.with_name(keys.stem + ".rig.json")
                 first = json.loads(keys.read_text())["keys"][0]
@@ -51,7 +53,7 @@ def main():
                     m = json.loads(mesh.read_text())
                     joint, total = m["stats"]["joint_vertices"], len(m["vertices"])
                     share = f"{joint} of {total} ({100 * joint / total:.0f}%)"
-                print(f"| {pic.stem} | {motion} | ok | {folds.group(1) if folds else '?'} | {ms.group(1) if ms else '?'} | {share} |")
+                print(f"| {pic.stem} | {motion} | ok | {folds.group(1) if folds else '?'} | {turn.group(1) if turn else '?'} | {ms.group(1) if ms else '?'} | {share} |")
 
 
 if __name__ == "__main__":

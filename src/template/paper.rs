@@ -8,13 +8,14 @@
 
 use super::mask::Mask;
 use image::RgbaImage;
+use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 /// What the paper reading found, for the status line and the choice of mode.
 #[derive(Clone, Debug)]
 pub struct PaperReport {
     /// The character: strokes closed, enclosed areas filled, thickened.
     pub mask: Mask,
-    /// Share of the picture that is paper.
+    /// Share of the picture that is the sheet.
     pub paper_share: f64,
     /// Share of the paper that is ink.
     pub ink_share: f64,
@@ -27,8 +28,12 @@ pub struct PaperReport {
 const DARKER: f32 = 0.14;
 /// …or this much more coloured (max − min of its channels, over the paper's own).
 const MORE_COLOURED: f32 = 60.0;
-/// The paper must be at least this share of the picture to be read as a drawing on paper…
-const MIN_PAPER: f64 = 0.3;
+/// Strokes meeting the picture's edge at most this part of its long side apart are closed along
+/// it (a limb or a tail cut by the edge of a scan).
+const EDGE_GAP: usize = 12;
+/// The sheet must be at least this share of the picture to be read as a drawing on paper (a
+/// phone held far enough to take the whole sheet leaves it a quarter of the picture or less)…
+const MIN_PAPER: f64 = 0.2;
 /// …and its ink between these shares of the paper (a blank page has none; a painting is all ink).
 const INK_RANGE: (f64, f64) = (0.002, 0.45);
 
@@ -263,6 +268,84 @@ fn stroke_width(m: &Mask) -> f64 {
     *runs.select_nth_unstable(mid).1 as f64
 }
 
+/// `m` with each run of clear pixels along the picture's edge set, where set pixels bound it on
+/// both sides and it is at most `longest` long: the edge closes the strokes that meet it.
+fn close_along_edges(m: &Mask, longest: usize) -> Mask {
+    let (w, h) = (m.width, m.height);
+    let mut out = m.clone();
+    // The edge walked once round, as pixel indices: top, right, bottom, left.
+    let ring: Vec<usize> = (0..w)
+        .chain((1..h).map(|y| y * w + w - 1))
+        .chain((0..w.saturating_sub(1)).rev().map(|x| (h - 1) * w + x))
+        .chain((1..h.saturating_sub(1)).rev().map(|y| y * w))
+        .collect();
+    let mut last_set: Option<usize> = None;
+    for (k, &i) in ring.iter().enumerate() {
+        if m.data[i] == 0 {
+            continue;
+        }
+        if let Some(j) = last_set {
+            if k - j > 1 && k - j - 1 <= longest {
+                for &p in &ring[j + 1..k] {
+                    out.data[p] = 1;
+                }
+            }
+        }
+        last_set = Some(k);
+    }
+    out
+}
+
+/// The convex hull of a mask's set pixels, filled: the hull of each row's outermost pixel
+/// corners (spade's hull), then each row filled between where the hull's edges cross it.
+fn convex_hull(m: &Mask) -> Mask {
+    let (w, h) = (m.width, m.height);
+    let mut hull = Mask::new(w, h);
+    let mut tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
+    for y in 0..h {
+        let row = &m.data[y * w..(y + 1) * w];
+        let (Some(a), Some(b)) = (
+            row.iter().position(|&v| v != 0),
+            row.iter().rposition(|&v| v != 0),
+        ) else {
+            continue;
+        };
+        for (x, dy) in [(a, 0), (a, 1), (b + 1, 0), (b + 1, 1)] {
+            // Pixel corners: integers, never NaN, so spade takes every one.
+            let _ = tri.insert(Point2::new(x as f64, (y + dy) as f64));
+        }
+    }
+    let corners: Vec<(f64, f64)> = tri
+        .convex_hull()
+        .map(|e| {
+            let p = e.from().position();
+            (p.x, p.y)
+        })
+        .collect();
+    if corners.len() < 3 {
+        return hull;
+    }
+    for y in 0..h {
+        let yc = y as f64 + 0.5;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (i, &(x0, y0)) in corners.iter().enumerate() {
+            let (x1, y1) = corners[(i + 1) % corners.len()];
+            if (y0 <= yc) != (y1 <= yc) {
+                let x = x0 + (yc - y0) / (y1 - y0) * (x1 - x0);
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+        }
+        // Pixels whose centres lie between the crossings.
+        let from = (lo - 0.5).ceil().max(0.0);
+        let to = (hi - 0.5).floor().min(w as f64 - 1.0);
+        if from <= to {
+            hull.data[y * w + from as usize..=y * w + to as usize].fill(1);
+        }
+    }
+    hull
+}
+
 /// Reads `img` as a drawing on paper, or says it is not one (`None`): too little paper, or no
 /// ink on it, or ink everywhere.
 pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
@@ -288,16 +371,34 @@ pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
             .map(|(&g, &c)| u8::from(g > level && c < MORE_COLOURED))
             .collect(),
     };
-    let (paper, _, _) = super::mask::largest_component(&light);
-    let paper_share = paper.count() as f64 / (w * h) as f64;
+    let (largest, _, _) = super::mask::largest_component(&light);
+    // The sheet, the paper with the drawing on it: a sheet is convex in a photo (a perspective view
+    // of a rectangle), so it is the hull of the largest light region — whatever the strokes, a
+    // shadow across it, or a drawing running off a scan's edge cut out of that region.
+    let sheet = convex_hull(&largest);
+    let paper_share = sheet.count() as f64 / (w * h) as f64;
     if paper_share < MIN_PAPER {
         return None;
     }
-    // The paper with the drawing on it: the light region's holes filled.
-    let sheet = fill_enclosed(&paper);
-    // The paper's brightness and colour near each pixel, from paper pixels only, over a window
-    // about a twentieth of the picture across: shadows and uneven light vary slower than that.
+    // The paper's brightness and colour near each pixel, over a window about a twentieth of the
+    // picture across: shadows and uneven light vary slower than that. Read twice: first from the
+    // whole sheet, then from the sheet without what that first reading found clearly dark, so
+    // the strokes do not darken the paper around them and a shadow stays paper.
     let r = (w.max(h) / 40).max(4);
+    let near = BoxSums::new(w, h, |i| f64::from(sheet.data[i]));
+    let near_grey = BoxSums::new(w, h, |i| f64::from(sheet.data[i]) * f64::from(g[i]));
+    let paper = Mask {
+        width: w,
+        height: h,
+        data: (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let n = near.sum(x, y, r).max(1.0);
+                let dark = f64::from(g[i]) < near_grey.sum(x, y, r) / n * f64::from(1.0 - DARKER);
+                u8::from(sheet.data[i] != 0 && !dark && c[i] < MORE_COLOURED)
+            })
+            .collect(),
+    };
     let count = BoxSums::new(w, h, |i| f64::from(paper.data[i]));
     let bright = BoxSums::new(w, h, |i| f64::from(paper.data[i]) * f64::from(g[i]));
     let colour = BoxSums::new(w, h, |i| f64::from(paper.data[i]) * f64::from(c[i]));
@@ -343,7 +444,12 @@ pub fn read_paper(img: &RgbaImage) -> Option<PaperReport> {
     // then the closing undone; a stroke on its own is thickened to three times its width.
     let gap = ((1.5 * stroke).round() as usize).clamp(2, 12);
     let thicken = (stroke.round() as usize).clamp(1, 6);
-    let closed = fill_enclosed(&morph(&ink, gap, true));
+    // A drawing that runs off the picture's edge (a scan that cut the tail) is closed along
+    // that edge where its strokes meet it a short way apart, so what they enclose is filled.
+    let closed = fill_enclosed(&close_along_edges(
+        &morph(&ink, gap, true),
+        w.max(h) / EDGE_GAP,
+    ));
     let body = morph(&closed, gap, false);
     // Only strokes away from a filled part are thickened: an outline keeps its own width.
     let solid = morph(&morph(&body, thicken + 1, false), thicken + 1 + gap, true);
@@ -449,6 +555,35 @@ mod tests {
         let (kept, pieces, _) = crate::template::mask::largest_component(&r.mask);
         assert_eq!(pieces, 1, "one figure");
         assert_eq!(kept.count(), r.mask.count());
+    }
+
+    #[test]
+    fn an_outline_running_off_a_scans_edge_under_a_shadow_is_filled() {
+        // A scan (paper all round): a body outline whose tail runs off the left edge, and a soft
+        // shadow darker than the table would be over its right end.
+        let img = RgbaImage::from_fn(500, 400, |x, y| {
+            let (xf, yf) = (x as f32, y as f32);
+            let shade = (-(((xf - 380.0).powi(2) + (yf - 150.0).powi(2)) / 6000.0)).exp();
+            let paper = 240.0 * (1.0 - 0.55 * shade);
+            let body = ((xf - 250.0) / 150.0).powi(2) + ((yf - 200.0) / 70.0).powi(2);
+            let rim = (body.sqrt() - 1.0).abs() * 70.0 < 2.0;
+            let tail = xf < 110.0 && ((yf - 190.0).abs() - 12.0).abs() < 2.0;
+            let v = if (rim && !(xf < 110.0 && (yf - 190.0).abs() < 12.0)) || tail {
+                paper * 0.35
+            } else {
+                paper
+            };
+            Rgba([v as u8, v as u8, v as u8, 255])
+        });
+        let r = read_paper(&img).expect("a drawing on paper");
+        // Inside the body (under the shadow too) and inside the tail, which the edge closes.
+        for (x, y) in [(250, 200), (370, 190), (40, 190), (2, 190)] {
+            assert!(r.mask.at(x, y), "{x},{y} is the character");
+        }
+        // Paper above and below, in the shadow and out of it.
+        for (x, y) in [(250, 60), (380, 60), (40, 330), (480, 380)] {
+            assert!(!r.mask.at(x, y), "{x},{y} is paper");
+        }
     }
 
     #[test]
