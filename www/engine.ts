@@ -9,12 +9,14 @@ import init, { App, Capture, Viewport, time_deform, time_model_build, time_track
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
+import type { Part } from "./api/Part";
+import type { Role } from "./api/Role";
 import type { Ease } from "./api/Ease";
 import type { Summary } from "./api/Summary";
 import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
-export type { Ease, MaskMode, ModelParams, ModelStats, Summary, Timings, ViewOptions };
+export type { Ease, MaskMode, ModelParams, ModelStats, Part, Role, Summary, Timings, ViewOptions };
 export type { Capture };
 
 
@@ -264,6 +266,18 @@ export class Engine {
   }
   boneAt(x: number, y: number, radius: number): number {
     return this.guard((app) => app.bone_at(x, y, radius));
+  }
+  /** Every chain of bones with its role and where to write its name. */
+  parts(): Part[] {
+    return this.guard((app) => app.parts()) as Part[];
+  }
+  /** The chain of the bone under an image point, or null. */
+  chainAt(x: number, y: number, radius: number): Part | null {
+    return this.guard((app) => app.chain_at(x, y, radius)) as Part | null;
+  }
+  /** Gives a chain a role ("" for none): one undo step. */
+  setChainRole(joints: number[], role: Role | ""): void {
+    this.guard((app) => app.set_chain_role(new Uint32Array(joints), role));
   }
   /** For the browser tests: a real Rust panic inside the handle. */
   panicForTest(): void {

@@ -19,6 +19,8 @@ import { Modelling, Superseded, type Remesh } from "./model/client";
 import { SketchLayer } from "./sketch-layer";
 import { defaultView, Store, type ToolId } from "./store";
 import { tool, tools } from "./tools";
+import { chosenPart, roleNames } from "./tools/parts";
+import { partsPanel } from "./panels/parts";
 import type { ToolContext } from "./tools/tool";
 import type { MaskMode, ModelParams } from "./engine";
 import type { MaskStroke } from "./api/MaskStroke";
@@ -50,7 +52,22 @@ function redraw(): void {
   requestAnimationFrame(() => {
     frameQueued = false;
     if (engine?.render()) redraw();
+    showParts();
   });
+}
+
+let partsShown = false;
+
+/** While the Parts tool is on, every chain's name is written on it (the layer is the tool's). */
+function showParts(): void {
+  if (store.state.tool !== "parts" || !engine) {
+    if (partsShown) layer.clear();
+    partsShown = false;
+    return;
+  }
+  const e = engine;
+  attempt(() => layer.parts(e.parts(), e.joints(), chosenPart()?.joints ?? null, roleNames));
+  partsShown = true;
 }
 
 /** Runs an engine call; its error becomes the message line and the work stays. */
@@ -342,6 +359,7 @@ async function main(): Promise<void> {
   store.set({ backend: e.backend });
   document.body.dataset.renderer = e.backend;
   statusPanel(store);
+  partsPanel(store, () => engine, changed);
   toolbar(store, {
     pick,
     autoRig,

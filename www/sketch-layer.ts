@@ -1,7 +1,7 @@
 // A 2D canvas over the GPU canvas for what a gesture draws before it is committed: the stroke
 // being sketched, the curve being drawn, the bone being dragged out. It maps image pixels to the
 // screen the way the renderer does, by asking the engine.
-import type { Engine } from "./engine";
+import type { Engine, Part } from "./engine";
 
 export class SketchLayer {
   private ctx: CanvasRenderingContext2D | null;
@@ -73,6 +73,41 @@ export class SketchLayer {
         else c.lineTo(x, y);
       });
       c.stroke();
+    }
+  }
+
+  /** The rig's parts named on their chains, the chosen chain drawn over in the stroke colour.
+   * `joints` are the joints as shown, in image pixels. */
+  parts(parts: Part[], joints: [number, number][], chosen: number[] | null, names: Record<string, string>): void {
+    const c = this.ctx;
+    if (!c) return;
+    c.clearRect(0, 0, this.canvas.width, this.canvas.height);
+    this.canvas.hidden = false;
+    const dpr = window.devicePixelRatio || 1;
+    if (chosen) {
+      c.lineWidth = 6 * dpr;
+      c.lineCap = "round";
+      c.lineJoin = "round";
+      c.strokeStyle = "rgba(230, 40, 140, 0.7)";
+      c.beginPath();
+      chosen.forEach((j, i) => {
+        const [x, y] = this.toScreen(joints[j] ?? [0, 0]);
+        if (i === 0) c.moveTo(x, y);
+        else c.lineTo(x, y);
+      });
+      c.stroke();
+    }
+    c.font = `${12 * dpr}px system-ui, sans-serif`;
+    c.textAlign = "center";
+    c.textBaseline = "middle";
+    c.lineWidth = 3 * dpr;
+    c.strokeStyle = "rgba(255, 255, 255, 0.9)";
+    for (const p of parts) {
+      const [x, y] = this.toScreen(p.at);
+      const text = p.role ? names[p.role] : "(no part)";
+      c.fillStyle = p.role ? "rgb(20, 40, 120)" : "rgb(150, 40, 40)";
+      c.strokeText(text, x, y);
+      c.fillText(text, x, y);
     }
   }
 

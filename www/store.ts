@@ -3,7 +3,7 @@
 // change, so they never keep copies of their own.
 import type { ModelStats, Summary, ViewOptions } from "./engine";
 
-export type ToolId = "joint" | "bone" | "pose" | "sketch" | "depth" | "curve" | "drag" | "eyedropper" | "brush" | "eraser";
+export type ToolId = "joint" | "bone" | "parts" | "pose" | "sketch" | "depth" | "curve" | "drag" | "eyedropper" | "brush" | "eraser";
 
 export interface UiState {
   tool: ToolId;

@@ -19,7 +19,7 @@ use crate::deform::depth;
 use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
 use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
-use crate::rig::{autorig, build, posing, Ease, Keys, Pose, Rig, Tune};
+use crate::rig::{autorig, build, posing, roles, Ease, Keys, Pose, Rig, Tune};
 use crate::template::{MaskMode, MaskStroke, Model, ModelParams};
 use wasm_bindgen::prelude::*;
 
@@ -739,6 +739,50 @@ impl App {
             .map_or(-1, |b| b as i32)
     }
 
+    /// Every chain of the rig with its role and where to write it (rig mode: the rest pose).
+    pub fn parts(&self) -> Result<JsValue, JsError> {
+        let parts = self.doc.rig().map_or_else(Vec::new, |r| {
+            roles::parts(&r.roles(), &self.shown_joints(), &r.bones)
+        });
+        to_js(&parts)
+    }
+
+    /// The chain of the bone nearest an image point within `radius`, as a part, or null.
+    pub fn chain_at(&self, x: f32, y: f32, radius: f32) -> Result<JsValue, JsError> {
+        let Some(rig) = self.doc.rig() else {
+            return Ok(JsValue::NULL);
+        };
+        let Some(chain) = build::bone_at(rig, [x, y], radius)
+            .and_then(|b| roles::chain_of_bone(rig.joints.len(), &rig.bones, b))
+        else {
+            return Ok(JsValue::NULL);
+        };
+        let part = roles::parts(&rig.roles(), &self.shown_joints(), &rig.bones)
+            .into_iter()
+            .find(|p| p.joints == chain);
+        to_js(&part)
+    }
+
+    /// Gives a chain of bones a role (its name in rig.json) or, with "", none: one undo step.
+    /// The rig's roles are its own from then on, saved with it.
+    pub fn set_chain_role(&mut self, joints: Vec<u32>, role: &str) -> Result<(), JsError> {
+        let rig = self.rig_or_empty();
+        let chain: Vec<usize> = joints.into_iter().map(|j| j as usize).collect();
+        let role = match role {
+            "" => None,
+            name => Some(
+                roles::Role::from_name(name)
+                    .ok_or_else(|| JsError::new(&format!("there is no part called {name}")))?,
+            ),
+        };
+        let named = roles::with_role(&rig.roles(), &rig.joints, &rig.bones, &chain, role);
+        let rig = Rig {
+            roles: Some(named),
+            ..rig
+        };
+        self.commit_rig(rig, "Name a part")
+    }
+
     /// Panics on purpose, so the browser tests can check that a panic leaves a working page
     /// with a banner (the page calls it only from its test hook).
     pub fn panic_for_test(&self) {
@@ -769,7 +813,7 @@ impl App {
 
     /// Builds a rig from the curve skeleton in one step.
     pub fn auto_rig(&mut self) -> Result<(), JsError> {
-        let rig = autorig::auto_rig(&self.doc.model().skeleton).ok_or_else(|| {
+        let rig = autorig::auto_rig_of(self.doc.model()).ok_or_else(|| {
             JsError::new("the curve skeleton is too small for a rig: place the joints by hand")
         })?;
         self.commit_rig(rig, "Auto rig")?;

@@ -50,3 +50,47 @@ test("a photographed pencil drawing opens as a drawing on paper, rigs in one cli
   await expect.poll(async () => difference(first, await pixels(page))).toBeGreaterThan(0.002);
   await page.screenshot({ path: info.outputPath("walk-6.png") });
 });
+
+function animalPhoto(): Buffer {
+  return makePng(900, 700, (x, y) => {
+    if (!(x >= 80 && x < 820 && y >= 60 && y < 660)) return [95, 70, 45, 255];
+    const paper = 244 - (50 * (y - 60)) / 600;
+    const p: [number, number] = [x, y];
+    const d = Math.min(
+      capsule(p, [300, 330], [580, 330], 55),
+      capsule(p, [640, 230], [640, 230], 45),
+      capsule(p, [580, 310], [630, 250], 22),
+      capsule(p, [250, 310], [170, 260], 12),
+      ...[310, 380, 500, 570].map((fx) => capsule(p, [fx, 370], [fx + 5, 540], 18)),
+    );
+    const v = Math.abs(d) < 2.5 ? paper * 0.35 : paper;
+    return [v, v, v - 6, 255];
+  });
+}
+
+test("a photographed four-legged animal rigs in one click and takes the four-legged walk", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "my-dog.png", mimeType: "image/png", buffer: animalPhoto() });
+  await expect(page.locator("#status")).toContainText("drawing on paper");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  const rev = await revision(page);
+  await page.locator("#library-motion").selectOption("animal_walk");
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#message")).toBeHidden();
+  await expect(page.locator("#hint")).toContainText("The four-legged walk is on the character");
+  await expect(page.locator("#frames .frame.key")).toHaveCount(36);
+  await page.locator('#frames [data-frame="0"]').click();
+  const first = await pixels(page);
+  await page.screenshot({ path: info.outputPath("animal-walk-0.png") });
+  await page.locator('#frames [data-frame="9"]').click();
+  await expect.poll(async () => difference(first, await pixels(page))).toBeGreaterThan(0.002);
+  await page.screenshot({ path: info.outputPath("animal-walk-9.png") });
+  // A humanoid motion goes onto the animal too: its arms drive the front legs.
+  const rev2 = await revision(page);
+  await page.locator("#library-motion").selectOption("jacks");
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev2);
+  await expect(page.locator("#hint")).toContainText("The jumping jack is on the character");
+});

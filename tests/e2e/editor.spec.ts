@@ -322,3 +322,36 @@ test("the wheel zooms about the pointer and 0 fits the picture again", async ({ 
   await page.keyboard.press("0");
   await expect.poll(async () => difference(fitted, await pixels(page))).toBeLessThan(0.001);
 });
+
+test("the Parts tool names each chain on it, and renaming one is saved with the rig and undone", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#tool-parts").click();
+  await expect(page.locator("#tool-parts")).toHaveAttribute("aria-pressed", "true");
+  await expect(page.locator("#sketch")).toBeVisible();
+  await page.screenshot({ path: info.outputPath("parts.png") });
+  // The sample's joints 3–5 are its right arm (on the viewer's left): click halfway along 3–4.
+  const a = await jointOnPage(page, 3);
+  const b = await jointOnPage(page, 4);
+  await page.mouse.click((a[0] + b[0]) / 2, (a[1] + b[1]) / 2);
+  await expect(page.locator("#part-chooser")).toBeVisible();
+  await expect(page.locator("#part-role")).toHaveValue("arm_right");
+  const rev = await revision(page);
+  await page.locator("#part-role").selectOption("arm_left");
+  await revisionAbove(page, rev);
+  await expect(page.locator("#hint")).toContainText("left arm");
+  const roles = await page.evaluate(() => {
+    const e = (window as unknown as { skelanim: { engine: { rigJson(): string } } }).skelanim.engine;
+    return (JSON.parse(e.rigJson()) as { roles?: Record<string, number[]> }).roles;
+  });
+  expect(roles?.arm_left).toEqual([1, 3, 4, 5]);
+  expect(roles?.arm_right).toBeUndefined();
+  await page.screenshot({ path: info.outputPath("parts-renamed.png") });
+  // One undo step takes the name back.
+  await page.evaluate(() => (document.activeElement as HTMLElement | null)?.blur());
+  await page.keyboard.press("Control+z");
+  await expect(page.locator("#part-role")).toHaveValue("arm_right");
+  // Another tool hides the chooser and the names.
+  await page.keyboard.press("j");
+  await expect(page.locator("#part-chooser")).toBeHidden();
+  await expect(page.locator("#sketch")).toBeHidden();
+});

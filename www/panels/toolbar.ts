@@ -24,7 +24,7 @@ export function toolbar(store: Store, act: ToolbarActions): void {
     b.textContent = t.label;
     b.title = `${t.label} (${t.key.toUpperCase()})`;
     b.addEventListener("click", () => act.pick(t.id));
-    (t.mode === "rig" ? rig : pose).insertBefore(b, t.mode === "rig" ? null : byId("reset-pose"));
+    (t.mode === "rig" ? rig : pose).insertBefore(b, byId(t.mode === "rig" ? "part-chooser" : "reset-pose"));
     buttons.set(t.id, b);
   }
   byId("auto-rig").addEventListener("click", act.autoRig);
