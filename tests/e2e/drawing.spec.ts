@@ -1,7 +1,10 @@
 // A user's own drawing, as a new user would bring it: a photo of a pencil figure on a sheet of
 // paper lying on a table opens as a drawing on paper (not the sheet), rigs in one click, and a
-// built-in walk goes onto that automatic rig — shaped unlike the sample's — in one more.
+// built-in walk goes onto that automatic rig — shaped unlike the sample's — in one more, and
+// comes out as a GIF of it walking.
 import { expect, test } from "@playwright/test";
+import { readFileSync } from "node:fs";
+import { GifReader } from "omggif";
 import { difference, makePng, openPage, pixels, revision, revisionAbove } from "./helpers";
 
 /** Distance from `p` to the capsule from `a` to `b` of radius `r` (negative inside). */
@@ -49,6 +52,22 @@ test("a photographed pencil drawing opens as a drawing on paper, rigs in one cli
   await page.locator('#frames [data-frame="6"]').click();
   await expect.poll(async () => difference(first, await pixels(page))).toBeGreaterThan(0.002);
   await page.screenshot({ path: info.outputPath("walk-6.png") });
+  // And out as a GIF of it walking: a frame per frame of the walk, the drawing moving in it.
+  await page.locator("#export-width").fill("160");
+  await page.locator("#export-height").fill("160");
+  const download = page.waitForEvent("download");
+  await page.getByRole("button", { name: "Export GIF" }).click();
+  const gif = new GifReader(new Uint8Array(readFileSync(await (await download).path())));
+  expect(gif.numFrames()).toBe(24);
+  const frame = (k: number) => {
+    const px = new Uint8Array(gif.width * gif.height * 4);
+    gif.decodeAndBlitFrameRGBA(k, px);
+    return px;
+  };
+  const [a, b] = [frame(0), frame(6)];
+  let differ = 0;
+  for (let i = 0; i < a.length; i += 4) if (a[i + 3] !== b[i + 3] || a[i] !== b[i]) differ++;
+  expect(differ).toBeGreaterThan(100);
 });
 
 function animalPhoto(): Buffer {
