@@ -5,6 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 
+#[path = "common/photo.rs"]
 mod photo;
 use photo::phone_photo;
 use skelanim::doc::Document;

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example phone_photo -- OUT.jpg`
 
-#[path = "../benches/photo.rs"]
+#[path = "../benches/common/photo.rs"]
 mod photo;
 
 fn main() -> std::process::ExitCode {
