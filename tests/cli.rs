@@ -1386,6 +1386,57 @@ fn drawing_goes_from_a_photo_to_a_walking_gif_in_one_command() {
         &["drawing", photo.to_str().unwrap(), "--motion", "walk"],
         "say what to write",
     );
+    // A rig whose roles name a joint it lacks; a rig with no part the motion has; a mask of
+    // another size.
+    let rig = |json: &str, name: &str| {
+        let path = d.path().join(name);
+        std::fs::write(&path, json).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let two = "[[100, 100], [100, 200]]";
+    for (json, needle) in [
+        (
+            format!(r#"{{"joints": {two}, "bones": [[0, 1]], "roles": {{"tail": [0, 9]}}}}"#),
+            "names joint 9",
+        ),
+        (
+            format!(r#"{{"joints": {two}, "bones": [[0, 1]]}}"#),
+            "no part in common",
+        ),
+    ] {
+        let r = rig(&json, "rig.json");
+        assert_bad_input(
+            &[
+                "drawing",
+                photo.to_str().unwrap(),
+                "--motion",
+                "walk",
+                "--rig",
+                &r,
+                "--gif",
+                &p("x.gif"),
+            ],
+            needle,
+        );
+    }
+    let small = save(
+        &RgbaImage::from_pixel(10, 10, Rgba([255; 4])),
+        d.path(),
+        "small-mask.png",
+    );
+    assert_bad_input(
+        &[
+            "drawing",
+            photo.to_str().unwrap(),
+            "--motion",
+            "walk",
+            "--mask",
+            small.to_str().unwrap(),
+            "--gif",
+            &p("x.gif"),
+        ],
+        "must be the same size",
+    );
 }
 
 #[test]

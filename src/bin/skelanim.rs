@@ -175,7 +175,7 @@ enum Command {
     Drawing {
         /// A photo or scan of a drawing (PNG, JPEG, BMP or GIF), or any character picture.
         image: PathBuf,
-        /// The built-in motion: walk, run, jump or wave.
+        /// The built-in motion: walk, run, jump, wave, dance, jacks, zombie, hop or animal_walk.
         #[arg(long)]
         motion: String,
         /// Use this rig.json instead of the automatic rig.

@@ -171,7 +171,9 @@ pub fn retarget_chains(
                 names(source)
             },
             if target_roles.is_empty() {
-                "none found".into()
+                "none found: no head, arm, leg or tail shows in its shape — is the character \
+                 found whole? Fix the mask, or name the parts by hand"
+                    .into()
             } else {
                 names(target_roles)
             },
