@@ -318,6 +318,7 @@ fn shots(set: &str) -> Vec<(Shot, u64)> {
         "tuned" => (1..=6).collect(),
         "animals" => vec![201, 203],
         "animals-apart" => (205..=209).collect(),
+        "heldout-2" => (301..=306).collect(),
         _ => (101..=106).collect(),
     };
     seeds
@@ -402,7 +403,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/drawings"));
     std::fs::create_dir_all(&out)?;
     println!("| set | picture | mode | IoU |\n|---|---|---|---|");
-    for set in ["tuned", "heldout", "animals", "animals-apart"] {
+    for set in ["tuned", "heldout", "heldout-2", "animals", "animals-apart"] {
         let mut sum = 0.0;
         let mut worst: f64 = 1.0;
         let list = shots(set);

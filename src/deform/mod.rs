@@ -619,7 +619,9 @@ impl Deformer {
 
     /// Stage 2 from Stage 1's result, over joint areas sized for this pose: every joint's band
     /// grows with its bend (none when it is straight: the paper's joint triangles only). If that
-    /// leaves a fold, the widest bands are tried too and the better result kept. The iterations
+    /// leaves a fold, the bent joints' bands are tried twice as long, then (if one is still
+    /// left) the widest bands, and the best result kept — so a fold a little more room undoes
+    /// does not hand the whole limb to Stage 2. The iterations
     /// start from whichever of the joint blend, the rotation-field start and `warm` (a previous
     /// solution, all vertices) has the fewest crossed triangles, then the lowest energy.
     pub fn stage2(
@@ -630,13 +632,19 @@ impl Deformer {
     ) -> Stage2Result {
         let key = self.band_key(frames);
         let mut best = self.stage2_with(&key, frames, stage1, warm);
-        let widest = vec![self.max_level(); key.len()];
+        let max = self.max_level();
+        let longer: Vec<u8> = key.iter().map(|&l| l.saturating_mul(2).min(max)).collect();
+        let widest = vec![max; key.len()];
         // Each result counts its own inverted triangles over the triangles it moved: counting
         // them over the whole mesh was 3% of a slender limb's Stage 2 at 5.7k vertices.
-        if key != widest && best.inverted > 0 {
-            let wide = self.stage2_with(&widest, frames, stage1, warm);
-            let rank = |r: &Stage2Result| (r.inverted, r.energy);
-            if rank(&wide) < rank(&best) {
+        // Wider bands are kept only for fewer folds: at as many, the narrower joint areas the
+        // paper means stand (a wider one's lower energy is over more of the mesh, not better).
+        for wider in [longer, widest] {
+            if best.inverted == 0 || wider == key {
+                continue;
+            }
+            let wide = self.stage2_with(&wider, frames, stage1, warm);
+            if wide.inverted < best.inverted {
                 best = wide;
             }
         }
