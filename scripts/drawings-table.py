@@ -6,10 +6,12 @@ share of the mesh's vertices in joint areas (Stage 2's unknowns, at the first ke
 
     cargo build --release && cargo run --release --example drawings && python3 scripts/drawings-table.py [DIR]
 
+FOLLOW=directions runs the motions following the source's directions instead of its turns.
 DIR defaults to target/drawings (the pictures `examples/drawings.rs` writes: a tuned set and a
 held-out set drawn apart, humanoids and animals).
 """
 import json
+import os
 import pathlib
 import re
 import subprocess
@@ -33,7 +35,7 @@ def main():
         for pic in pictures:
             for motion in MOTIONS:
                 keys = pathlib.Path(tmp, f"{pic.stem}-{motion}.json")
-                r = run(["drawing", str(pic), "--motion", motion, "--json", str(keys)])
+                r = run(["drawing", str(pic), "--motion", motion, "--follow", os.environ.get("FOLLOW", "turns"), "--json", str(keys)])
                 if r.returncode != 0:
                     line = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else f"exit {r.returncode}"
                     print(f"| {pic.stem} | {motion} | refused: {line} | | | | |")

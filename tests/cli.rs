@@ -1419,6 +1419,32 @@ fn drawing_goes_from_a_photo_to_a_walking_gif_in_one_command() {
             needle,
         );
     }
+    assert_bad_input(
+        &[
+            "drawing",
+            photo.to_str().unwrap(),
+            "--motion",
+            "walk",
+            "--follow",
+            "sideways",
+            "--gif",
+            &p("x.gif"),
+        ],
+        "must be turns or directions",
+    );
+    // Following the motion's directions also makes a walk of it.
+    let o = skelanim(&[
+        "drawing",
+        photo.to_str().unwrap(),
+        "--motion",
+        "walk",
+        "--follow",
+        "directions",
+        "--gif",
+        &p("d.gif"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(p("d.gif")).unwrap().len() > 1000);
     let small = save(
         &RgbaImage::from_pixel(10, 10, Rgba([255; 4])),
         d.path(),

@@ -9,6 +9,7 @@ import init, { App, Capture, Viewport, time_deform, time_model_build, time_track
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
+import type { Follow } from "./api/Follow";
 import type { Part } from "./api/Part";
 import type { Role } from "./api/Role";
 import type { Ease } from "./api/Ease";
@@ -16,7 +17,7 @@ import type { Summary } from "./api/Summary";
 import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
-export type { Ease, MaskMode, ModelParams, ModelStats, Part, Role, Summary, Timings, ViewOptions };
+export type { Ease, Follow, MaskMode, ModelParams, ModelStats, Part, Role, Summary, Timings, ViewOptions };
 export type { Capture };
 
 
@@ -378,8 +379,8 @@ export class Engine {
   }
 
   /** Retargets a tracked motion (track.json and its bones) onto the character: keys at `fps`. */
-  applyMotion(track: string, bones: string, fps: number): void {
-    this.guard((app) => app.apply_motion(track, bones, fps));
+  applyMotion(track: string, bones: string, fps: number, follow: Follow): void {
+    this.guard((app) => app.apply_motion(track, bones, fps, follow));
   }
 
   /** Opens a sequence to capture motion from (one GIF, or several images in order). */
@@ -393,8 +394,8 @@ export class Engine {
   }
 
   /** Puts a built-in motion on the character; returns the parts it had nothing for. */
-  applyLibraryMotion(name: string): string {
-    return this.guard((app) => app.apply_library_motion(name));
+  applyLibraryMotion(name: string, follow: Follow): string {
+    return this.guard((app) => app.apply_library_motion(name, follow));
   }
   goTo(frame: number): void {
     this.guard((app) => app.go_to(frame));

@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use serde::Serialize;
+use skelanim::capture::retarget::Follow;
 use skelanim::deform::inbetween::Frame;
 use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
 use skelanim::doc::{Document, Project};
@@ -181,6 +182,11 @@ enum Command {
         /// Use this rig.json instead of the automatic rig.
         #[arg(long)]
         rig: Option<PathBuf>,
+        /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
+        /// angle increments from the drawing's own rest pose) or "directions" (the motion's
+        /// bone directions, whatever the rest pose).
+        #[arg(long, default_value = "turns", value_parser = parse_follow)]
+        follow: Follow,
         #[command(flatten)]
         meshing: Meshing,
         /// Background: "transparent" (default) or a colour as RRGGBB.
@@ -208,6 +214,11 @@ enum Command {
         /// The target's rig.json (same joints and bones as init.json).
         #[arg(long)]
         rig: PathBuf,
+        /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
+        /// angle increments from the drawing's own rest pose) or "directions" (the motion's
+        /// bone directions, whatever the rest pose).
+        #[arg(long, default_value = "turns", value_parser = parse_follow)]
+        follow: Follow,
         #[arg(long, default_value_t = 12.0)]
         fps: f32,
         #[command(flatten)]
@@ -687,6 +698,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             image,
             motion,
             rig,
+            follow,
             meshing,
             background,
             gif,
@@ -696,6 +708,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             image,
             motion,
             rig,
+            follow,
             meshing,
             background,
             out: Outputs {
@@ -710,6 +723,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             init,
             target,
             rig,
+            follow,
             fps,
             meshing,
             gif,
@@ -723,7 +737,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let tracked: skelanim::capture::Track = read_json(&track)?;
             let init: skelanim::capture::Init = read_json(&init)?;
             let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
-            let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig)
+            let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig, follow)
                 .map_err(|e| CliError::Input(e.to_string()))?;
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let animation = deformer.animate(&keys, None)?;
@@ -889,10 +903,15 @@ struct DrawingArgs {
     image: PathBuf,
     motion: String,
     rig: Option<PathBuf>,
+    follow: Follow,
     meshing: Meshing,
     background: String,
     out: Outputs,
     json: Option<PathBuf>,
+}
+
+fn parse_follow(name: &str) -> Result<Follow, String> {
+    Follow::from_name(name).ok_or_else(|| format!("must be turns or directions, got {name:?}"))
 }
 
 /// `skelanim drawing`: the page's flow from Open… to an exported GIF, in one command.
@@ -929,7 +948,7 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
         ),
     };
     let moved = motion
-        .onto_any(&rig)
+        .onto_any(&rig, a.follow)
         .map_err(|e| CliError::Input(e.to_string()))?;
     let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
     let animation = deformer.animate(&moved.keys, None)?;
@@ -969,8 +988,10 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
         )?;
     }
     let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
-    let turns = motion
-        .turn_error(&rig, &moved.keys)
+    // The turn check is formula 7's; following directions makes no claim on the turns.
+    let turns = (a.follow == Follow::Turns)
+        .then(|| motion.turn_error(&rig, &moved.keys))
+        .flatten()
         .map(|e| format!(", bones turning within {e:.1}° of the motion's"))
         .unwrap_or_default();
     println!(

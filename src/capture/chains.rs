@@ -9,6 +9,7 @@
 //! counterpart take a figure's arms and legs (`Role::stand_in`), and the other way round. The root (the hips, or the
 //! first part both have) follows the source's, scaled by the skeletons' sizes.
 
+use super::retarget::Follow;
 use super::{CaptureError, Track};
 use crate::rig::roles::{Role, Roles};
 use crate::rig::{Key, Keys, Rig};
@@ -146,6 +147,7 @@ pub fn retarget_chains(
     source: &Roles,
     target: &Rig,
     target_roles: &Roles,
+    follow: Follow,
 ) -> Result<ChainRetarget, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
@@ -273,7 +275,12 @@ pub fn retarget_chains(
             } else {
                 1.0
             };
-            *v = DVec2::from_angle(turn[m]).rotate(*v) * ratio;
+            *v = match follow {
+                Follow::Directions if now.length() > 1e-9 => {
+                    DVec2::from_angle(now.to_angle()) * v.length() * ratio
+                }
+                _ => DVec2::from_angle(turn[m]).rotate(*v) * ratio,
+            };
         }
         prev = &f.joints;
         let root_at = vec(target.joints[dst_root])
@@ -402,6 +409,45 @@ mod tests {
     }
 
     #[test]
+    fn following_directions_a_limb_drawn_otherwise_points_as_the_sources_does() {
+        let src = figure(3, 3, DVec2::new(200.0, 300.0), 100.0);
+        let drawn = figure(2, 1, DVec2::new(500.0, 500.0), 150.0);
+        let (sr, dr) = (
+            assign(&src.joints, &src.bones),
+            assign(&drawn.joints, &drawn.bones),
+        );
+        // The target's left arm is drawn 40° higher than the source's.
+        let dst = Rig {
+            joints: turned(&drawn, &dr, Role::ArmLeft, -0.7),
+            ..drawn.clone()
+        };
+        let raised = turned(&src, &sr, Role::ArmLeft, -std::f64::consts::FRAC_PI_3);
+        let track = Track {
+            frames: vec![frame(src.joints.clone()), frame(raised.clone())],
+        };
+        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Directions).unwrap();
+        let arm = &sr[&Role::ArmLeft];
+        let want = (vec(raised[arm[arm.len() - 1]]) - vec(raised[arm[0]])).to_angle();
+        let chain = &dr[&Role::ArmLeft];
+        for w in chain.windows(2) {
+            let got = (vec(out.keys.keys[1].joints[w[1]]) - vec(out.keys.keys[1].joints[w[0]]))
+                .to_angle();
+            assert!(
+                wrap(got - want).abs().to_degrees() < 0.1,
+                "{}° want {}°",
+                got.to_degrees(),
+                want.to_degrees()
+            );
+        }
+        // Following turns, it is 40° off that (its own rest plus the source's raise).
+        let turns = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
+        let w = &chain[..2];
+        let got = (vec(turns.keys.keys[1].joints[w[1]]) - vec(turns.keys.keys[1].joints[w[0]]))
+            .to_angle();
+        assert!((wrap(got - want).abs().to_degrees() - 40.1).abs() < 0.5);
+    }
+
+    #[test]
     fn chains_of_other_lengths_turn_as_the_source_chain_turns() {
         // A source with three-bone arms and legs; a target with two-bone arms and one-bone legs.
         let src = figure(3, 3, DVec2::new(200.0, 300.0), 100.0);
@@ -420,7 +466,7 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(both)],
         };
-        let out = retarget_chains(&track, &sr, &dst, &dr).unwrap();
+        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert!(out.unmatched.is_empty());
         let k = &out.keys.keys;
         assert_eq!(k[0].joints, dst.joints);
@@ -456,11 +502,11 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(src.joints.clone())],
         };
-        let out = retarget_chains(&track, &sr, &dst, &dr).unwrap();
+        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert_eq!(out.unmatched, vec![Role::ArmLeft]);
         // Nothing in common at all is refused with the parts named.
         let none: Roles = [(Role::Tail, vec![0, 1])].into();
-        let err = retarget_chains(&track, &none, &dst, &dr)
+        let err = retarget_chains(&track, &none, &dst, &dr, Follow::Turns)
             .unwrap_err()
             .to_string();
         assert!(

@@ -12,6 +12,7 @@ use super::{CaptureError, Track, TrackedFrame};
 use crate::rig::roles::assign;
 use crate::rig::{Key, Keys, Rig};
 use glam::DVec2;
+use serde::{Deserialize, Serialize};
 
 fn wrap(a: f64) -> f64 {
     DVec2::from_angle(a).to_angle()
@@ -21,11 +22,43 @@ fn vec(p: [f32; 2]) -> DVec2 {
     DVec2::new(f64::from(p[0]), f64::from(p[1]))
 }
 
+/// What a target bone takes from the source bone (or stretch of chain) it follows.
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Follow {
+    /// Formula 7 as the paper has it: the source's angle increments, added to the target's own
+    /// rest pose (a drawing keeps the way it was drawn; a limb drawn level takes a raise from
+    /// hanging past the vertical).
+    #[default]
+    Turns,
+    /// The source's directions: each bone points as the source's does in every frame, at its
+    /// own length times the source's stretch (the pose is the motion's, whatever the drawing's
+    /// rest pose; the first frame already moves the limbs to the motion's start).
+    Directions,
+}
+
+impl Follow {
+    /// The name in the CLI and the page.
+    pub fn from_name(name: &str) -> Option<Follow> {
+        match name {
+            "turns" => Some(Follow::Turns),
+            "directions" => Some(Follow::Directions),
+            _ => None,
+        }
+    }
+}
+
 /// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`. A
 /// target whose joints are numbered otherwise is matched joint to joint first (`mapping`); one of
 /// another shape takes the motion chain by chain (`chains`).
-pub fn retarget(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
-    retarget_any(track, bones, target).map(|r| r.keys)
+pub fn retarget(
+    track: &Track,
+    bones: &[[usize; 2]],
+    target: &Rig,
+    follow: Follow,
+) -> Result<Keys, CaptureError> {
+    retarget_any(track, bones, target, follow).map(|r| r.keys)
 }
 
 /// As [`retarget`], and which of the target's parts the motion had nothing for.
@@ -33,8 +66,9 @@ pub fn retarget_any(
     track: &Track,
     bones: &[[usize; 2]],
     target: &Rig,
+    follow: Follow,
 ) -> Result<ChainRetarget, CaptureError> {
-    match same_shape(track, bones, target)? {
+    match same_shape(track, bones, target, follow)? {
         Some(keys) => Ok(ChainRetarget {
             keys,
             unmatched: Vec::new(),
@@ -44,7 +78,7 @@ pub fn retarget_any(
                 return Err(CaptureError::Retarget("the track has no frames".into()));
             };
             let source = assign(&first.joints, bones);
-            retarget_chains(track, &source, target, &target.roles())
+            retarget_chains(track, &source, target, &target.roles(), follow)
         }
     }
 }
@@ -54,6 +88,7 @@ fn same_shape(
     track: &Track,
     bones: &[[usize; 2]],
     target: &Rig,
+    follow: Follow,
 ) -> Result<Option<Keys>, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
@@ -76,7 +111,7 @@ fn same_shape(
         .all(|b| target.bones.iter().any(|t| same(t, b)));
     let topology_differs = target.joints.len() != n || target.bones.len() != bones.len();
     if matched && !topology_differs {
-        return same_bones(track, bones, target).map(Some);
+        return same_bones(track, bones, target, follow).map(Some);
     }
     let Some(map) = map_joints(
         &Skeleton {
@@ -107,11 +142,17 @@ fn same_shape(
             .collect(),
     };
     let bones: Vec<[usize; 2]> = bones.iter().map(|&[a, b]| [map[a], map[b]]).collect();
-    same_bones(&renumbered, &bones, target).map(Some)
+    same_bones(&renumbered, &bones, target, follow).map(Some)
 }
 
-/// Formulas 7–8 for a target that has the tracked bones.
-fn same_bones(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys, CaptureError> {
+/// Formulas 7–8 for a target that has the tracked bones (with `Follow::Directions`, each bone's
+/// angle is the source bone's own in every frame instead).
+fn same_bones(
+    track: &Track,
+    bones: &[[usize; 2]],
+    target: &Rig,
+    follow: Follow,
+) -> Result<Keys, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
     };
@@ -158,6 +199,14 @@ fn same_bones(track: &Track, bones: &[[usize; 2]], target: &Rig) -> Result<Keys,
             }
             prev = &f.joints;
         }
+        if follow == Follow::Directions {
+            for (m, &b) in bones.iter().enumerate() {
+                let now = bone(&f.joints, b);
+                if now.length() > 1e-9 {
+                    angle[m] = now.to_angle();
+                }
+            }
+        }
         let root_at =
             vec(target.joints[root]) + (vec(f.joints[root]) - vec(first.joints[root])) * scale;
         let joints = lay_out(&tree, bones, &target.joints, root, root_at, |m| {
@@ -185,6 +234,41 @@ mod tests {
     }
 
     #[test]
+    fn following_directions_each_bone_points_as_the_sources_does_at_its_own_length() {
+        let track = Track {
+            frames: vec![
+                frame(&[[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]]),
+                frame(&[[0.0, 0.0], [0.0, 10.0], [10.0, 10.0]]),
+            ],
+        };
+        let bones = [[0usize, 1], [1, 2]];
+        // Drawn otherwise: the first bone down, the second up and to the left.
+        let target = Rig {
+            joints: vec![[100.0, 100.0], [100.0, 120.0], [80.0, 100.0]],
+            bones: vec![[0, 1], [1, 2]],
+            roles: None,
+        };
+        let v = |p: [f32; 2]| DVec2::new(f64::from(p[0]), f64::from(p[1]));
+        let keys = retarget(&track, &bones, &target, Follow::Directions).unwrap();
+        for (t, key) in keys.keys.iter().enumerate() {
+            for &[a, b] in &bones {
+                let want =
+                    (v(track.frames[t].joints[b]) - v(track.frames[t].joints[a])).normalize();
+                let got = v(key.joints[b]) - v(key.joints[a]);
+                let rest = (v(target.joints[b]) - v(target.joints[a])).length();
+                assert!(
+                    want.angle_to(got).abs() < 1e-4,
+                    "frame {t} bone {a}-{b}: {got}"
+                );
+                assert!((got.length() - rest).abs() < 1e-3);
+            }
+        }
+        // Following turns, the first frame is the target's own rest pose instead.
+        let turns = retarget(&track, &bones, &target, Follow::Turns).unwrap();
+        assert_eq!(turns.keys[0].joints, target.joints);
+    }
+
+    #[test]
     fn every_bone_takes_on_the_length_ratio_and_angle_increment_of_formulas_7_and_8() {
         // A source arm that stretches its forearm and turns both bones over three frames.
         let track = Track {
@@ -201,7 +285,7 @@ mod tests {
             bones: vec![[0, 1], [2, 1]],
             roles: None,
         };
-        let keys = retarget(&track, &bones, &target).unwrap();
+        let keys = retarget(&track, &bones, &target, Follow::Turns).unwrap();
         assert_eq!(keys.keys.len(), 3);
         assert_eq!(keys.keys[0].joints, target.joints);
         let v = |p: [f32; 2]| DVec2::new(f64::from(p[0]), f64::from(p[1]));
@@ -235,7 +319,7 @@ mod tests {
             bones: vec![[1, 2], [0, 2]],
             roles: None,
         };
-        let again = retarget(&track, &bones, &renumbered).unwrap();
+        let again = retarget(&track, &bones, &renumbered, Follow::Turns).unwrap();
         for (k, r) in keys.keys.iter().zip(&again.keys) {
             for (j, &m) in perm.iter().enumerate() {
                 let (a, b) = (v(k.joints[j]), v(r.joints[m]));
@@ -249,7 +333,9 @@ mod tests {
             bones: vec![[0, 1], [0, 2], [0, 3]],
             roles: None,
         };
-        let err = retarget(&track, &bones, &other).unwrap_err().to_string();
+        let err = retarget(&track, &bones, &other, Follow::Turns)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("no part in common"), "{err}");
     }
 }

@@ -15,6 +15,7 @@ pub use modeller::Modeller;
 pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
+use crate::capture::retarget::Follow;
 use crate::deform::depth;
 use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
 use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
@@ -50,6 +51,11 @@ fn now_ms() -> f64 {
 
 fn js_err(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
+}
+
+fn follow_of(name: &str) -> Result<Follow, JsError> {
+    Follow::from_name(name)
+        .ok_or_else(|| JsError::new(&format!("bones follow turns or directions, not {name}")))
 }
 
 fn to_js<T: serde::Serialize>(v: &T) -> Result<JsValue, JsError> {
@@ -514,24 +520,34 @@ impl App {
     // ---- §4.2 motion onto the character ----
 
     /// Retargets a tracked motion (track.json, with the bones joining its joints as JSON pairs)
-    /// onto the character's rig, as one key a frame at `fps`: one undo step.
-    pub fn apply_motion(&mut self, track: &str, bones: &str, fps: f32) -> Result<(), JsError> {
+    /// onto the character's rig, as one key a frame at `fps`, its bones following the motion's
+    /// `follow` ("turns" or "directions"): one undo step.
+    pub fn apply_motion(
+        &mut self,
+        track: &str,
+        bones: &str,
+        fps: f32,
+        follow: &str,
+    ) -> Result<(), JsError> {
+        let follow = follow_of(follow)?;
         let track: crate::capture::Track =
             serde_json::from_str(track).map_err(|e| js_err(format!("the track: {e}")))?;
         let bones: Vec<[usize; 2]> =
             serde_json::from_str(bones).map_err(|e| js_err(format!("the bones: {e}")))?;
-        self.put_motion(&track, &bones, fps)
+        self.put_motion(&track, &bones, fps, follow)
     }
 
-    /// Puts the built-in motion `name` (walk, run, jump, wave) on the character; returns the
-    /// names of the rig's parts the motion had nothing for (they stay at rest), comma-separated.
-    pub fn apply_library_motion(&mut self, name: &str) -> Result<String, JsError> {
+    /// Puts the built-in motion `name` on the character, its bones following the motion's
+    /// `follow` ("turns" or "directions"); returns the names of the rig's parts the motion had
+    /// nothing for (they stay at rest), comma-separated.
+    pub fn apply_library_motion(&mut self, name: &str, follow: &str) -> Result<String, JsError> {
+        let follow = follow_of(follow)?;
         let motion = crate::capture::library::stored(name).map_err(js_err)?;
         let rig = self
             .doc
             .rig()
             .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
-        let moved = motion.onto_any(rig).map_err(js_err)?;
+        let moved = motion.onto_any(rig, follow).map_err(js_err)?;
         let unmatched: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
         self.put_keys(moved.keys, motion.fps as f32)?;
         Ok(unmatched.join(", "))
@@ -1039,12 +1055,13 @@ impl App {
         track: &crate::capture::Track,
         bones: &[[usize; 2]],
         fps: f32,
+        follow: Follow,
     ) -> Result<(), JsError> {
         let rig = self
             .doc
             .rig()
             .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
-        let keys = crate::capture::retarget::retarget(track, bones, rig).map_err(js_err)?;
+        let keys = crate::capture::retarget::retarget(track, bones, rig, follow).map_err(js_err)?;
         self.put_keys(keys, fps)
     }
 

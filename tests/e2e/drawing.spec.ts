@@ -113,3 +113,27 @@ test("a photographed four-legged animal rigs in one click and takes the four-leg
   await revisionAbove(page, rev2);
   await expect(page.locator("#hint")).toContainText("The jumping jack is on the character");
 });
+
+test("bones can follow the motion's directions instead of its turns", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "my-drawing.png", mimeType: "image/png", buffer: pencilPhoto() });
+  await expect(page.locator("#status")).toContainText("drawing on paper");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  await page.locator("#library-motion").selectOption("jacks");
+  let rev = await revision(page);
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await page.locator('#frames [data-frame="12"]').click();
+  const turns = await pixels(page);
+  await page.screenshot({ path: info.outputPath("jacks-turns-12.png") });
+  await page.locator("#motion-follow").selectOption("directions");
+  rev = await revision(page);
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#message")).toBeHidden();
+  await expect(page.locator("#hint")).toContainText("The jumping jack is on the character");
+  await page.locator('#frames [data-frame="12"]').click();
+  await expect.poll(async () => difference(turns, await pixels(page))).toBeGreaterThan(0.002);
+  await page.screenshot({ path: info.outputPath("jacks-directions-12.png") });
+});

@@ -9,7 +9,7 @@
 import { drawScene, drawStrip, fitPicture, type Preview, type TrackedFrame } from "../capture/draw";
 import { cornerAt, rectAt, rectsFromRig, withoutRect, type Bone, type Rect } from "../capture/rects";
 import type { TrackReply, TrackRequest } from "../capture/worker";
-import type { Capture, Engine } from "../engine";
+import type { Capture, Engine, Follow } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText } from "./dom";
 
@@ -33,6 +33,11 @@ export interface CaptureActions {
 const CLICK_RECT = 15;
 const HANDLE_PX = 8;
 const MAX_FILE_BYTES = 64 * 1024 * 1024;
+
+/** What the character's bones take from a motion: its turns (formula 7) or its directions. */
+function follow(): Follow {
+  return byId<HTMLSelectElement>("motion-follow").value === "directions" ? "directions" : "turns";
+}
 
 export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boolean } {
   const layer = byId<HTMLElement>("capture");
@@ -452,7 +457,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     const e = act.engine();
     if (!e || !cap || !track) return;
     try {
-      e.applyMotion(JSON.stringify(track), JSON.stringify(bones), cap.fps());
+      e.applyMotion(JSON.stringify(track), JSON.stringify(bones), cap.fps(), follow());
     } catch (err) {
       say(`Cannot put this motion on the character: ${errorText(err)}`, true);
       return;
@@ -497,7 +502,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     if (!e) return;
     let resting = "";
     try {
-      resting = e.applyLibraryMotion(name);
+      resting = e.applyLibraryMotion(name, follow());
     } catch (err) {
       store.set({ message: `Cannot put the ${label} on this character: ${errorText(err)}. Your work is kept.` });
       return;

@@ -9,7 +9,7 @@
 mod poses;
 
 use super::chains::ChainRetarget;
-use super::retarget::retarget_any;
+use super::retarget::{retarget_any, Follow};
 use super::tracker::{track, TrackParams};
 use super::{CaptureError, Init, Rect, Track, TrackedFrame};
 use crate::rig::{Keys, Rig};
@@ -35,19 +35,19 @@ impl Motion {
     /// carries every frame's bones as they are turned and stretched from rest, and that first
     /// key (the target's own rest) is dropped.
     pub fn onto(&self, target: &Rig) -> Result<Keys, CaptureError> {
-        self.onto_any(target).map(|r| r.keys)
+        self.onto_any(target, Follow::Turns).map(|r| r.keys)
     }
 
     /// As [`Motion::onto`], for a rig of any shape (chain by chain, `chains`), with the rig's
     /// parts the motion has nothing for.
-    pub fn onto_any(&self, target: &Rig) -> Result<ChainRetarget, CaptureError> {
+    pub fn onto_any(&self, target: &Rig, follow: Follow) -> Result<ChainRetarget, CaptureError> {
         let mut frames = Vec::with_capacity(self.frames.len() + 1);
         frames.push(TrackedFrame {
             joints: self.rest.clone(),
             confidence: vec![1.0; self.rest.len()],
         });
         frames.extend(self.frames.iter().cloned());
-        let mut out = retarget_any(&Track { frames }, &self.bones, target)?;
+        let mut out = retarget_any(&Track { frames }, &self.bones, target, follow)?;
         out.keys.keys.remove(0);
         for (t, k) in out.keys.keys.iter_mut().enumerate() {
             k.frame = t as i64;
@@ -365,7 +365,10 @@ mod tests {
                 .fold(0.0f32, f32::max)
         };
         let animal = poses::Figure::FourLegged.rig().unwrap();
-        let walk = stored("walk").unwrap().onto_any(&animal).unwrap();
+        let walk = stored("walk")
+            .unwrap()
+            .onto_any(&animal, Follow::Turns)
+            .unwrap();
         // The figure's legs drive the back legs, its arms the front legs; nothing drives a tail.
         assert_eq!(walk.unmatched, vec![Role::Tail]);
         let roles = animal.roles();
@@ -378,7 +381,10 @@ mod tests {
             assert!(travel(&walk.keys, &roles[&role]) > 10.0, "{role:?}");
         }
         let figure = crate::sample::rig(512).unwrap();
-        let trot = stored("animal_walk").unwrap().onto_any(&figure).unwrap();
+        let trot = stored("animal_walk")
+            .unwrap()
+            .onto_any(&figure, Follow::Turns)
+            .unwrap();
         assert!(trot.unmatched.is_empty(), "{:?}", trot.unmatched);
         let roles = figure.roles();
         for role in [Role::ArmLeft, Role::ArmRight, Role::LegLeft, Role::LegRight] {
