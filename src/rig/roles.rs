@@ -454,6 +454,28 @@ mod tests {
     }
 
     #[test]
+    fn every_chain_is_a_part_named_halfway_along_it() {
+        // A hub (0) with a two-bone arm to the right, a one-bone leg down and a head up.
+        let joints = [
+            [0.0, 0.0],
+            [10.0, 0.0],
+            [30.0, 0.0],
+            [0.0, 40.0],
+            [0.0, -20.0],
+        ];
+        let bones = [[0, 1], [1, 2], [0, 3], [0, 4]];
+        let mut roles = Roles::new();
+        roles.insert(Role::ArmLeft, vec![0, 1, 2]);
+        let parts = parts(&roles, &joints, &bones);
+        assert_eq!(parts.len(), 3);
+        let arm = parts.iter().find(|p| p.joints == [0, 1, 2]).unwrap();
+        assert_eq!((arm.role, arm.at), (Some(Role::ArmLeft), [15.0, 0.0]));
+        let leg = parts.iter().find(|p| p.joints == [0, 3]).unwrap();
+        assert_eq!((leg.role, leg.at), (None, [0.0, 20.0]));
+        assert_eq!(chain_of_bone(5, &bones, 7), None);
+    }
+
+    #[test]
     fn naming_a_chain_moves_the_role_to_it_and_turns_it_outward() {
         let rig = crate::sample::rig(512).unwrap();
         let roles = assign(&rig.joints, &rig.bones);
