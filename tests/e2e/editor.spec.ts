@@ -194,6 +194,12 @@ test("files that do not fit are refused with a message and the work stays", asyn
   await expect(page.locator("#message")).toContainText("the rig has 15");
   await page.locator("#open-file").setInputFiles({ name: "x.json", mimeType: "application/json", buffer: Buffer.from("{ not json") });
   await expect(page.locator("#message")).toContainText("not valid JSON");
+  // A rig whose roles name a joint it does not have.
+  const rig = JSON.parse(readFileSync("assets/sample_rig.json", "utf8")) as Record<string, unknown>;
+  rig.roles = { tail: [0, 99] };
+  await page.locator("#open-file").setInputFiles({ name: "roles.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(rig)) });
+  await expect(page.locator("#message")).toContainText("names joint 99");
+  await expect(page.locator("#message")).toContainText("Your work is kept");
   expect(await statusText(page)).toBe(before);
 });
 
