@@ -2,7 +2,7 @@
 // paper lying on a table opens as a drawing on paper (not the sheet), rigs in one click, and a
 // built-in walk goes onto that automatic rig — shaped unlike the sample's — in one more, and
 // comes out as a GIF of it walking.
-import { expect, test } from "@playwright/test";
+import { expect, test, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { GifReader } from "omggif";
 import { difference, makePng, openPage, pixels, revision, revisionAbove } from "./helpers";
@@ -32,16 +32,26 @@ function pencilPhoto(): Buffer {
   });
 }
 
-test("a photographed pencil drawing opens as a drawing on paper, rigs in one click and walks", async ({ page }, info) => {
+/** Opens a photographed drawing as a user would and rigs it in one click. */
+async function openAndRig(page: Page, name: string, photo: Buffer): Promise<void> {
   await openPage(page);
-  await page.locator("#open-file").setInputFiles({ name: "my-drawing.png", mimeType: "image/png", buffer: pencilPhoto() });
+  await page.locator("#open-file").setInputFiles({ name, mimeType: "image/png", buffer: photo });
   await expect(page.locator("#status")).toContainText("drawing on paper");
   await page.getByRole("button", { name: "Auto rig" }).click();
   await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+}
+
+/** Puts a built-in motion on the character from the Motion panel (one new revision). */
+async function applyMotion(page: Page, motion: string): Promise<void> {
   const rev = await revision(page);
-  await page.locator("#library-motion").selectOption("walk");
+  await page.locator("#library-motion").selectOption(motion);
   await page.locator("#apply-library").click();
   await revisionAbove(page, rev);
+}
+
+test("a photographed pencil drawing opens as a drawing on paper, rigs in one click and walks", async ({ page }, info) => {
+  await openAndRig(page, "my-drawing.png", pencilPhoto());
+  await applyMotion(page, "walk");
   await expect(page.locator("#message")).toBeHidden();
   await expect(page.locator("#frames .frame.key")).toHaveCount(24);
   await expect(page.locator("#hint")).toContainText("The walk is on the character");
@@ -88,15 +98,8 @@ function animalPhoto(): Buffer {
 }
 
 test("a photographed four-legged animal rigs in one click and takes the four-legged walk", async ({ page }, info) => {
-  await openPage(page);
-  await page.locator("#open-file").setInputFiles({ name: "my-dog.png", mimeType: "image/png", buffer: animalPhoto() });
-  await expect(page.locator("#status")).toContainText("drawing on paper");
-  await page.getByRole("button", { name: "Auto rig" }).click();
-  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
-  const rev = await revision(page);
-  await page.locator("#library-motion").selectOption("animal_walk");
-  await page.locator("#apply-library").click();
-  await revisionAbove(page, rev);
+  await openAndRig(page, "my-dog.png", animalPhoto());
+  await applyMotion(page, "animal_walk");
   await expect(page.locator("#message")).toBeHidden();
   await expect(page.locator("#hint")).toContainText("The four-legged walk is on the character");
   await expect(page.locator("#frames .frame.key")).toHaveCount(36);
@@ -107,30 +110,18 @@ test("a photographed four-legged animal rigs in one click and takes the four-leg
   await expect.poll(async () => difference(first, await pixels(page))).toBeGreaterThan(0.002);
   await page.screenshot({ path: info.outputPath("animal-walk-9.png") });
   // A humanoid motion goes onto the animal too: its arms drive the front legs.
-  const rev2 = await revision(page);
-  await page.locator("#library-motion").selectOption("jacks");
-  await page.locator("#apply-library").click();
-  await revisionAbove(page, rev2);
+  await applyMotion(page, "jacks");
   await expect(page.locator("#hint")).toContainText("The jumping jack is on the character");
 });
 
 test("bones can follow the motion's directions instead of its turns", async ({ page }, info) => {
-  await openPage(page);
-  await page.locator("#open-file").setInputFiles({ name: "my-drawing.png", mimeType: "image/png", buffer: pencilPhoto() });
-  await expect(page.locator("#status")).toContainText("drawing on paper");
-  await page.getByRole("button", { name: "Auto rig" }).click();
-  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
-  await page.locator("#library-motion").selectOption("jacks");
-  let rev = await revision(page);
-  await page.locator("#apply-library").click();
-  await revisionAbove(page, rev);
+  await openAndRig(page, "my-drawing.png", pencilPhoto());
+  await applyMotion(page, "jacks");
   await page.locator('#frames [data-frame="12"]').click();
   const turns = await pixels(page);
   await page.screenshot({ path: info.outputPath("jacks-turns-12.png") });
   await page.locator("#motion-follow").selectOption("directions");
-  rev = await revision(page);
-  await page.locator("#apply-library").click();
-  await revisionAbove(page, rev);
+  await applyMotion(page, "jacks");
   await expect(page.locator("#message")).toBeHidden();
   await expect(page.locator("#hint")).toContainText("The jumping jack is on the character");
   await page.locator('#frames [data-frame="12"]').click();
