@@ -1312,15 +1312,14 @@ fn drawing_goes_from_a_photo_to_a_walking_gif_in_one_command() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("background paper"), "{out}");
-    // Issue 28 asks for none; a walk on this automatic rig still leaves two folded triangles in
-    // its worst frame (of about 1,300), which this holds to.
+    // Issue 28 asks for no folded triangle after Stage 2.
     let folded: usize = out
         .split("at most ")
         .nth(1)
         .and_then(|t| t.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or(usize::MAX);
-    assert!(folded <= 2, "{out}");
+    assert_eq!(folded, 0, "{out}");
     let f = std::fs::File::open(p("walk.gif")).unwrap();
     let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(f))
         .unwrap()

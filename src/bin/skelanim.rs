@@ -9,6 +9,7 @@ use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
 use skelanim::doc::{Document, Project};
 use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
 use skelanim::render::{RenderError, ViewOptions};
+use skelanim::rig::body::exits_of;
 use skelanim::rig::{Keys, Pose, Rig, RigError};
 use skelanim::template::mask::decode_image;
 use skelanim::template::{build_model_with, Extras, Model, ModelParams, TemplateError};
@@ -737,8 +738,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let tracked: skelanim::capture::Track = read_json(&track)?;
             let init: skelanim::capture::Init = read_json(&init)?;
             let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
-            let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig, follow)
-                .map_err(|e| CliError::Input(e.to_string()))?;
+            let exits = exits_of(&model, &rig);
+            let keys =
+                skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig, &exits, follow)
+                    .map_err(|e| CliError::Input(e.to_string()))?;
             let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
             let animation = deformer.animate(&keys, None)?;
             if let Some(path) = &json {
@@ -947,8 +950,9 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
             "automatic",
         ),
     };
+    let exits = exits_of(&model, &rig);
     let moved = motion
-        .onto_any(&rig, a.follow)
+        .onto_any(&rig, &exits, a.follow)
         .map_err(|e| CliError::Input(e.to_string()))?;
     let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
     let animation = deformer.animate(&moved.keys, None)?;
@@ -990,7 +994,7 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
     let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
     // The turn check is formula 7's; following directions makes no claim on the turns.
     let turns = (a.follow == Follow::Turns)
-        .then(|| motion.turn_error(&rig, &moved.keys))
+        .then(|| motion.turn_error(&rig, &exits, &moved.keys))
         .flatten()
         .map(|e| format!(", bones turning within {e:.1}° of the motion's"))
         .unwrap_or_default();

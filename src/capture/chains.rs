@@ -11,6 +11,7 @@
 
 use super::retarget::Follow;
 use super::{CaptureError, Track};
+use crate::rig::body::Anatomy;
 use crate::rig::roles::{Role, Roles};
 use crate::rig::{Key, Keys, Rig};
 use glam::DVec2;
@@ -49,13 +50,19 @@ fn chain_length(joints: &[[f32; 2]], chain: &[usize]) -> Vec<f64> {
 
 /// The source places of every joint of a target chain: joint k on joint k where the chains have
 /// as many bones, else at the same share of the chain's rest length.
-fn places(
-    src_rest: &[[f32; 2]],
-    src: &[usize],
-    dst_rest: &[[f32; 2]],
-    dst: &[usize],
-) -> Vec<Place> {
+fn share(src_rest: &[[f32; 2]], src: &[usize], dst_rest: &[[f32; 2]], dst: &[usize]) -> Vec<Place> {
     let (ns, nd) = (src.len() - 1, dst.len() - 1);
+    if ns == 0 {
+        // No source stretch (a chain with no collar bone under one that has it): the target's
+        // stretch has no turn to follow and keeps its rest.
+        return vec![
+            Place {
+                bone: 0,
+                along: 0.0
+            };
+            nd + 1
+        ];
+    }
     if ns == nd {
         return (0..=nd)
             .map(|k| Place {
@@ -78,6 +85,33 @@ fn places(
             }
         })
         .collect()
+}
+
+/// The source places of every joint of a target chain, the stretch inside the body (up to the
+/// chain's exit, `rig::body`) and the limb each spread over their counterparts: the target's
+/// collar follows the source's collar and its limb the source's limb, whatever their lengths.
+/// `es` and `ed` are the source's and the target's exits (0 where a chain has no collar).
+fn places(
+    src_rest: &[[f32; 2]],
+    (src, es): (&[usize], usize),
+    dst_rest: &[[f32; 2]],
+    (dst, ed): (&[usize], usize),
+) -> Vec<Place> {
+    let (es, ed) = (
+        es.min(src.len().saturating_sub(2)),
+        ed.min(dst.len().saturating_sub(2)),
+    );
+    let mut at = share(src_rest, &src[..=es], dst_rest, &dst[..=ed]);
+    at.pop();
+    at.extend(
+        share(src_rest, &src[es..], dst_rest, &dst[ed..])
+            .into_iter()
+            .map(|p| Place {
+                bone: p.bone + es,
+                along: p.along,
+            }),
+    );
+    at
 }
 
 /// A target bone driven by a source chain: the places its two ends sit at, and whether the
@@ -140,37 +174,60 @@ const ROOTS: [Role; 11] = [
     Role::Tail,
 ];
 
+/// A target chain and the source chain that drives it, each with its exit from the body.
+struct Pair<'a> {
+    role: Role,
+    src: &'a [usize],
+    src_exit: usize,
+    dst: &'a [usize],
+    dst_exit: usize,
+}
+
+/// Every target chain with a source chain to follow: the one of its role, else of its stand-in's
+/// (a figure's arms for an animal's front legs, and so on).
+fn pairs<'a>(source: &'a Anatomy, target: &'a Anatomy) -> Vec<Pair<'a>> {
+    target
+        .roles
+        .iter()
+        .filter_map(|(role, dst)| {
+            let from = if source.roles.contains_key(role) {
+                *role
+            } else {
+                role.stand_in().filter(|r| source.roles.contains_key(r))?
+            };
+            Some(Pair {
+                role: *role,
+                src: source.roles.get(&from)?,
+                src_exit: source.exit(from),
+                dst,
+                dst_exit: target.exit(*role),
+            })
+        })
+        .collect()
+}
+
 /// Formulas 7–8 along chains paired by role (see the module's note). `frames[0]` is the pose
 /// the increments are counted from (the source's rest); its key is the target's rest.
 pub fn retarget_chains(
     track: &Track,
-    source: &Roles,
+    source: &Anatomy,
     target: &Rig,
-    target_roles: &Roles,
+    target_parts: &Anatomy,
     follow: Follow,
 ) -> Result<ChainRetarget, CaptureError> {
     let Some(first) = track.frames.first() else {
         return Err(CaptureError::Retarget("the track has no frames".into()));
     };
     let names = |r: &Roles| r.keys().map(|k| k.name()).collect::<Vec<_>>().join(", ");
-    // A role the source lacks is driven by its stand-in (a figure's arms for an animal's front
-    // legs, and so on), if the source has that.
-    let driver = |role: &Role| {
-        source
-            .get(role)
-            .or_else(|| role.stand_in().and_then(|r| source.get(&r)))
-    };
-    let pairs: Vec<(Role, &Vec<usize>, &Vec<usize>)> = target_roles
-        .iter()
-        .filter_map(|(role, dst)| driver(role).map(|src| (*role, src, dst)))
-        .collect();
+    let pairs = pairs(source, target_parts);
+    let (source_roles, target_roles) = (&source.roles, &target_parts.roles);
     if pairs.is_empty() {
         return Err(CaptureError::Retarget(format!(
             "the motion and the rig have no part in common (the motion's parts: {}; the rig's: {})",
-            if source.is_empty() {
+            if source_roles.is_empty() {
                 "none found".into()
             } else {
-                names(source)
+                names(source_roles)
             },
             if target_roles.is_empty() {
                 "none found: no head, arm, leg or tail shows in its shape — is the character \
@@ -182,23 +239,23 @@ pub fn retarget_chains(
         )));
     }
     let n = first.joints.len();
-    if pairs.iter().any(|(_, s, _)| s.iter().any(|&j| j >= n)) {
+    if pairs.iter().any(|p| p.src.iter().any(|&j| j >= n)) {
         return Err(CaptureError::Retarget(
             "a part of the motion names a joint it does not have".into(),
         ));
     }
     let unmatched = target_roles
         .keys()
-        .filter(|r| driver(r).is_none())
+        .filter(|r| !pairs.iter().any(|p| p.role == **r))
         .copied()
         .collect();
-    let size = |joints: &[[f32; 2]], chains: &mut dyn Iterator<Item = &Vec<usize>>| {
+    let size = |joints: &[[f32; 2]], chains: &mut dyn Iterator<Item = &[usize]>| {
         chains
             .map(|c| chain_length(joints, c).last().copied().unwrap_or(0.0))
             .sum::<f64>()
     };
-    let source_size = size(&first.joints, &mut pairs.iter().map(|p| p.1));
-    let target_size = size(&target.joints, &mut pairs.iter().map(|p| p.2));
+    let source_size = size(&first.joints, &mut pairs.iter().map(|p| p.src));
+    let target_size = size(&target.joints, &mut pairs.iter().map(|p| p.dst));
     if source_size < 1e-6 || target_size < 1e-6 {
         return Err(CaptureError::Retarget("a skeleton has no length".into()));
     }
@@ -214,14 +271,20 @@ pub fn retarget_chains(
     let rest_vec =
         |m: usize| vec(target.joints[target.bones[m][1]]) - vec(target.joints[target.bones[m][0]]);
     let mut drive: Vec<Option<Drive>> = vec![None; target.bones.len()];
-    for (_, src, dst) in &pairs {
-        let at = places(&first.joints, src, &target.joints, dst);
+    for p in &pairs {
+        let (src, dst) = (p.src, p.dst);
+        let at = places(
+            &first.joints,
+            (src, p.src_exit),
+            &target.joints,
+            (dst, p.dst_exit),
+        );
         for k in 0..dst.len() - 1 {
             if let Some(m) = bone_of(dst[k], dst[k + 1]) {
                 // Whether the chord runs the way the bone is stored.
                 let forward = target.bones[m][0] == dst[k];
                 drive[m] = Some(Drive {
-                    src: src.as_slice(),
+                    src,
                     from: at[k],
                     to: at[k + 1],
                     forward,
@@ -242,13 +305,13 @@ pub fn retarget_chains(
     let root_role = ROOTS
         .iter()
         .copied()
-        .find(|r| pairs.iter().any(|p| p.0 == *r))
-        .unwrap_or(pairs[0].0);
+        .find(|r| pairs.iter().any(|p| p.role == *r))
+        .unwrap_or(pairs[0].role);
     let (src_root, dst_root) = pairs
         .iter()
-        .find(|p| p.0 == root_role)
-        .map(|p| (p.1[0], p.2[0]))
-        .unwrap_or((pairs[0].1[0], pairs[0].2[0]));
+        .find(|p| p.role == root_role)
+        .map(|p| (p.src[0], p.dst[0]))
+        .unwrap_or((pairs[0].src[0], pairs[0].dst[0]));
     let tree = crate::rig::tree::walk(target.joints.len(), &target.bones, [dst_root]);
     let mut turn = vec![0.0f64; target.bones.len()];
     let mut keys = Vec::with_capacity(track.frames.len());
@@ -313,23 +376,19 @@ pub fn retarget_chains(
 pub fn turn_error(
     rest: &[[f32; 2]],
     frames: &[super::TrackedFrame],
-    source: &Roles,
+    source: &Anatomy,
     target: &Rig,
+    target_parts: &Anatomy,
     keys: &Keys,
 ) -> Option<f64> {
     let angle = |f: &[[f32; 2]], a: usize, b: usize| (vec(f[b]) - vec(f[a])).to_angle();
     let mut worst: Option<f64> = None;
-    for (role, dst) in target.roles() {
-        let Some(src) = source
-            .get(&role)
-            .or_else(|| role.stand_in().and_then(|r| source.get(&r)))
-        else {
-            continue;
-        };
+    for p in pairs(source, target_parts) {
+        let (src, dst) = (p.src, p.dst);
         if src.iter().any(|&j| j >= rest.len()) || dst.iter().any(|&j| j >= target.joints.len()) {
             continue;
         }
-        let at = places(rest, src, &target.joints, &dst);
+        let at = places(rest, (src, p.src_exit), &target.joints, (dst, p.dst_exit));
         for k in 0..dst.len() - 1 {
             let chord =
                 |f: &[[f32; 2]]| (point(f, src, at[k + 1]) - point(f, src, at[k])).to_angle();
@@ -425,7 +484,14 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(raised.clone())],
         };
-        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Directions).unwrap();
+        let out = retarget_chains(
+            &track,
+            &sr.clone().into(),
+            &dst,
+            &dr.clone().into(),
+            Follow::Directions,
+        )
+        .unwrap();
         let arm = &sr[&Role::ArmLeft];
         let want = (vec(raised[arm[arm.len() - 1]]) - vec(raised[arm[0]])).to_angle();
         let chain = &dr[&Role::ArmLeft];
@@ -440,7 +506,14 @@ mod tests {
             );
         }
         // Following turns, it is 40° off that (its own rest plus the source's raise).
-        let turns = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
+        let turns = retarget_chains(
+            &track,
+            &sr.clone().into(),
+            &dst,
+            &dr.clone().into(),
+            Follow::Turns,
+        )
+        .unwrap();
         let w = &chain[..2];
         let got = (vec(turns.keys.keys[1].joints[w[1]]) - vec(turns.keys.keys[1].joints[w[0]]))
             .to_angle();
@@ -466,7 +539,14 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(both)],
         };
-        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
+        let out = retarget_chains(
+            &track,
+            &sr.clone().into(),
+            &dst,
+            &dr.clone().into(),
+            Follow::Turns,
+        )
+        .unwrap();
         assert!(out.unmatched.is_empty());
         let k = &out.keys.keys;
         assert_eq!(k[0].joints, dst.joints);
@@ -502,16 +582,100 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(src.joints.clone())],
         };
-        let out = retarget_chains(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
+        let out = retarget_chains(
+            &track,
+            &sr.clone().into(),
+            &dst,
+            &dr.clone().into(),
+            Follow::Turns,
+        )
+        .unwrap();
         assert_eq!(out.unmatched, vec![Role::ArmLeft]);
         // Nothing in common at all is refused with the parts named.
         let none: Roles = [(Role::Tail, vec![0, 1])].into();
-        let err = retarget_chains(&track, &none, &dst, &dr, Follow::Turns)
-            .unwrap_err()
-            .to_string();
+        let err = retarget_chains(
+            &track,
+            &none.clone().into(),
+            &dst,
+            &dr.clone().into(),
+            Follow::Turns,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
             err.contains("no part in common") && err.contains("tail"),
             "{err}"
         );
+    }
+
+    /// The angle of `joints`' bone `a`–`b`.
+    fn angle(joints: &[[f32; 2]], a: usize, b: usize) -> f64 {
+        (vec(joints[b]) - vec(joints[a])).to_angle()
+    }
+
+    #[test]
+    fn a_collar_follows_a_collar_and_a_limb_the_limb() {
+        // The source's arms are a collar bone inside the body and a two-bone limb (exit 1); it
+        // raises its left limb 60° about the shoulder, the collar still.
+        let src = figure(3, 3, DVec2::new(200.0, 300.0), 100.0);
+        let sr = assign(&src.joints, &src.bones);
+        let arm = sr[&Role::ArmLeft].clone();
+        let mut raised = src.joints.clone();
+        let pivot = vec(raised[arm[1]]);
+        for &k in &arm[2..] {
+            let p = pivot
+                + DVec2::from_angle(-std::f64::consts::FRAC_PI_3).rotate(vec(raised[k]) - pivot);
+            raised[k] = [p.x as f32, p.y as f32];
+        }
+        let track = Track {
+            frames: vec![frame(src.joints.clone()), frame(raised)],
+        };
+        let with_collars = |roles: &Roles| Anatomy {
+            roles: roles.clone(),
+            exits: [(Role::ArmLeft, 1), (Role::ArmRight, 1)]
+                .into_iter()
+                .collect(),
+        };
+        let source = with_collars(&sr);
+        let turn = |keys: &Keys, joints: &[[f32; 2]], a: usize, b: usize| {
+            wrap(angle(&keys.keys[1].joints, a, b) - angle(joints, a, b)).to_degrees()
+        };
+        // A target arm of two bones, no collar: both bones are the limb and turn with it.
+        let bare = figure(2, 1, DVec2::new(500.0, 500.0), 150.0);
+        let br = assign(&bare.joints, &bare.bones);
+        let out =
+            retarget_chains(&track, &source, &bare, &br.clone().into(), Follow::Turns).unwrap();
+        for w in br[&Role::ArmLeft].windows(2) {
+            let t = turn(&out.keys, &bare.joints, w[0], w[1]);
+            assert!((t + 60.0).abs() < 0.5, "bone {w:?} turned {t:.1}°");
+        }
+        // A target with a collar too: its collar stays, its limb turns 60°.
+        let collared = figure(3, 1, DVec2::new(500.0, 500.0), 150.0);
+        let cr = assign(&collared.joints, &collared.bones);
+        let out = retarget_chains(
+            &track,
+            &source,
+            &collared,
+            &with_collars(&cr),
+            Follow::Turns,
+        )
+        .unwrap();
+        let chain = &cr[&Role::ArmLeft];
+        assert!(turn(&out.keys, &collared.joints, chain[0], chain[1]).abs() < 0.5);
+        for w in chain[1..].windows(2) {
+            let t = turn(&out.keys, &collared.joints, w[0], w[1]);
+            assert!((t + 60.0).abs() < 0.5, "bone {w:?} turned {t:.1}°");
+        }
+        // A source with no collar under a target with one: the collar has nothing to follow
+        // and keeps its rest.
+        let plain = retarget_chains(
+            &track,
+            &sr.clone().into(),
+            &collared,
+            &with_collars(&cr),
+            Follow::Turns,
+        )
+        .unwrap();
+        assert!(turn(&plain.keys, &collared.joints, chain[0], chain[1]).abs() < 0.5);
     }
 }

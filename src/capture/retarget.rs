@@ -9,6 +9,7 @@
 use super::chains::{lay_out, retarget_chains, ChainRetarget};
 use super::mapping::{map_joints, Skeleton};
 use super::{CaptureError, Track, TrackedFrame};
+use crate::rig::body::{Anatomy, Exits};
 use crate::rig::roles::assign;
 use crate::rig::{Key, Keys, Rig};
 use glam::DVec2;
@@ -52,20 +53,25 @@ impl Follow {
 /// The target's poses, one key per tracked frame, for a track whose skeleton has `bones`. A
 /// target whose joints are numbered otherwise is matched joint to joint first (`mapping`); one of
 /// another shape takes the motion chain by chain (`chains`).
+/// `target_exits` says where the target's limbs leave its body (`rig::body`; empty where its
+/// silhouette is not known).
 pub fn retarget(
     track: &Track,
     bones: &[[usize; 2]],
     target: &Rig,
+    target_exits: &Exits,
     follow: Follow,
 ) -> Result<Keys, CaptureError> {
-    retarget_any(track, bones, target, follow).map(|r| r.keys)
+    retarget_any(track, (bones, &Exits::new()), target, target_exits, follow).map(|r| r.keys)
 }
 
-/// As [`retarget`], and which of the target's parts the motion had nothing for.
+/// As [`retarget`], for a source skeleton whose limbs leave its body at `source.1`, and which of
+/// the target's parts the motion had nothing for.
 pub fn retarget_any(
     track: &Track,
-    bones: &[[usize; 2]],
+    (bones, source_exits): (&[[usize; 2]], &Exits),
     target: &Rig,
+    target_exits: &Exits,
     follow: Follow,
 ) -> Result<ChainRetarget, CaptureError> {
     match same_shape(track, bones, target, follow)? {
@@ -77,8 +83,15 @@ pub fn retarget_any(
             let Some(first) = track.frames.first() else {
                 return Err(CaptureError::Retarget("the track has no frames".into()));
             };
-            let source = assign(&first.joints, bones);
-            retarget_chains(track, &source, target, &target.roles(), follow)
+            let source = Anatomy {
+                roles: assign(&first.joints, bones),
+                exits: source_exits.clone(),
+            };
+            let target_parts = Anatomy {
+                roles: target.roles(),
+                exits: target_exits.clone(),
+            };
+            retarget_chains(track, &source, target, &target_parts, follow)
         }
     }
 }
@@ -249,7 +262,7 @@ mod tests {
             roles: None,
         };
         let v = |p: [f32; 2]| DVec2::new(f64::from(p[0]), f64::from(p[1]));
-        let keys = retarget(&track, &bones, &target, Follow::Directions).unwrap();
+        let keys = retarget(&track, &bones, &target, &Exits::new(), Follow::Directions).unwrap();
         for (t, key) in keys.keys.iter().enumerate() {
             for &[a, b] in &bones {
                 let want =
@@ -264,7 +277,7 @@ mod tests {
             }
         }
         // Following turns, the first frame is the target's own rest pose instead.
-        let turns = retarget(&track, &bones, &target, Follow::Turns).unwrap();
+        let turns = retarget(&track, &bones, &target, &Exits::new(), Follow::Turns).unwrap();
         assert_eq!(turns.keys[0].joints, target.joints);
     }
 
@@ -285,7 +298,7 @@ mod tests {
             bones: vec![[0, 1], [2, 1]],
             roles: None,
         };
-        let keys = retarget(&track, &bones, &target, Follow::Turns).unwrap();
+        let keys = retarget(&track, &bones, &target, &Exits::new(), Follow::Turns).unwrap();
         assert_eq!(keys.keys.len(), 3);
         assert_eq!(keys.keys[0].joints, target.joints);
         let v = |p: [f32; 2]| DVec2::new(f64::from(p[0]), f64::from(p[1]));
@@ -319,7 +332,7 @@ mod tests {
             bones: vec![[1, 2], [0, 2]],
             roles: None,
         };
-        let again = retarget(&track, &bones, &renumbered, Follow::Turns).unwrap();
+        let again = retarget(&track, &bones, &renumbered, &Exits::new(), Follow::Turns).unwrap();
         for (k, r) in keys.keys.iter().zip(&again.keys) {
             for (j, &m) in perm.iter().enumerate() {
                 let (a, b) = (v(k.joints[j]), v(r.joints[m]));
@@ -333,7 +346,7 @@ mod tests {
             bones: vec![[0, 1], [0, 2], [0, 3]],
             roles: None,
         };
-        let err = retarget(&track, &bones, &other, Follow::Turns)
+        let err = retarget(&track, &bones, &other, &Exits::new(), Follow::Turns)
             .unwrap_err()
             .to_string();
         assert!(err.contains("no part in common"), "{err}");

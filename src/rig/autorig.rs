@@ -5,6 +5,7 @@
 //! joints that fall within the body's half-width of each other (two branch points where one
 //! limb meets a wide body) are one joint, so no bone lies wholly inside a junction.
 
+use super::body::Outline;
 use super::Rig;
 use glam::DVec2;
 
@@ -24,23 +25,8 @@ const MERGE_PX: f64 = 1.5;
 /// body's half-width at them merged; `None` if it has no polyline long enough for a bone.
 pub fn auto_rig_of(model: &Model) -> Option<Rig> {
     let rig = auto_rig(&model.skeleton)?;
-    let v = |i: u32| {
-        let p = model.vertices[i as usize];
-        DVec2::new(f64::from(p[0]), f64::from(p[1]))
-    };
-    let outline: Vec<(DVec2, DVec2)> = model
-        .boundary
-        .iter()
-        .flat_map(|l| (0..l.len()).map(move |k| (l[k], l[(k + 1) % l.len()])))
-        .map(|(a, b)| (v(a), v(b)))
-        .collect();
-    let half_width = |p: DVec2| {
-        outline
-            .iter()
-            .map(|&(a, b)| crate::geom::segment_distance(p, a, b))
-            .fold(f64::INFINITY, f64::min)
-    };
-    Some(merge_close(rig, half_width))
+    let outline = Outline::of(model);
+    Some(merge_close(rig, |p| outline.half_width(p)))
 }
 
 /// Merges, shortest first, every bone whose two ends are inner joints (not tips) lying within

@@ -2,6 +2,7 @@
 //! decomposition that attaches every mesh vertex to a bone and classifies vertices and triangles.
 
 pub mod autorig;
+pub mod body;
 pub mod build;
 pub mod decompose;
 pub mod ease;

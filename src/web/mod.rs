@@ -20,6 +20,7 @@ use crate::deform::depth;
 use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
 use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
+use crate::rig::body::exits_of;
 use crate::rig::{autorig, build, posing, roles, Ease, Keys, Pose, Rig, Tune};
 use crate::template::{MaskMode, MaskStroke, Model, ModelParams};
 use wasm_bindgen::prelude::*;
@@ -547,7 +548,8 @@ impl App {
             .doc
             .rig()
             .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
-        let moved = motion.onto_any(rig, follow).map_err(js_err)?;
+        let exits = exits_of(self.doc.model(), rig);
+        let moved = motion.onto_any(rig, &exits, follow).map_err(js_err)?;
         let unmatched: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
         self.put_keys(moved.keys, motion.fps as f32)?;
         Ok(unmatched.join(", "))
@@ -1061,7 +1063,9 @@ impl App {
             .doc
             .rig()
             .ok_or_else(|| JsError::new("rig the character before putting a motion on it"))?;
-        let keys = crate::capture::retarget::retarget(track, bones, rig, follow).map_err(js_err)?;
+        let exits = exits_of(self.doc.model(), rig);
+        let keys = crate::capture::retarget::retarget(track, bones, rig, &exits, follow)
+            .map_err(js_err)?;
         self.put_keys(keys, fps)
     }
 

@@ -12,6 +12,7 @@ use super::chains::ChainRetarget;
 use super::retarget::{retarget_any, Follow};
 use super::tracker::{track, TrackParams};
 use super::{CaptureError, Init, Rect, Track, TrackedFrame};
+use crate::rig::body::{Anatomy, Exits};
 use crate::rig::{Keys, Rig};
 use glam::Vec2;
 use image::{Rgba, RgbaImage};
@@ -35,19 +36,32 @@ impl Motion {
     /// carries every frame's bones as they are turned and stretched from rest, and that first
     /// key (the target's own rest) is dropped.
     pub fn onto(&self, target: &Rig) -> Result<Keys, CaptureError> {
-        self.onto_any(target, Follow::Turns).map(|r| r.keys)
+        self.onto_any(target, &Exits::new(), Follow::Turns)
+            .map(|r| r.keys)
     }
 
-    /// As [`Motion::onto`], for a rig of any shape (chain by chain, `chains`), with the rig's
-    /// parts the motion has nothing for.
-    pub fn onto_any(&self, target: &Rig, follow: Follow) -> Result<ChainRetarget, CaptureError> {
+    /// As [`Motion::onto`], for a rig of any shape (chain by chain, `chains`) whose limbs leave
+    /// its body at `exits` (`rig::body`), with the rig's parts the motion has nothing for.
+    pub fn onto_any(
+        &self,
+        target: &Rig,
+        exits: &Exits,
+        follow: Follow,
+    ) -> Result<ChainRetarget, CaptureError> {
         let mut frames = Vec::with_capacity(self.frames.len() + 1);
         frames.push(TrackedFrame {
             joints: self.rest.clone(),
             confidence: vec![1.0; self.rest.len()],
         });
         frames.extend(self.frames.iter().cloned());
-        let mut out = retarget_any(&Track { frames }, &self.bones, target, follow)?;
+        let source = self.anatomy();
+        let mut out = retarget_any(
+            &Track { frames },
+            (&self.bones, &source.exits),
+            target,
+            exits,
+            follow,
+        )?;
         out.keys.keys.remove(0);
         for (t, k) in out.keys.keys.iter_mut().enumerate() {
             k.frame = t as i64;
@@ -57,9 +71,26 @@ impl Motion {
 
     /// How far, at most, a bone of `target` strays in `keys` (this motion on it, one key a
     /// frame) from the turn of the motion's part it follows, in degrees (`chains::turn_error`).
-    pub fn turn_error(&self, target: &Rig, keys: &Keys) -> Option<f64> {
-        let source = crate::rig::roles::assign(&self.rest, &self.bones);
-        super::chains::turn_error(&self.rest, &self.frames, &source, target, keys)
+    pub fn turn_error(&self, target: &Rig, exits: &Exits, keys: &Keys) -> Option<f64> {
+        let target_parts = Anatomy {
+            roles: target.roles(),
+            exits: exits.clone(),
+        };
+        let source = self.anatomy();
+        super::chains::turn_error(
+            &self.rest,
+            &self.frames,
+            &source,
+            target,
+            &target_parts,
+            keys,
+        )
+    }
+
+    /// The performer's chains and where its limbs leave its body: the performer is drawn like
+    /// the sample, its collar and hip bones inside the body.
+    fn anatomy(&self) -> Anatomy {
+        Anatomy::by_shape(&self.rest, &self.bones)
     }
 }
 
@@ -367,7 +398,7 @@ mod tests {
         let animal = poses::Figure::FourLegged.rig().unwrap();
         let walk = stored("walk")
             .unwrap()
-            .onto_any(&animal, Follow::Turns)
+            .onto_any(&animal, &Exits::new(), Follow::Turns)
             .unwrap();
         // The figure's legs drive the back legs, its arms the front legs; nothing drives a tail.
         assert_eq!(walk.unmatched, vec![Role::Tail]);
@@ -383,7 +414,7 @@ mod tests {
         let figure = crate::sample::rig(512).unwrap();
         let trot = stored("animal_walk")
             .unwrap()
-            .onto_any(&figure, Follow::Turns)
+            .onto_any(&figure, &Exits::new(), Follow::Turns)
             .unwrap();
         assert!(trot.unmatched.is_empty(), "{:?}", trot.unmatched);
         let roles = figure.roles();
