@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""§4.1 The tracker on clips of figures drawn at random (`examples/clips.rs`): every clip of the
+`tuning` set (seeds 1–20) and the `heldout` set (seeds 1001–1020, fixed before any tuning and
+only to be measured) tracked from 15 px squares on the first frame's joints, in each mode, and
+measured over frames 1–30 against the true joints. Prints, per clip and mode, the mean and
+95th-percentile error (issue 29's target: ≤ 3 px and ≤ 8 px) and whether a left or right limb
+end is swapped or merged at frame 30 (tracked nearer the other side's true place than its own),
+then per set how many clips meet the target.
+
+Run: cargo build --release && cargo run --release --example clips && python3 scripts/track-clips.py [DIR]
+"""
+
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+CLI = pathlib.Path(__file__).resolve().parent.parent / "target" / "release" / "skelanim"
+MODES = os.environ.get("MODES", "robust,paper").split(",")
+FRAMES = 30
+# Near and far sides' elbows, hands, knees and ankles (examples/clips.rs numbers the joints).
+PAIRS = [(4, 7), (5, 8), (10, 13), (11, 14)]
+
+
+def errors(track, truth):
+    out = []
+    for f, t in zip(track["frames"][1 : FRAMES + 1], truth["frames"][1 : FRAMES + 1]):
+        for a, b in zip(f["joints"], t["joints"]):
+            out.append(math.dist(a, b))
+    return out
+
+
+def mixed(track, truth):
+    """Limb ends at frame 30 nearer the other side's true place than their own."""
+    f, t = track["frames"][FRAMES]["joints"], truth["frames"][FRAMES]["joints"]
+    bad = 0
+    for a, b in PAIRS:
+        if math.dist(t[a], t[b]) < 12:
+            continue
+        for j, other in ((a, b), (b, a)):
+            if math.dist(f[j], t[other]) < math.dist(f[j], t[j]):
+                bad += 1
+    return bad
+
+
+def main():
+    folder = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/clips")
+    clips = sorted(p.name[: -len(".gif")] for p in folder.glob("*.gif"))
+    summary = {}
+    print("| clip | mode | mean px | 95th px | mixed limb ends at frame 30 |")
+    print("|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in clips:
+            truth = json.loads((folder / f"{name}.truth.json").read_text())
+            for mode in MODES:
+                out = pathlib.Path(tmp, f"{name}-{mode}.json")
+                r = subprocess.run(
+                    [str(CLI), "track", str(folder / f"{name}.gif"), "--init", str(folder / f"{name}.init.json"), "--mode", mode, "--json", str(out)],
+                    capture_output=True,
+                    text=True,
+                )
+                if r.returncode != 0:
+                    print(f"| {name} | {mode} | failed: {r.stderr.strip().splitlines()[-1]} | | |")
+                    continue
+                track = json.loads(out.read_text())
+                e = sorted(errors(track, truth))
+                mean, p95 = sum(e) / len(e), e[len(e) * 95 // 100]
+                m = mixed(track, truth)
+                print(f"| {name} | {mode} | {mean:.1f} | {p95:.1f} | {m} |")
+                s = summary.setdefault((name.split("-")[0], mode), [0, 0, 0, 0, 0, 0])
+                s[0] += 1
+                s[1] += mean <= 3 and p95 <= 8
+                s[2] += m == 0
+                if "alike" in name:
+                    s[3] += 1
+                    s[4] += mean <= 3 and p95 <= 8
+                s[5] += mean
+    print()
+    print("| set | mode | clips | within 3 / 8 px | no mixed limb at frame 30 | alike clips within 3 / 8 px | mean of means px |")
+    print("|---|---|---|---|---|---|---|")
+    for (set_, mode), s in sorted(summary.items()):
+        print(f"| {set_} | {mode} | {s[0]} | {s[1]} | {s[2]} | {s[4]} of {s[3]} | {s[5] / s[0]:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
