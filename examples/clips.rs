@@ -19,30 +19,19 @@ use image::{Delay, Frame, Rgba, RgbaImage};
 use skelanim::geom::segment_distance_f32;
 use std::path::{Path, PathBuf};
 
-/// A small deterministic generator (the clips must be the same on every machine).
-struct Rand(u64);
+mod common;
+use common::Rand;
 
-impl Rand {
-    fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
-    }
-    fn chance(&mut self, p: f32) -> bool {
-        self.next() < p
-    }
-    fn colour(&mut self) -> [f32; 3] {
-        [
-            self.range(20.0, 235.0),
-            self.range(20.0, 235.0),
-            self.range(20.0, 235.0),
-        ]
-    }
+fn chance(r: &mut Rand, p: f32) -> bool {
+    r.next() < p
+}
+
+fn colour(r: &mut Rand) -> [f32; 3] {
+    [
+        r.range(20.0, 235.0),
+        r.range(20.0, 235.0),
+        r.range(20.0, 235.0),
+    ]
 }
 
 /// The joints, numbered as the sample's skeleton is laid out here: pelvis 0, neck 1, head 2; the
@@ -111,16 +100,16 @@ impl Figure {
         let torso = size * r.range(0.28, 0.36);
         let leg = size * r.range(0.40, 0.48);
         let arm = torso * r.range(1.0, 1.3);
-        let skin = r.colour();
-        let body = r.colour();
-        let one_colour = r.chance(0.2);
-        let alike = one_colour || r.chance(0.5);
-        let arm_colour = if one_colour { body } else { r.colour() };
-        let leg_colour = if one_colour { body } else { r.colour() };
+        let skin = colour(r);
+        let body = colour(r);
+        let one_colour = chance(r, 0.2);
+        let alike = one_colour || chance(r, 0.5);
+        let arm_colour = if one_colour { body } else { colour(r) };
+        let leg_colour = if one_colour { body } else { colour(r) };
         let limbs = if alike {
             [arm_colour, arm_colour, leg_colour, leg_colour]
         } else {
-            [arm_colour, r.colour(), leg_colour, r.colour()]
+            [arm_colour, colour(r), leg_colour, colour(r)]
         };
         let thigh_share = r.range(0.45, 0.55);
         let upper_share = r.range(0.45, 0.55);
@@ -140,7 +129,7 @@ impl Figure {
             skin,
             body,
             limbs,
-            stripes: r.chance(0.3).then(|| r.range(6.0, 14.0)),
+            stripes: chance(r, 0.3).then(|| r.range(6.0, 14.0)),
             alike,
         }
     }
@@ -321,11 +310,11 @@ enum Backdrop {
 impl Backdrop {
     fn random(r: &mut Rand, w: f32, h: f32) -> Backdrop {
         match (r.next() * 3.0) as u32 {
-            0 => Backdrop::Plain(r.colour()),
-            1 => Backdrop::Textured(r.colour(), r.range(10.0, 40.0)),
+            0 => Backdrop::Plain(colour(r)),
+            1 => Backdrop::Textured(colour(r), r.range(10.0, 40.0)),
             _ => Backdrop::Photo(
-                r.colour(),
-                r.colour(),
+                colour(r),
+                colour(r),
                 [(); 4].map(|()| (r.range(0.0, w), r.range(0.0, h), r.range(20.0, 90.0))),
             ),
         }
@@ -397,9 +386,9 @@ fn clip(set: &str, seed: u64) -> Clip {
     let cycle_s = r.range(0.8, 1.6);
     let amp = r.range(0.8, 1.2);
     let drift = r.range(-1.0, 1.0) * 24.0 / fps as f32;
-    let swap_at = r.chance(0.25).then(|| r.range(10.0, 30.0) as usize);
+    let swap_at = chance(&mut r, 0.25).then(|| r.range(10.0, 30.0) as usize);
     let backdrop = Backdrop::random(&mut r, w as f32, h as f32);
-    let mirror = r.chance(0.5);
+    let mirror = chance(&mut r, 0.5);
     let start = r.next();
     let n = 40;
     let base = Vec2::new(w as f32 * 0.5 - drift * n as f32 * 0.5, h as f32 * 0.55);

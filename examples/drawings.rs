@@ -21,21 +21,8 @@ use skelanim::template::work::working;
 use skelanim::template::MaskMode;
 use std::path::{Path, PathBuf};
 
-/// A small deterministic generator (the pictures must be the same on every machine).
-struct Rand(u64);
-
-impl Rand {
-    fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / (1u64 << 24) as f32
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
-    }
-}
+mod common;
+use common::Rand;
 
 /// One part of a figure: a disc, or a capsule (a limb with round ends).
 #[derive(Clone, Copy)]
