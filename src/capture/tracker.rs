@@ -3,7 +3,8 @@
 //! `w_a·D_c + w_b·D_g` (`w_a = 1/255²` on the mean squared RGB difference, `w_b = 1/r²` on the
 //! squared distance from the prediction).
 //!
-//! `Mode::Paper` is exactly that, matching against the previous frame. `Mode::Robust` (the
+//! `Mode::Paper` is exactly that, matching against the previous frame, but for one addition in
+//! both modes: the prediction is kept within r of the picture (see `step`). `Mode::Robust` (the
 //! default) keeps the same cost but adds what the paper lacks where limbs cross and turn: joints
 //! are tracked parents first and predicted from their parent's new position and their bone's
 //! recent motion, the template mixes the first frame's with the last match (no drift, but it
