@@ -2,9 +2,9 @@
 //! hips) may run first through the body the hub sits in (a collar, a hip bone) and then along the
 //! limb; retargeting pairs the stretch inside the body with the source's stretch inside its body
 //! and the limb with its limb, so a collar does not swing with an arm. The place is read off the
-//! silhouette: along the chain, the shape's
-//! half-width across it (the body's there) falls as the chain crosses the body and levels off
-//! at the limb's own half-width; the limb starts where it has fallen to a little more than that.
+//! silhouette: along the chain, the shape's half-width across it (the body's there) falls as the
+//! chain crosses the body and levels off at the limb's own half-width; the limb starts where it
+//! has fallen to a little more than that.
 
 use super::roles::{Role, Roles};
 use super::Rig;
@@ -16,8 +16,8 @@ use std::collections::BTreeMap;
 const LIMB_SHARE: f64 = 1.5;
 /// …plus this many pixels (so a limb one stroke thin is not cut inside its own stroke).
 const LIMB_PX: f64 = 1.0;
-/// A body less than this many times as wide as the limb at the hub is the limb's own start (a
-/// blob's thick legs): the chain has no stretch inside a body.
+/// A chain whose inner half is nowhere this many times as wide as the limb starts at its limb
+/// (a blob's thick legs): it has no stretch inside a body.
 const BODY_SHARE: f64 = 2.0;
 /// Points sampled along a chain for its half-width.
 const SAMPLES: usize = 256;
@@ -97,7 +97,8 @@ impl Outline {
     /// The shape's half-width across the direction `along` at `p`: half the span, through `p`
     /// and square to `along`, between the outline's nearest crossings on either side. Unlike the
     /// distance to the outline, a notch ahead (the crotch between two legs, the neck above the
-    /// shoulders) does not count; a point outside the shape has its distance to the outline.
+    /// shoulders) does not count. Where a side has no crossing (a point outside the shape), the
+    /// distance to the outline stands for it.
     pub fn width_across(&self, p: DVec2, along: DVec2) -> f64 {
         let n = along.normalize_or_zero().perp();
         if n == DVec2::ZERO {
