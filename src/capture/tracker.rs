@@ -1157,6 +1157,18 @@ fn same_size(frames: &[RgbaImage]) -> Result<(), CaptureError> {
     Ok(())
 }
 
+/// Refuses a sequence of fewer than two frames: tracking follows the joints from frame to frame.
+pub fn enough_frames(count: usize) -> Result<(), CaptureError> {
+    if count < 2 {
+        return Err(CaptureError::Track(format!(
+            "the sequence has {count} frame{}: tracking follows the joints from frame to frame, \
+             so it needs two or more",
+            if count == 1 { "" } else { "s" }
+        )));
+    }
+    Ok(())
+}
+
 /// Tracks every joint of `init` through `frames` (the first frame is where the rectangles are).
 pub fn track(
     frames: &[RgbaImage],
@@ -1164,6 +1176,7 @@ pub fn track(
     params: TrackParams,
 ) -> Result<Track, CaptureError> {
     same_size(frames)?;
+    enough_frames(frames.len())?;
     let mut tracker = Tracker::new(&frames[0], init, params)?;
     let mut out = vec![tracker.reference()];
     out.extend(frames[1..].iter().map(|img| tracker.step(img)));

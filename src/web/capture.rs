@@ -214,6 +214,7 @@ impl TrackJob {
             )));
         };
         let (tracker, out) = if from == 0 {
+            crate::capture::tracker::enough_frames(frames.images.len()).map_err(js_err)?;
             let (w, h) = frames.size();
             init.validate(w, h).map_err(js_err)?;
             let t = Tracker::new(reference, &init, params).map_err(js_err)?;

@@ -36,10 +36,10 @@ function joints(t: number): [number, number][] {
   return p;
 }
 
-function gif(): Buffer {
-  const buf = new Uint8Array(W * H * FRAMES + 100_000);
+function gif(frames = FRAMES): Buffer {
+  const buf = new Uint8Array(W * H * frames + 100_000);
   const writer = new GifWriter(buf, W, H, { loop: 0, palette: PALETTE });
-  for (let t = 0; t < FRAMES; t++) {
+  for (let t = 0; t < frames; t++) {
     const js = joints(t);
     const px = new Uint8Array(W * H);
     for (let y = 0; y < H; y++) {
@@ -172,6 +172,20 @@ test("a broken GIF is refused with the work kept, and a built-in walk goes on in
   await page.locator("#apply-library").click();
   await revisionAbove(page, rev);
   await expect(page.locator("#frames .frame.key")).toHaveCount(24);
+});
+
+test("a GIF of one frame cannot be tracked: the page says so and the marked joints stay", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#capture-file").setInputFiles({ name: "still.gif", mimeType: "image/gif", buffer: gif(1) });
+  await expect(layer(page)).toBeVisible();
+  await page.locator("#capture-from-rig").click();
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  await page.locator("#capture-track").click();
+  await expect(page.locator("#capture-hint")).toContainText("needs two or more");
+  await expect(layer(page)).toBeVisible();
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  await page.screenshot({ path: info.outputPath("one-frame.png") });
 });
 
 /** The tracked joints the capture layer shows at its current frame. */
