@@ -266,20 +266,16 @@ fn layers(f: &Figure, j: &[Vec2], swapped: bool) -> Vec<Layer> {
         colour,
         stripes: f.stripes,
     };
-    let arm = |k: usize, c: [f32; 3]| {
+    // A limb from joint k: its upper bone, and the lower a little thinner.
+    let limb = |k: usize, width: f32, c: [f32; 3]| {
         vec![
-            layer(k, k + 1, f.arm_width, c),
-            layer(k + 1, k + 2, f.arm_width * 0.9, c),
+            layer(k, k + 1, width, c),
+            layer(k + 1, k + 2, width * 0.9, c),
         ]
     };
-    let leg = |k: usize, c: [f32; 3]| {
-        vec![
-            layer(k, k + 1, f.leg_width, c),
-            layer(k + 1, k + 2, f.leg_width * 0.9, c),
-        ]
-    };
-    let far: Vec<Layer> = [arm(6, f.limbs[1]), leg(12, f.limbs[3])].concat();
-    let near: Vec<Layer> = [leg(9, f.limbs[2]), arm(3, f.limbs[0])].concat();
+    let (arm, leg) = (f.arm_width, f.leg_width);
+    let far: Vec<Layer> = [limb(6, arm, f.limbs[1]), limb(12, leg, f.limbs[3])].concat();
+    let near: Vec<Layer> = [limb(9, leg, f.limbs[2]), limb(3, arm, f.limbs[0])].concat();
     let body = vec![
         Layer {
             a: j[0],

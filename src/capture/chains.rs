@@ -484,14 +484,7 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(raised.clone())],
         };
-        let out = retarget_chains(
-            &track,
-            &sr.clone().into(),
-            &dst,
-            &dr.clone().into(),
-            Follow::Directions,
-        )
-        .unwrap();
+        let out = by_roles(&track, &sr, &dst, &dr, Follow::Directions).unwrap();
         let arm = &sr[&Role::ArmLeft];
         let want = (vec(raised[arm[arm.len() - 1]]) - vec(raised[arm[0]])).to_angle();
         let chain = &dr[&Role::ArmLeft];
@@ -506,14 +499,7 @@ mod tests {
             );
         }
         // Following turns, it is 40° off that (its own rest plus the source's raise).
-        let turns = retarget_chains(
-            &track,
-            &sr.clone().into(),
-            &dst,
-            &dr.clone().into(),
-            Follow::Turns,
-        )
-        .unwrap();
+        let turns = by_roles(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         let w = &chain[..2];
         let got = (vec(turns.keys.keys[1].joints[w[1]]) - vec(turns.keys.keys[1].joints[w[0]]))
             .to_angle();
@@ -539,14 +525,7 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(both)],
         };
-        let out = retarget_chains(
-            &track,
-            &sr.clone().into(),
-            &dst,
-            &dr.clone().into(),
-            Follow::Turns,
-        )
-        .unwrap();
+        let out = by_roles(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert!(out.unmatched.is_empty());
         let k = &out.keys.keys;
         assert_eq!(k[0].joints, dst.joints);
@@ -582,30 +561,34 @@ mod tests {
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(src.joints.clone())],
         };
-        let out = retarget_chains(
-            &track,
-            &sr.clone().into(),
-            &dst,
-            &dr.clone().into(),
-            Follow::Turns,
-        )
-        .unwrap();
+        let out = by_roles(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert_eq!(out.unmatched, vec![Role::ArmLeft]);
         // Nothing in common at all is refused with the parts named.
         let none: Roles = [(Role::Tail, vec![0, 1])].into();
-        let err = retarget_chains(
-            &track,
-            &none.clone().into(),
-            &dst,
-            &dr.clone().into(),
-            Follow::Turns,
-        )
-        .unwrap_err()
-        .to_string();
+        let err = by_roles(&track, &none, &dst, &dr, Follow::Turns)
+            .unwrap_err()
+            .to_string();
         assert!(
             err.contains("no part in common") && err.contains("tail"),
             "{err}"
         );
+    }
+
+    /// `retarget_chains` between rigs whose chains all start at their limb.
+    fn by_roles(
+        track: &Track,
+        source: &Roles,
+        target: &Rig,
+        target_roles: &Roles,
+        follow: Follow,
+    ) -> Result<ChainRetarget, CaptureError> {
+        retarget_chains(
+            track,
+            &source.clone().into(),
+            target,
+            &target_roles.clone().into(),
+            follow,
+        )
     }
 
     /// The angle of `joints`' bone `a`–`b`.

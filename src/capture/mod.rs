@@ -113,28 +113,19 @@ impl Init {
         let n = self.rects.len();
         // The joints are tracked parents first along the bones, so the bones must be a forest:
         // a bone between two joints already joined closes a cycle.
-        let mut group: Vec<usize> = (0..n).collect();
-        let root = |group: &mut Vec<usize>, mut j: usize| {
-            while group[j] != j {
-                group[j] = group[group[j]];
-                j = group[j];
-            }
-            j
-        };
+        let mut joined = crate::rig::tree::Joined::new(n);
         for (k, &[a, b]) in self.bones.iter().enumerate() {
             if a >= n || b >= n || a == b {
                 return Err(CaptureError::Init(format!(
                     "bone {k} joins rectangles {a} and {b}, but there are {n} rectangles"
                 )));
             }
-            let (ra, rb) = (root(&mut group, a), root(&mut group, b));
-            if ra == rb {
+            if !joined.join(a, b) {
                 return Err(CaptureError::Init(format!(
                     "bone {k} ({a}–{b}) closes a loop: a skeleton's bones branch but never join \
                      up again"
                 )));
             }
-            group[ra] = rb;
         }
         Ok(())
     }

@@ -107,14 +107,7 @@ impl Rig {
         }
         check_finite(&self.joints)?;
         let n = self.joints.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn root(parent: &mut [usize], mut a: usize) -> usize {
-            while parent[a] != a {
-                parent[a] = parent[parent[a]];
-                a = parent[a];
-            }
-            a
-        }
+        let mut joined = super::tree::Joined::new(n);
         let mut seen = std::collections::HashMap::new();
         for (b, &[i, j]) in self.bones.iter().enumerate() {
             for joint in [i, j] {
@@ -133,11 +126,9 @@ impl Rig {
                 return Err(RigError::DuplicateBone(other, b));
             }
             seen.insert((i.min(j), i.max(j)), b);
-            let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-            if ri == rj {
+            if !joined.join(i, j) {
                 return Err(RigError::Cycle(b));
             }
-            parent[ri] = rj;
             if self.joint(i).distance(self.joint(j)) < MIN_BONE_LENGTH {
                 return Err(RigError::ZeroLengthBone(b));
             }

@@ -1,6 +1,32 @@
 //! §3.2 The bones as a tree over the joints: one breadth-first walk, parents before children,
 //! shared by the auto rig's joint order, the tracker's parent-first tracking and retargeting's
-//! bone placement.
+//! bone placement; and the check that no bone closes a loop, shared by a rig's and a tracked
+//! skeleton's validation.
+
+/// Which joints the bones seen so far join (union–find), to tell a bone that closes a loop.
+pub struct Joined(Vec<usize>);
+
+impl Joined {
+    pub fn new(n: usize) -> Joined {
+        Joined((0..n).collect())
+    }
+
+    fn root(&mut self, mut a: usize) -> usize {
+        while self.0[a] != a {
+            self.0[a] = self.0[self.0[a]];
+            a = self.0[a];
+        }
+        a
+    }
+
+    /// Joins joints `a` and `b` (both below `n`); false where they were joined already, so a
+    /// bone between them closes a loop.
+    pub fn join(&mut self, a: usize, b: usize) -> bool {
+        let (ra, rb) = (self.root(a), self.root(b));
+        self.0[ra] = rb;
+        ra != rb
+    }
+}
 
 /// The joints reachable from `starts`, breadth first (each start not yet reached begins a new
 /// tree), with each reached joint's parent and the bone to it (`None` for a tree's start).
