@@ -11,9 +11,32 @@ fn tracking(c: &mut Criterion) {
     group.sample_size(10);
     for (name, mode) in [("paper", Mode::Paper), ("robust", Mode::Robust)] {
         group.bench_function(format!("{name}/10 joints/30 frames"), |b| {
-            b.iter(|| track(black_box(&frames), &init, TrackParams { radius: 16, mode }))
+            b.iter(|| {
+                track(
+                    black_box(&frames),
+                    &init,
+                    TrackParams {
+                        radius: 16,
+                        mode,
+                        ..TrackParams::default()
+                    },
+                )
+            })
         });
     }
+    let (frames, init) = skelanim::capture::synthetic::walking_figure(30);
+    group.bench_function("figure/15 joints at 512 px/30 frames", |b| {
+        b.iter(|| {
+            track(
+                black_box(&frames),
+                &init,
+                TrackParams {
+                    mode: Mode::Figure,
+                    ..TrackParams::default()
+                },
+            )
+        })
+    });
     group.finish();
 }
 

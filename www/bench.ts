@@ -65,7 +65,7 @@ async function run(): Promise<void> {
     });
   }
   const track = [];
-  for (const mode of ["paper", "robust"]) {
+  for (const mode of ["paper", "robust", "figure"]) {
     time_track(10, mode, 1); // warm-up
     const t = time_track(30, mode, 5) as { frames: number; joints: number; times_ms: number[] };
     const ms = median(t.times_ms);

@@ -159,7 +159,8 @@ enum Command {
         /// Search radius in pixels.
         #[arg(long, default_value_t = skelanim::capture::tracker::DEFAULT_RADIUS)]
         radius: u32,
-        /// "robust" (default) or "paper" (the paper's method exactly).
+        /// "robust" (default), "paper" (the paper's method exactly) or "figure" (the whole figure
+        /// at once, as layers).
         #[arg(long, default_value = "robust")]
         mode: String,
         /// Where to write track.json.
@@ -172,6 +173,9 @@ enum Command {
         /// The track.json a correction applies to.
         #[arg(long, requires = "correct")]
         track: Option<PathBuf>,
+        /// A setting of the figure mode, NAME=VALUE (repeatable), e.g. `--set pull=0.2`.
+        #[arg(long = "set")]
+        settings: Vec<String>,
     },
     /// A drawing, walking: picture → mask → mesh → automatic rig → a built-in motion → GIF.
     Drawing {
@@ -652,21 +656,31 @@ fn run(cli: Cli) -> Result<(), CliError> {
             json,
             correct,
             track: previous,
+            settings,
         } => {
             use skelanim::capture::tracker::{track, track_from, Mode, TrackParams};
             let mode = match mode.as_str() {
                 "robust" => Mode::Robust,
                 "paper" => Mode::Paper,
+                "figure" => Mode::Figure,
                 other => {
                     return Err(CliError::Input(format!(
-                        "--mode must be robust or paper, got {other:?}"
+                        "--mode must be robust, paper or figure, got {other:?}"
                     )))
                 }
             };
             let init: skelanim::capture::Init = read_json(&init)?;
             let seq = read_frames(&frames)?;
             let t = Instant::now();
-            let params = TrackParams { radius, mode };
+            let mut figure = skelanim::capture::figure::Params::default();
+            for s in &settings {
+                figure.set(s).map_err(|e| CliError::Input(e.to_string()))?;
+            }
+            let params = TrackParams {
+                radius,
+                mode,
+                figure,
+            };
             let result = match (correct, previous) {
                 (Some(correct), Some(previous)) => {
                     let c: Correction = read_json(&correct)?;

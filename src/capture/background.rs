@@ -73,7 +73,7 @@ impl Background {
 }
 
 /// The per-pixel, per-channel median of (up to `MEDIAN_FRAMES` of) the frames.
-fn median(frames: &[RgbaImage]) -> RgbaImage {
+pub(crate) fn median(frames: &[RgbaImage]) -> RgbaImage {
     let Some(first) = frames.first() else {
         return RgbaImage::new(0, 0);
     };

@@ -5,6 +5,7 @@
 
 pub mod background;
 pub mod chains;
+pub mod figure;
 pub mod frames;
 pub mod library;
 mod limb;

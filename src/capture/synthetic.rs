@@ -35,3 +35,86 @@ pub fn ten_joints(n: usize) -> (Vec<RgbaImage>, Init) {
     let bones = (1..10).map(|j| [j - 1, j]).collect();
     (frames, Init { rects, bones })
 }
+
+/// `n` frames of a 512×512 figure of 15 joints walking in profile (capsules over a textured
+/// backdrop: body, head, two arms and two legs alike in colour), and 15×15 rectangles on its
+/// first frame's joints: the figure tracker's benchmark.
+pub fn walking_figure(n: usize) -> (Vec<RgbaImage>, Init) {
+    let bones: Vec<[usize; 2]> = vec![
+        [0, 1],
+        [1, 2],
+        [1, 3],
+        [3, 4],
+        [4, 5],
+        [1, 6],
+        [6, 7],
+        [7, 8],
+        [0, 9],
+        [9, 10],
+        [10, 11],
+        [0, 12],
+        [12, 13],
+        [13, 14],
+    ];
+    let joints = |t: usize| {
+        let s = (t as f32 * 0.3).sin();
+        let pelvis = Vec2::new(220.0 + 2.0 * t as f32, 250.0);
+        let neck = pelvis - Vec2::new(0.0, 130.0);
+        let dir = |a: f32| Vec2::new(a.sin(), a.cos());
+        let limb = |root: Vec2, a: f32, bend: f32, l: f32| {
+            let mid = root + dir(a) * l;
+            [root, mid, mid + dir(a + bend) * l * 0.9]
+        };
+        let mut j = vec![pelvis, neck, neck - Vec2::new(0.0, 45.0)];
+        j.extend(limb(neck + Vec2::new(4.0, 10.0), -0.5 * s, 0.4, 60.0));
+        j.extend(limb(neck + Vec2::new(-4.0, 10.0), 0.5 * s, 0.4, 60.0));
+        j.extend(limb(pelvis + Vec2::new(4.0, 0.0), 0.45 * s, -0.3, 80.0));
+        j.extend(limb(pelvis + Vec2::new(-4.0, 0.0), -0.45 * s, -0.3, 80.0));
+        j
+    };
+    // Back to front: the far limbs, the body and head, the near limbs; (bone, half-width).
+    let drawn = [
+        (11, 12.0),
+        (12, 11.0),
+        (13, 11.0),
+        (5, 9.0),
+        (6, 8.0),
+        (7, 8.0),
+        (0, 28.0),
+        (1, 26.0),
+        (8, 12.0),
+        (9, 11.0),
+        (10, 11.0),
+        (2, 9.0),
+        (3, 8.0),
+        (4, 8.0),
+    ];
+    let frames = (0..n)
+        .map(|t| {
+            let j = joints(t);
+            RgbaImage::from_fn(512, 512, |x, y| {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let mut c = {
+                    let v = ((x * 7 + y * 13) % 40) as u8;
+                    [200 + v / 2, 210, 180 + v]
+                };
+                for &(b, r) in &drawn {
+                    let [a, e] = bones[b];
+                    if crate::geom::segment_distance_f32(p, j[a], j[e]) < r {
+                        c = match b {
+                            0 => [60, 90, 170],
+                            1 => [230, 190, 160],
+                            _ => [180, 60, 50],
+                        };
+                    }
+                }
+                Rgba([c[0], c[1], c[2], 255])
+            })
+        })
+        .collect();
+    let rects = joints(0)
+        .iter()
+        .map(|c| Rect::square(c.x, c.y, 15.0))
+        .collect();
+    (frames, Init { rects, bones })
+}

@@ -14,6 +14,8 @@
 //! the figure: a plain template (the inside of a hand) otherwise matches a backdrop of a like
 //! colour where the hand was.
 //!
+//! `Mode::Figure` is the whole figure at once (`capture::figure`): `Tracker` is either kind.
+//!
 //! A rectangle too plain to place its joint (a square inside a plain hand, which fits anywhere
 //! along the forearm) grows until it takes in an outline. Before a joint with a parent is sought,
 //! its bone's angle is found from the strip of the limb between them (`limb`), searched from the
@@ -62,6 +64,7 @@
 //! never tuned on, all 13 are (the sample's run 2.4 / 7.0, its squats 2.2 / 6.0).
 
 use super::background::plain_border;
+use super::figure::{FigureTracker, Params as FigureParams};
 use super::limb::{self, Limb, Tip};
 use super::pixels;
 use super::{CaptureError, Init, Track, TrackedFrame};
@@ -73,6 +76,8 @@ use image::RgbaImage;
 pub enum Mode {
     Paper,
     Robust,
+    /// The whole figure at once, as layers (`capture::figure`).
+    Figure,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -80,6 +85,8 @@ pub struct TrackParams {
     /// Search radius r, pixels.
     pub radius: u32,
     pub mode: Mode,
+    /// The figure mode's settings (its radius is `radius`).
+    pub figure: FigureParams,
 }
 
 impl Default for TrackParams {
@@ -87,6 +94,7 @@ impl Default for TrackParams {
         TrackParams {
             radius: DEFAULT_RADIUS,
             mode: Mode::Robust,
+            figure: FigureParams::default(),
         }
     }
 }
@@ -437,7 +445,7 @@ fn place_on_limb(
 /// The tracker between frames: the templates, the joints' recent positions and the order they are
 /// sought in. `step` tracks one more frame, so a caller can report progress and stop between
 /// frames.
-pub struct Tracker {
+pub struct JointTracker {
     params: TrackParams,
     w_a: f32,
     w_b: f32,
@@ -531,16 +539,7 @@ fn round(p: Vec2) -> (i32, i32) {
     (p.x.round() as i32, p.y.round() as i32)
 }
 
-impl Tracker {
-    /// Starts at the first frame of a sequence, whose joints are the centres of `init`'s
-    /// rectangles (checked against the frame).
-    pub fn new(first: &RgbaImage, init: &Init, params: TrackParams) -> Result<Self, CaptureError> {
-        let (w, h) = first.dimensions();
-        init.validate(w, h)?;
-        let joints: Vec<[f32; 2]> = init.rects.iter().map(|q| [q.x, q.y]).collect();
-        Self::resume(first, init, &joints, params)
-    }
-
+impl JointTracker {
     /// Starts again at a frame where the joints are known to be at `joints` (a correction): the
     /// templates are cut there, so the corrected frame becomes the reference. The motion is
     /// predicted afresh from there: the frames before a correction are the ones the tracker may
@@ -552,33 +551,7 @@ impl Tracker {
         joints: &[[f32; 2]],
         params: TrackParams,
     ) -> Result<Self, CaptureError> {
-        if !(1..=MAX_RADIUS).contains(&params.radius) {
-            return Err(CaptureError::Track(format!(
-                "the search radius must be 1 to {MAX_RADIUS} pixels, got {}",
-                params.radius
-            )));
-        }
         let n = init.rects.len();
-        let (w, h) = reference.dimensions();
-        let inside = |p: &[f32; 2]| {
-            p.iter().all(|v| v.is_finite())
-                && (0.0..w as f32).contains(&p[0])
-                && (0.0..h as f32).contains(&p[1])
-        };
-        if joints.len() != n || !joints.iter().all(inside) {
-            return Err(CaptureError::Track(format!(
-                "a frame to track from needs {n} joints inside its {w}×{h} picture"
-            )));
-        }
-        if let Some(k) = init
-            .bones
-            .iter()
-            .position(|&[a, b]| a >= n || b >= n || a == b)
-        {
-            return Err(CaptureError::Init(format!(
-                "bone {k} does not join two of the {n} rectangles"
-            )));
-        }
         let r = params.radius as i32;
         let half: Vec<(i32, i32)> = init
             .rects
@@ -593,7 +566,7 @@ impl Tracker {
         let start: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let half: Vec<(i32, i32)> = match params.mode {
             Mode::Paper => half,
-            Mode::Robust => (0..n)
+            Mode::Robust | Mode::Figure => (0..n)
                 .map(|j| grown(reference, round(start[j]), half[j]))
                 .collect(),
         };
@@ -645,7 +618,7 @@ impl Tracker {
                 _ => None,
             })
             .collect();
-        Ok(Tracker {
+        Ok(JointTracker {
             limbs,
             tips,
             on_figure,
@@ -926,7 +899,7 @@ impl Tracker {
             };
             let template = match params.mode {
                 Mode::Paper => self.current[j].clone(),
-                Mode::Robust => {
+                Mode::Robust | Mode::Figure => {
                     // Both templates turned to the bone's predicted angle.
                     let angle =
                         self.parent[j].map_or(0.0, |(p, _)| (predicted - now[p]).to_angle());
@@ -1135,7 +1108,7 @@ impl Tracker {
                     learn_fit(&mut self.strip_typical[j], fits[j]);
                     learn_fit(&mut self.tip_typical[j], tip_fits[j]);
                 }
-                Mode::Robust => self.hidden[j] += 1,
+                Mode::Robust | Mode::Figure => self.hidden[j] += 1,
             }
         }
         TrackedFrame {
@@ -1143,6 +1116,105 @@ impl Tracker {
             confidence,
         }
     }
+}
+
+/// A tracker of either kind: joint by joint (the paper's and the robust mode) or the whole
+/// figure at once.
+pub enum Tracker {
+    Joints(Box<JointTracker>),
+    Figure(Box<FigureTracker>),
+}
+
+impl Tracker {
+    /// Starts at the first frame of a sequence, whose joints are the centres of `init`'s
+    /// rectangles (checked against the frame).
+    pub fn new(first: &RgbaImage, init: &Init, params: TrackParams) -> Result<Self, CaptureError> {
+        let (w, h) = first.dimensions();
+        init.validate(w, h)?;
+        let joints: Vec<[f32; 2]> = init.rects.iter().map(|q| [q.x, q.y]).collect();
+        Self::resume(first, init, &joints, params)
+    }
+
+    /// Starts again at a frame where the joints are known to be at `joints` (a correction).
+    pub fn resume(
+        reference: &RgbaImage,
+        init: &Init,
+        joints: &[[f32; 2]],
+        params: TrackParams,
+    ) -> Result<Self, CaptureError> {
+        check_start(reference, init, joints, params.radius)?;
+        match params.mode {
+            Mode::Figure => {
+                let figure = FigureParams {
+                    radius: params.radius as f32,
+                    ..params.figure
+                };
+                Ok(Tracker::Figure(Box::new(FigureTracker::new(
+                    reference, init, joints, figure,
+                )?)))
+            }
+            _ => Ok(Tracker::Joints(Box::new(JointTracker::resume(
+                reference, init, joints, params,
+            )?))),
+        }
+    }
+
+    pub fn reference(&self) -> TrackedFrame {
+        match self {
+            Tracker::Joints(t) => t.reference(),
+            Tracker::Figure(t) => t.reference(),
+        }
+    }
+
+    /// Lets the figure mode take a still backdrop from the whole sequence.
+    pub fn see_backdrop(&mut self, frames: &[RgbaImage]) {
+        if let Tracker::Figure(t) = self {
+            t.see_backdrop(frames);
+        }
+    }
+
+    pub fn step(&mut self, img: &RgbaImage) -> TrackedFrame {
+        match self {
+            Tracker::Joints(t) => t.step(img),
+            Tracker::Figure(t) => t.step(img),
+        }
+    }
+}
+
+/// Checks the radius, and the joints a tracker starts from against the reference frame.
+fn check_start(
+    reference: &RgbaImage,
+    init: &Init,
+    joints: &[[f32; 2]],
+    radius: u32,
+) -> Result<(), CaptureError> {
+    if !(1..=MAX_RADIUS).contains(&radius) {
+        return Err(CaptureError::Track(format!(
+            "the search radius must be 1 to {MAX_RADIUS} pixels, got {radius}"
+        )));
+    }
+    let n = init.rects.len();
+    let (w, h) = reference.dimensions();
+    let inside = |p: &[f32; 2]| {
+        p.iter().all(|v| v.is_finite())
+            && (0.0..w as f32).contains(&p[0])
+            && (0.0..h as f32).contains(&p[1])
+    };
+    if joints.len() != n || !joints.iter().all(inside) {
+        return Err(CaptureError::Track(format!(
+            "a frame to track from needs {n} joints inside its {w}×{h} picture"
+        )));
+    }
+    if let Some(k) = init
+        .bones
+        .iter()
+        .position(|&[a, b]| a >= n || b >= n || a == b)
+    {
+        return Err(CaptureError::Init(format!(
+            "bone {k} does not join two of the {n} rectangles"
+        )));
+    }
+    Ok(())
 }
 
 fn same_size(frames: &[RgbaImage]) -> Result<(), CaptureError> {
@@ -1178,6 +1250,7 @@ pub fn track(
     same_size(frames)?;
     enough_frames(frames.len())?;
     let mut tracker = Tracker::new(&frames[0], init, params)?;
+    tracker.see_backdrop(frames);
     let mut out = vec![tracker.reference()];
     out.extend(frames[1..].iter().map(|img| tracker.step(img)));
     Ok(Track { frames: out })
@@ -1202,6 +1275,7 @@ pub fn track_from(
     }
     let kept = &track.frames[..from];
     let mut tracker = Tracker::resume(&frames[from], init, joints, params)?;
+    tracker.see_backdrop(frames);
     let mut out = kept.to_vec();
     out.push(tracker.reference());
     out.extend(frames[from + 1..].iter().map(|img| tracker.step(img)));
@@ -1325,6 +1399,7 @@ pub(crate) mod tests {
         TrackParams {
             radius,
             mode: Mode::Robust,
+            ..TrackParams::default()
         }
     }
 
@@ -1531,10 +1606,11 @@ pub(crate) mod tests {
         }
 
         /// A tracker that has followed the standing figure for three frames.
-        fn tracked(&self) -> Tracker {
+        fn tracked(&self) -> JointTracker {
             let img = self.image(true);
             let init = squares(&[self.neck, self.crown, self.hip], &[[0, 1], [0, 2]]);
-            let mut tracker = Tracker::new(&img, &init, robust(24)).unwrap();
+            let joints: Vec<[f32; 2]> = init.rects.iter().map(|q| [q.x, q.y]).collect();
+            let mut tracker = JointTracker::resume(&img, &init, &joints, robust(24)).unwrap();
             for _ in 0..3 {
                 tracker.step(&img);
             }
@@ -1542,7 +1618,7 @@ pub(crate) mod tests {
         }
 
         /// Puts the head's bone where it was lost.
-        fn lose(&self, tracker: &mut Tracker) {
+        fn lose(&self, tracker: &mut JointTracker) {
             tracker.history[1] = vec![self.lost; 3];
             tracker.last_rel[1] = self.lost - self.neck;
             tracker.last[1].0 = self.lost;
@@ -1597,7 +1673,16 @@ pub(crate) mod tests {
         let (frames, truth) = swinging_arm(30);
         let init = arm_init(&truth[0]);
         for mode in [Mode::Paper, Mode::Robust] {
-            let t = track(&frames, &init, TrackParams { radius: 16, mode }).unwrap();
+            let t = track(
+                &frames,
+                &init,
+                TrackParams {
+                    radius: 16,
+                    mode,
+                    ..TrackParams::default()
+                },
+            )
+            .unwrap();
             assert_eq!(t.frames.len(), 30);
             let e = errors(&t, &truth);
             let mean = e.iter().sum::<f32>() / e.len() as f32;
@@ -1859,7 +1944,8 @@ pub(crate) mod tests {
             &init,
             TrackParams {
                 radius: 0,
-                mode: Mode::Paper
+                mode: Mode::Paper,
+                ..TrackParams::default()
             }
         )
         .is_err());

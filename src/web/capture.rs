@@ -203,9 +203,14 @@ impl TrackJob {
         let mode = match mode {
             "paper" => Mode::Paper,
             "robust" => Mode::Robust,
+            "figure" => Mode::Figure,
             other => return Err(JsError::new(&format!("no tracking mode {other:?}"))),
         };
-        let params = TrackParams { radius, mode };
+        let params = TrackParams {
+            radius,
+            mode,
+            ..TrackParams::default()
+        };
         let from = from as usize;
         let Some(reference) = frames.images.get(from) else {
             return Err(JsError::new(&format!(
@@ -217,7 +222,8 @@ impl TrackJob {
             crate::capture::tracker::enough_frames(frames.images.len()).map_err(js_err)?;
             let (w, h) = frames.size();
             init.validate(w, h).map_err(js_err)?;
-            let t = Tracker::new(reference, &init, params).map_err(js_err)?;
+            let mut t = Tracker::new(reference, &init, params).map_err(js_err)?;
+            t.see_backdrop(&frames.images);
             let first = t.reference();
             (t, vec![first])
         } else {
@@ -228,7 +234,8 @@ impl TrackJob {
                 ));
             }
             let joints: Vec<[f32; 2]> = joints.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-            let t = Tracker::resume(reference, &init, &joints, params).map_err(js_err)?;
+            let mut t = Tracker::resume(reference, &init, &joints, params).map_err(js_err)?;
+            t.see_backdrop(&frames.images);
             let mut out = before.frames[..from].to_vec();
             out.push(t.reference());
             (t, out)

@@ -117,7 +117,8 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
 }
 
 /// The wasm timing page's tracking measurement: 10 joints, 15×15 templates, r = 16, through a
-/// synthetic `frames`-frame sequence, `runs` times, in `mode` ("paper" or "robust"); the times
+/// synthetic `frames`-frame sequence, `runs` times, in `mode` ("paper" or "robust"; "figure":
+/// a walking figure of 15 joints at 512 px, r = 24); the times
 /// are per run (frames a second = (frames − 1) / time).
 #[wasm_bindgen]
 pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError> {
@@ -130,13 +131,29 @@ pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError
     }
     let mode = match mode {
         "paper" => Mode::Paper,
+        "figure" => Mode::Figure,
         _ => Mode::Robust,
     };
-    let (seq, init) = crate::capture::synthetic::ten_joints(frames.clamp(2, 300) as usize);
+    // The figure mode on a walking figure of 15 joints at 512 px, the joint modes on ten discs.
+    let n = frames.clamp(2, 300) as usize;
+    let (seq, init) = if mode == Mode::Figure {
+        crate::capture::synthetic::walking_figure(n)
+    } else {
+        crate::capture::synthetic::ten_joints(n)
+    };
     let mut times_ms = Vec::new();
     for _ in 0..runs.clamp(1, 50) {
         let t0 = now_ms();
-        track(&seq, &init, TrackParams { radius: 16, mode }).map_err(js_err)?;
+        track(
+            &seq,
+            &init,
+            TrackParams {
+                radius: if mode == Mode::Figure { 24 } else { 16 },
+                mode,
+                ..TrackParams::default()
+            },
+        )
+        .map_err(js_err)?;
         times_ms.push(now_ms() - t0);
     }
     let t = Timing {

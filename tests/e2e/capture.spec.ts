@@ -188,6 +188,88 @@ test("a GIF of one frame cannot be tracked: the page says so and the marked join
   await page.screenshot({ path: info.outputPath("one-frame.png") });
 });
 
+/** A walking figure seen from the side, its two legs alike in colour and crossing (the far
+ * one behind the body): the joints at frame t, in the sample's numbering. */
+function walker(t: number): [number, number][] {
+  const p = joints(0);
+  const pelvis = p[2];
+  const a = 0.55 * Math.cos((2 * Math.PI * t) / (FRAMES - 1));
+  const leg = (hip: [number, number], turn: number): [number, number][] => {
+    const knee: [number, number] = [hip[0] + 30 * Math.sin(turn), hip[1] + 30 * Math.cos(turn)];
+    const bend = turn - 0.25;
+    return [hip, knee, [knee[0] + 28 * Math.sin(bend), knee[1] + 28 * Math.cos(bend)]];
+  };
+  const near = leg([pelvis[0] + 3, pelvis[1] + 4], a);
+  const far = leg([pelvis[0] - 3, pelvis[1] + 4], -a);
+  [9, 10, 11].forEach((j, k) => (p[j] = near[k]));
+  [12, 13, 14].forEach((j, k) => (p[j] = far[k]));
+  return p;
+}
+
+function walkerGif(): Buffer {
+  const buf = new Uint8Array(W * H * FRAMES + 100_000);
+  const writer = new GifWriter(buf, W, H, { loop: 0, palette: [0xececec, 0x3050a0, 0xe0b090, 0xb03c32, ...PALETTE.slice(4)] });
+  // Back to front: the far leg, the body and head, the arms, the near leg; [from, to, half-width, colour].
+  const parts: [number, number, number, number][] = [
+    [2, 12, 5, 3], [12, 13, 5, 3], [13, 14, 4.5, 3],
+    [1, 2, 11, 1], [0, 0, 10, 2],
+    [1, 3, 3, 1], [3, 4, 3, 1], [4, 5, 3, 1], [1, 6, 3, 1], [6, 7, 3, 1], [7, 8, 3, 1],
+    [2, 9, 5, 3], [9, 10, 5, 3], [10, 11, 4.5, 3],
+  ];
+  for (let t = 0; t < FRAMES; t++) {
+    const js = walker(t);
+    const px = new Uint8Array(W * H);
+    for (let y = 0; y < H; y++) {
+      for (let x = 0; x < W; x++) {
+        let c = 0;
+        for (const [a, b, r, colour] of parts) {
+          const [ax, ay] = js[a];
+          const [vx, vy] = [js[b][0] - ax, js[b][1] - ay];
+          const len2 = vx * vx + vy * vy;
+          const u = len2 > 0 ? Math.max(0, Math.min(1, ((x + 0.5 - ax) * vx + (y + 0.5 - ay) * vy) / len2)) : 0;
+          if (Math.hypot(x + 0.5 - ax - u * vx, y + 0.5 - ay - u * vy) < r) c = colour;
+        }
+        px[y * W + x] = c;
+      }
+    }
+    writer.addFrame(0, 0, W, H, Array.from(px), { delay: 8 });
+  }
+  return Buffer.from(buf.subarray(0, writer.end()));
+}
+
+test("the whole-figure mode tracks a walk whose legs look alike without merging them", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#capture-file").setInputFiles({ name: "walker.gif", mimeType: "image/gif", buffer: walkerGif() });
+  await expect(layer(page)).toBeVisible();
+  await page.locator("#capture-from-rig").click();
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  const truth = walker(0);
+  for (let j = 0; j < truth.length; j++) {
+    const at = await rectCentre(page, j);
+    await drag(page, await onCapture(page, at[0], at[1]), await onCapture(page, truth[j][0], truth[j][1]), 4);
+  }
+  await page.locator("#capture-mode").selectOption("figure");
+  await page.locator("#capture-track").click();
+  await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES), { timeout: 60_000 });
+  await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  // At every frame where the legs are apart, each knee and ankle is on its own leg.
+  for (let f = 1; f < FRAMES; f++) {
+    await page.locator("#capture-frame").fill(String(f));
+    const got = await shownJoints(page);
+    const want = walker(f);
+    for (const [a, b] of [[10, 13], [11, 14]]) {
+      if (Math.hypot(want[a][0] - want[b][0], want[a][1] - want[b][1]) < 8) continue;
+      const d = (j: number, k: number) => Math.hypot(got[j][0] - want[k][0], got[j][1] - want[k][1]);
+      expect(d(a, a), `frame ${f} joint ${a}`).toBeLessThan(d(a, b));
+      expect(d(b, b), `frame ${f} joint ${b}`).toBeLessThan(d(b, a));
+      expect(d(a, a)).toBeLessThan(5);
+      expect(d(b, b)).toBeLessThan(5);
+    }
+    if (f === 3) await page.screenshot({ path: info.outputPath("alike-legs-frame-4.png") });
+  }
+  await page.screenshot({ path: info.outputPath("alike-legs-last.png") });
+});
+
 /** The tracked joints the capture layer shows at its current frame. */
 async function shownJoints(page: Page): Promise<[number, number][]> {
   return JSON.parse((await layer(page).getAttribute("data-joints")) ?? "[]") as [number, number][];

@@ -6,7 +6,7 @@ import init, { TrackJob } from "../../pkg/skelanim.js";
 export interface TrackRequest {
   files: Uint8Array[];
   init: string;
-  mode: "robust" | "paper";
+  mode: "robust" | "paper" | "figure";
   radius: number;
   /** 0 for a fresh track, else the corrected frame (with its joints and the track before it). */
   from: number;

@@ -288,7 +288,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     const request: TrackRequest = {
       files,
       init,
-      mode: mode.value === "paper" ? "paper" : "robust",
+      mode: mode.value === "paper" ? "paper" : mode.value === "figure" ? "figure" : "robust",
       radius: Math.round(Number(radius.value)),
       from,
       joints: joints.flat(),

@@ -1,0 +1,242 @@
+//! §4.1 The figure tracker on drawn figures whose true joints are known.
+
+use super::*;
+use crate::capture::tracker::{track, Mode, TrackParams};
+use crate::capture::{Init, Rect, Track};
+use crate::geom::segment_distance_f32;
+
+/// A capsule from `a` to `b`, `r` wide each side, of `colour`, shaded across like a tube.
+struct Capsule {
+    a: Vec2,
+    b: Vec2,
+    r: f32,
+    colour: [f32; 3],
+}
+
+/// The capsules drawn back to front over a backdrop.
+fn draw(w: u32, h: u32, backdrop: [u8; 3], capsules: &[Capsule]) -> RgbaImage {
+    RgbaImage::from_fn(w, h, |x, y| {
+        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let mut c = backdrop.map(f32::from);
+        for k in capsules {
+            let d = segment_distance_f32(p, k.a, k.b);
+            if d < k.r {
+                let shade = 0.8 + 0.2 * (1.0 - d / k.r);
+                c = k.colour.map(|v| v * shade);
+            }
+        }
+        let [r, g, b] = c.map(|v| v.clamp(0.0, 255.0) as u8);
+        image::Rgba([r, g, b, 255])
+    })
+}
+
+fn squares(joints: &[Vec2], bones: &[[usize; 2]]) -> Init {
+    Init {
+        rects: joints
+            .iter()
+            .map(|p| Rect::square(p.x, p.y, 15.0))
+            .collect(),
+        bones: bones.to_vec(),
+    }
+}
+
+fn figure_mode() -> TrackParams {
+    TrackParams {
+        mode: Mode::Figure,
+        ..TrackParams::default()
+    }
+}
+
+fn worst(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
+    track
+        .frames
+        .iter()
+        .zip(truth)
+        .flat_map(|(f, t)| {
+            f.joints
+                .iter()
+                .zip(t)
+                .map(|(a, b)| Vec2::new(a[0], a[1]).distance(*b))
+        })
+        .fold(0.0, f32::max)
+}
+
+/// A body and a two-bone arm swinging in front of it, `turn` radians a frame.
+fn swinging(n: usize, turn: f32) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
+    let mut frames = Vec::new();
+    let mut truth = Vec::new();
+    for t in 0..n {
+        let neck = Vec2::new(100.0 + t as f32, 50.0);
+        let pelvis = neck + Vec2::new(0.0, 70.0);
+        let a = 0.3 + turn * t as f32;
+        let elbow = neck + Vec2::new(a.sin(), a.cos()) * 40.0;
+        let hand = elbow + Vec2::new((a * 1.5).sin(), (a * 1.5).cos()) * 35.0;
+        let caps = [
+            Capsule {
+                a: neck,
+                b: pelvis,
+                r: 16.0,
+                colour: [200.0, 60.0, 60.0],
+            },
+            Capsule {
+                a: neck,
+                b: elbow,
+                r: 6.0,
+                colour: [60.0, 60.0, 210.0],
+            },
+            Capsule {
+                a: elbow,
+                b: hand,
+                r: 5.0,
+                colour: [60.0, 60.0, 210.0],
+            },
+        ];
+        frames.push(draw(220, 200, [230, 230, 200], &caps));
+        truth.push(vec![neck, pelvis, elbow, hand]);
+    }
+    (frames, truth)
+}
+
+#[test]
+fn a_swinging_arm_in_front_of_a_body_is_followed_within_a_pixel_or_two() {
+    let (frames, truth) = swinging(20, 0.12);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let t = track(&frames, &init, figure_mode()).unwrap();
+    let e = worst(&t, &truth);
+    assert!(e < 2.5, "worst error {e}");
+}
+
+/// A body and two legs alike in colour, seen from the side, swinging past each other (the near
+/// leg in front), the figure drifting: `n` frames and the true joints (neck, pelvis, then each
+/// leg's hip, knee and ankle).
+fn scissors(n: usize) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
+    let mut frames = Vec::new();
+    let mut truth = Vec::new();
+    let leg = [70.0, 140.0, 60.0];
+    for t in 0..n {
+        let neck = Vec2::new(90.0 + 1.5 * t as f32, 40.0);
+        let pelvis = neck + Vec2::new(0.0, 80.0);
+        let swing = 0.5 * (t as f32 * 0.35).sin();
+        let mut joints = vec![neck, pelvis];
+        let mut caps = vec![Capsule {
+            a: neck,
+            b: pelvis,
+            r: 18.0,
+            colour: [200.0, 120.0, 40.0],
+        }];
+        let mut legs = Vec::new();
+        for side in [1.0f32, -1.0] {
+            let hip = pelvis + Vec2::new(3.0 * side, 0.0);
+            let a = swing * side;
+            let knee = hip + Vec2::new(a.sin(), a.cos()) * 45.0;
+            let b = a - 0.3 * (1.0 - side * (t as f32 * 0.35).cos()).max(0.0);
+            let ankle = knee + Vec2::new(b.sin(), b.cos()) * 40.0;
+            joints.extend([hip, knee, ankle]);
+            legs.push([
+                Capsule {
+                    a: hip,
+                    b: knee,
+                    r: 8.0,
+                    colour: leg,
+                },
+                Capsule {
+                    a: knee,
+                    b: ankle,
+                    r: 7.0,
+                    colour: leg,
+                },
+            ]);
+        }
+        // The far leg behind the body, the near one in front.
+        let [near, far] = [legs.remove(0), legs.remove(0)];
+        let mut drawn: Vec<Capsule> = far.into_iter().collect();
+        drawn.append(&mut caps);
+        drawn.extend(near);
+        frames.push(draw(240, 230, [235, 235, 245], &drawn));
+        truth.push(joints);
+    }
+    (frames, truth)
+}
+
+const LEG_BONES: [[usize; 2]; 7] = [[0, 1], [1, 2], [2, 3], [3, 4], [1, 5], [5, 6], [6, 7]];
+
+#[test]
+fn two_alike_legs_that_cross_keep_their_sides() {
+    let (frames, truth) = scissors(30);
+    let init = squares(&truth[0], &LEG_BONES);
+    let t = track(&frames, &init, figure_mode()).unwrap();
+    for (f, (got, want)) in t.frames.iter().zip(&truth).enumerate() {
+        let at = |j: usize| Vec2::new(got.joints[j][0], got.joints[j][1]);
+        // Apart, each ankle and knee is nearer its own place than the other leg's.
+        for (a, b) in [(3, 6), (4, 7)] {
+            if want[a].distance(want[b]) > 12.0 {
+                assert!(
+                    at(a).distance(want[a]) < at(a).distance(want[b]),
+                    "frame {f}: joint {a} on the other leg"
+                );
+                assert!(
+                    at(b).distance(want[b]) < at(b).distance(want[a]),
+                    "frame {f}: joint {b} on the other leg"
+                );
+            }
+        }
+    }
+    let e = worst(&t, &truth);
+    assert!(e < 8.0, "worst error {e}");
+}
+
+#[test]
+fn where_two_alike_legs_overlap_their_joints_are_unsure() {
+    let (frames, truth) = scissors(30);
+    let init = squares(&truth[0], &LEG_BONES);
+    let t = track(&frames, &init, figure_mode()).unwrap();
+    let mut crossed = 0;
+    for (got, want) in t.frames.iter().zip(&truth).skip(1) {
+        if want[4].distance(want[7]) < 4.0 {
+            crossed += 1;
+            assert!(
+                got.confidence[4] <= 0.35 && got.confidence[7] <= 0.35,
+                "{:?}",
+                got.confidence
+            );
+        }
+    }
+    assert!(crossed > 0);
+}
+
+#[test]
+fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
+    let (mut frames, truth) = swinging(12, 0.1);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
+    let plain = FigureTracker::new(&frames[0], &init, &joints, Params::default()).unwrap();
+    assert_eq!(plain.backdrop(), BackdropSeen::Plain);
+    // The same figure over a still, textured backdrop.
+    for f in &mut frames {
+        for (x, y, p) in f.enumerate_pixels_mut() {
+            if p.0[..3] == [230, 230, 200] {
+                let v = ((x * 7 + y * 13) % 40) as u8;
+                p.0 = [150 + v, 180 - v, 120 + v / 2, 255];
+            }
+        }
+    }
+    let mut still = FigureTracker::new(&frames[0], &init, &joints, Params::default()).unwrap();
+    assert_eq!(still.backdrop(), BackdropSeen::Unknown);
+    still.see_backdrop(&frames);
+    assert_eq!(still.backdrop(), BackdropSeen::Still);
+    let t = track(&frames, &init, figure_mode()).unwrap();
+    let e = worst(&t, &truth);
+    assert!(e < 4.0, "worst error {e}");
+}
+
+#[test]
+fn settings_are_set_by_name_and_bad_ones_refused() {
+    let mut p = Params::default();
+    p.set("pull=0.25").unwrap();
+    assert_eq!(p.pull, 0.25);
+    p.set(" sweeps = 3 ").unwrap();
+    assert_eq!(p.sweeps, 3);
+    for bad in ["pull", "pull=x", "nothing=1", "pull=NaN", "pull=-1"] {
+        assert!(p.set(bad).is_err(), "{bad}");
+    }
+}
