@@ -55,6 +55,8 @@ pub struct Params {
     pub alike: f32,
     /// The share of the way back to its first length a bone's predicted length is drawn.
     pub length_return: f32,
+    /// The coarse searches read every `stride`th sample.
+    pub stride: usize,
     /// What a sample of a chain hidden in the reference counts for.
     pub unseen: f32,
     /// A bone with this many samples or more is judged by its own strip alone.
@@ -88,6 +90,7 @@ impl Default for Params {
             reorder: 0.03,
             shows: 30,
             unseen: 0.1,
+            stride: 2,
             velocity: 0.7,
             acceleration: 0.0,
         }
@@ -125,6 +128,7 @@ impl Params {
             "reorder" => self.reorder = v,
             "shows" => self.shows = v as usize,
             "unseen" => self.unseen = v,
+            "stride" => self.stride = (v as usize).max(1),
             "velocity" => self.velocity = v,
             "acceleration" => self.acceleration = v,
             _ => return Err(bad()),
@@ -636,17 +640,20 @@ impl FigureTracker {
                 }
             }
         };
-        let score = |angle: f32, len: f32, turn: Option<f32>, trial: &mut Vec<Vec2>| {
-            lay(angle, len, turn, trial);
-            let (sum, _) = self.change(frame, &scored, trial, 1, None);
-            let off = (len - rest) / rest;
-            let b = trial[j];
-            let mut prior = pull * b.distance_squared(target) + stretch * off * off;
-            if let Some(c) = next {
-                prior += pull * trial[c].distance_squared(b + (predicted[c] - predicted[j]));
-            }
-            sum + prior
-        };
+        // Coarse looks read every `stride`th sample, the fine one every sample.
+        let score =
+            |angle: f32, len: f32, turn: Option<f32>, trial: &mut Vec<Vec2>, stride: usize| {
+                lay(angle, len, turn, trial);
+                let (sum, _) = self.change(frame, &scored, trial, stride, None);
+                let sum = sum * stride as f32;
+                let off = (len - rest) / rest;
+                let b = trial[j];
+                let mut prior = pull * b.distance_squared(target) + stretch * off * off;
+                if let Some(c) = next {
+                    prior += pull * trial[c].distance_squared(b + (predicted[c] - predicted[j]));
+                }
+                sum + prior
+            };
         let step = (2.0 / len_now).clamp(0.02, 0.1);
         let mut best = (f32::INFINITY, angle_now, len_now);
         if let (Some(c), Some((nlo, nhi))) = (next, next_range) {
@@ -658,7 +665,7 @@ impl FigureTracker {
             while angle <= hi {
                 let mut turn = nlo;
                 while turn <= nhi {
-                    let s = score(angle, len_now, Some(turn), &mut trial);
+                    let s = score(angle, len_now, Some(turn), &mut trial, self.params.stride);
                     if s < best.0 {
                         best = (s, angle, len_now);
                         turn_best = Some(turn);
@@ -674,7 +681,7 @@ impl FigureTracker {
         }
         let mut angle = lo;
         while angle <= hi {
-            let s = score(angle, len_now, None, &mut trial);
+            let s = score(angle, len_now, None, &mut trial, self.params.stride);
             if s < best.0 {
                 best = (s, angle, len_now);
             }
@@ -686,7 +693,7 @@ impl FigureTracker {
                 let angle = centre + da as f32 * step * 0.25;
                 // A bone is seen shortened (turned out of the picture), but never past these.
                 let len = (len_now * (1.0 + dl as f32 * 0.04)).clamp(rest * 0.5, rest * 1.3);
-                let s = score(angle, len, None, &mut trial);
+                let s = score(angle, len, None, &mut trial, 1);
                 if s < best.0 {
                     best = (s, angle, len);
                 }
