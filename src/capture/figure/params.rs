@@ -1,0 +1,117 @@
+//! §4.1 The figure tracker's settings, in one struct with defaults, so a script can sweep them
+//! (`skelanim track --mode figure --set NAME=VALUE`).
+
+use crate::capture::CaptureError;
+
+/// The settings of the figure tracker, so that a script can sweep them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Search radius r, pixels: how far from its prediction the figure is sought.
+    pub radius: f32,
+    /// The colour cost's cap (squared RGB levels).
+    pub cap: f32,
+    /// What a pixel of the figure no layer explains costs, as a share of the cap, where the
+    /// backdrop is not plain.
+    pub unexplained: f32,
+    /// The pull towards the prediction at r, per sample, as a share of the cap.
+    pub pull: f32,
+    /// The pull of a bone's length towards its first length, at a tenth off, per sample.
+    pub stretch: f32,
+    /// How far (radians) a bone is turned beyond its last and predicted angles.
+    pub span: f32,
+    /// Bone sweeps a frame after the figure is placed, and how far (pixels) the whole figure
+    /// is moved again before each sweep after the first.
+    pub sweeps: usize,
+    pub settle: f32,
+    /// A jump in colour this large (RGB levels) between neighbouring pixels is an edge.
+    pub edge: f32,
+    /// Half-widths are kept within these, pixels.
+    pub narrowest: f32,
+    pub widest: f32,
+    /// The spacing of a layer's samples, pixels, along and across alike.
+    pub spacing: f32,
+    /// Two chains whose colours are nearer than this (RGB levels) look alike.
+    pub alike: f32,
+    /// The share of the way back to its first length a bone's predicted length is drawn.
+    pub length_return: f32,
+    /// The coarse searches read every `stride`th sample.
+    pub stride: usize,
+    /// What a sample of a chain hidden in the reference counts for.
+    pub unseen: f32,
+    /// A bone with this many samples or more is judged by its own strip alone.
+    pub shows: usize,
+    /// A new depth order is taken where it explains the overlap this much better.
+    pub reorder: f32,
+    /// The shares of the velocity and the acceleration formula 7 carries on (1 and 1 are the
+    /// paper's). On the tuning clips the paper's shares ran away: a bone misplaced once was
+    /// predicted to turn on faster, and the whole figure spun off.
+    pub velocity: f32,
+    pub acceleration: f32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            radius: 24.0,
+            cap: 3.0 * 48.0 * 48.0,
+            unexplained: 0.5,
+            pull: 0.1,
+            stretch: 0.3,
+            span: 0.5,
+            sweeps: 2,
+            settle: 8.0,
+            edge: 28.0,
+            narrowest: 1.5,
+            widest: 60.0,
+            spacing: 2.0,
+            alike: 40.0,
+            length_return: 0.2,
+            reorder: 0.03,
+            shows: 30,
+            unseen: 0.1,
+            stride: 2,
+            velocity: 0.7,
+            acceleration: 0.0,
+        }
+    }
+}
+
+impl Params {
+    /// Sets one setting from `NAME=VALUE`.
+    pub fn set(&mut self, setting: &str) -> Result<(), CaptureError> {
+        let bad = || {
+            CaptureError::Track(format!(
+                "{setting:?} is not NAME=VALUE with a known NAME and a number"
+            ))
+        };
+        let (name, value) = setting.split_once('=').ok_or_else(bad)?;
+        let v: f32 = value.trim().parse().map_err(|_| bad())?;
+        if !v.is_finite() || v < 0.0 {
+            return Err(bad());
+        }
+        match name.trim() {
+            "radius" => self.radius = v,
+            "cap" => self.cap = v,
+            "unexplained" => self.unexplained = v,
+            "pull" => self.pull = v,
+            "stretch" => self.stretch = v,
+            "span" => self.span = v,
+            "sweeps" => self.sweeps = v as usize,
+            "settle" => self.settle = v,
+            "edge" => self.edge = v,
+            "narrowest" => self.narrowest = v,
+            "widest" => self.widest = v,
+            "spacing" => self.spacing = v.max(0.5),
+            "alike" => self.alike = v,
+            "length_return" => self.length_return = v,
+            "reorder" => self.reorder = v,
+            "shows" => self.shows = v as usize,
+            "unseen" => self.unseen = v,
+            "stride" => self.stride = (v as usize).max(1),
+            "velocity" => self.velocity = v,
+            "acceleration" => self.acceleration = v,
+            _ => return Err(bad()),
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,240 @@
+//! §4.1 Where the figure fits: the whole figure moved within r of its prediction, then each
+//! bone turned and stretched about its parent joint (formula 6's pull towards the prediction),
+//! scored by what its layers change in the canvas.
+
+use super::model::Placed;
+use super::{predict::unwrap, FigureTracker};
+use glam::Vec2;
+use image::RgbaImage;
+
+impl FigureTracker {
+    /// Moves the whole figure, laid as `predicted`, to where `layers` fit best within `r` of
+    /// there (sought every `coarse` pixels, then every pixel about the best).
+    pub(super) fn place_whole(
+        &mut self,
+        frame: &RgbaImage,
+        predicted: &[Vec2],
+        layers: &[usize],
+        r: f32,
+        coarse: i32,
+    ) -> Vec<Vec2> {
+        let all: Vec<usize> = layers.to_vec();
+        let region = self.region(&all, predicted, r + 2.0);
+        // Which samples show, the figure laid as predicted.
+        self.draw_others(frame, predicted, &[], region);
+        let visible: Vec<Vec<bool>> = all
+            .iter()
+            .map(|&k| {
+                let l = &self.figure.layers[k];
+                let placed = Placed::of(l, predicted);
+                let depth = self.figure.depth_of(k);
+                l.samples
+                    .iter()
+                    .map(|s| {
+                        let p = placed.at(s);
+                        self.canvas
+                            .index(p.x as i32, p.y as i32)
+                            .is_some_and(|at| self.canvas.depth[at] <= depth)
+                    })
+                    .collect()
+            })
+            .collect();
+        let cap = self.params.cap;
+        self.canvas.clear(frame, region, &self.backdrop, cap);
+        let weight: f32 = visible
+            .iter()
+            .map(|v| v.iter().filter(|&&b| b).count() as f32)
+            .sum();
+        let pull = self.params.pull * cap * weight / (r * r);
+        let moved = |t: Vec2| predicted.iter().map(|p| *p + t).collect::<Vec<_>>();
+        let mut best = (f32::INFINITY, Vec2::ZERO);
+        let try_at = |t: Vec2, stride: usize, best: &mut (f32, Vec2)| {
+            let (sum, _) = self.change(frame, &all, &moved(t), stride, Some(&visible));
+            let score = sum * stride as f32 + pull * t.length_squared();
+            if score < best.0 {
+                *best = (score, t);
+            }
+        };
+        let ri = r.ceil() as i32;
+        for dy in (-ri..=ri).step_by(coarse as usize) {
+            for dx in (-ri..=ri).step_by(coarse as usize) {
+                let t = Vec2::new(dx as f32, dy as f32);
+                if t.length() <= r {
+                    try_at(t, 2, &mut best);
+                }
+            }
+        }
+        let centre = best.1;
+        best.0 = f32::INFINITY;
+        for dy in -coarse..=coarse {
+            for dx in -coarse..=coarse {
+                try_at(centre + Vec2::new(dx as f32, dy as f32), 1, &mut best);
+            }
+        }
+        moved(best.1)
+    }
+
+    /// The angles a bone from `p` to `j` is sought over: in the first sweep from its last angle
+    /// to past its predicted one, in later ones only about where it is. Unwrapped about its
+    /// angle now.
+    fn angle_range(
+        &self,
+        pose: &[Vec2],
+        predicted: &[Vec2],
+        last: &[Vec2],
+        p: usize,
+        j: usize,
+        first: bool,
+    ) -> (f32, f32) {
+        let now = (pose[j] - pose[p]).to_angle();
+        let span = self.params.span;
+        if !first {
+            return (now - span * 0.3, now + span * 0.3);
+        }
+        let pred = unwrap((predicted[j] - predicted[p]).to_angle(), now);
+        let was = unwrap((last[j] - last[p]).to_angle(), now);
+        (now.min(pred).min(was) - span, now.max(pred).max(was) + span)
+    }
+
+    /// Turns and stretches the bone from `p` to `j` about `p`, the joints beyond it carried
+    /// along, to where the figure fits best. In the first sweep a bone with one bone beyond it
+    /// (a thigh and its shin) is first sought together with it, every pair of angles on a
+    /// coarse grid: sought one after the other, the thigh would be laid with the shin still
+    /// at its old angle.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn turn_bone(
+        &mut self,
+        frame: &RgbaImage,
+        pose: &mut Vec<Vec2>,
+        predicted: &[Vec2],
+        last: &[Vec2],
+        p: usize,
+        j: usize,
+        first: bool,
+    ) {
+        let moving = self.subtree_layers[j].clone();
+        if moving.is_empty() {
+            return;
+        }
+        let a = pose[p];
+        let len_now = pose[j].distance(a).max(1.0);
+        let angle_now = (pose[j] - a).to_angle();
+        let (lo, hi) = self.angle_range(pose, predicted, last, p, j, first);
+        let target = a + (predicted[j] - predicted[p]);
+        let rest = self.figure.rest[j].max(1.0);
+        // The one bone beyond, if it shows: sought with this one in the first sweep.
+        let next = match self.figure.children[j].as_slice() {
+            [c] if first
+                && self.figure.layer_of[*c]
+                    .is_some_and(|k| !self.figure.layers[k].samples.is_empty()) =>
+            {
+                Some(*c)
+            }
+            _ => None,
+        };
+        let next_range = next.map(|c| self.angle_range(pose, predicted, last, j, c, true));
+        let reach = (len_now * 1.2) * (hi - lo).min(std::f32::consts::PI)
+            + len_now * 0.2
+            + next.map_or(0.0, |c| {
+                pose[c].distance(pose[j]) * 1.2 * std::f32::consts::PI
+            });
+        let region = self.region(&moving, pose, reach + 2.0);
+        self.draw_others(frame, pose, &moving, region);
+        let own = self.figure.layer_of[j].map_or(0, |k| self.figure.layers[k].samples.len());
+        // A bone that shows is judged by itself (and the next bone, sought with it): the bones
+        // further on, carried along at their old angles, would outweigh it. One that shows
+        // nothing (a hip inside the body) by everything beyond it.
+        let scored: Vec<usize> = if own >= self.params.shows {
+            self.figure.layer_of[j]
+                .into_iter()
+                .chain(next.and_then(|c| self.figure.layer_of[c]))
+                .collect()
+        } else {
+            moving.clone()
+        };
+        let n = (own.max(30)) as f32;
+        let cap = self.params.cap;
+        let r = self.params.radius;
+        let pull = self.params.pull * cap * n / (r * r);
+        let stretch = self.params.stretch * cap * n / 0.01;
+        let subtree = self.subtree[j].clone();
+        let next_subtree = next.map(|c| self.subtree[c].clone()).unwrap_or_default();
+        let mut trial = pose.clone();
+        // The pose with this bone at `angle` and `len`, and the next at `turn` if given.
+        let lay = |angle: f32, len: f32, turn: Option<f32>, trial: &mut Vec<Vec2>| {
+            let b = a + Vec2::from_angle(angle) * len;
+            let t = b - pose[j];
+            for &q in &subtree {
+                trial[q] = pose[q] + t;
+            }
+            if let (Some(c), Some(turn)) = (next, turn) {
+                let to = b + Vec2::from_angle(turn) * pose[c].distance(pose[j]);
+                let t = to - trial[c];
+                for &q in &next_subtree {
+                    trial[q] += t;
+                }
+            }
+        };
+        // Coarse looks read every `stride`th sample, the fine one every sample.
+        let score =
+            |angle: f32, len: f32, turn: Option<f32>, trial: &mut Vec<Vec2>, stride: usize| {
+                lay(angle, len, turn, trial);
+                let (sum, _) = self.change(frame, &scored, trial, stride, None);
+                let sum = sum * stride as f32;
+                let off = (len - rest) / rest;
+                let b = trial[j];
+                let mut prior = pull * b.distance_squared(target) + stretch * off * off;
+                if let Some(c) = next {
+                    prior += pull * trial[c].distance_squared(b + (predicted[c] - predicted[j]));
+                }
+                sum + prior
+            };
+        let step = (2.0 / len_now).clamp(0.02, 0.1);
+        let mut best = (f32::INFINITY, angle_now, len_now);
+        if let (Some(c), Some((nlo, nhi))) = (next, next_range) {
+            let coarse = step.max(0.08);
+            let next_len = pose[c].distance(pose[j]).max(1.0);
+            let next_step = (2.0 / next_len).clamp(0.02, 0.1).max(0.08);
+            let mut turn_best = None;
+            let mut angle = lo;
+            while angle <= hi {
+                let mut turn = nlo;
+                while turn <= nhi {
+                    let s = score(angle, len_now, Some(turn), &mut trial, self.params.stride);
+                    if s < best.0 {
+                        best = (s, angle, len_now);
+                        turn_best = Some(turn);
+                    }
+                    turn += next_step;
+                }
+                angle += coarse;
+            }
+            // Lay both there, and go on from there with this bone alone.
+            lay(best.1, best.2, turn_best, &mut trial);
+            pose.clone_from(&trial);
+            return self.turn_bone(frame, pose, predicted, last, p, j, false);
+        }
+        let mut angle = lo;
+        while angle <= hi {
+            let s = score(angle, len_now, None, &mut trial, self.params.stride);
+            if s < best.0 {
+                best = (s, angle, len_now);
+            }
+            angle += step;
+        }
+        let centre = best.1;
+        for da in -4..=4 {
+            for dl in -2..=2 {
+                let angle = centre + da as f32 * step * 0.25;
+                // A bone is seen shortened (turned out of the picture), but never past these.
+                let len = (len_now * (1.0 + dl as f32 * 0.04)).clamp(rest * 0.5, rest * 1.3);
+                let s = score(angle, len, None, &mut trial, 1);
+                if s < best.0 {
+                    best = (s, angle, len);
+                }
+            }
+        }
+        lay(best.1, best.2, None, &mut trial);
+        pose.clone_from(&trial);
+    }
+}
