@@ -153,7 +153,7 @@ fn half_width(img: &RgbaImage, a: Vec2, b: Vec2, params: &Params) -> Option<f32>
     }
     let dir = (b - a) / len;
     let n = dir.perp();
-    let reach = (len * 0.75).clamp(6.0, params.widest);
+    let reach = (len * 0.75).max(6.0).min(params.widest.max(6.0));
     // At each point the wider side: a limb of another colour crossing the bone cuts one side
     // short, and a strip narrower than the figure fits anywhere across it.
     let mut found = Vec::new();
@@ -251,7 +251,8 @@ impl Figure {
                 (Some(w), _) => w,
                 _ => params.narrowest.max(rest[j] * 0.15),
             }
-            .clamp(params.narrowest, params.widest);
+            .min(params.widest)
+            .max(params.narrowest);
         }
         let mut layers = Vec::new();
         let mut layer_of = vec![None; n];

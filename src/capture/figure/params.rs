@@ -90,8 +90,8 @@ impl Params {
             return Err(bad());
         }
         match name.trim() {
-            "radius" => self.radius = v,
-            "cap" => self.cap = v,
+            "radius" => self.radius = v.max(1.0),
+            "cap" => self.cap = v.max(1.0),
             "unexplained" => self.unexplained = v,
             "pull" => self.pull = v,
             "stretch" => self.stretch = v,
@@ -99,8 +99,8 @@ impl Params {
             "sweeps" => self.sweeps = v as usize,
             "settle" => self.settle = v,
             "edge" => self.edge = v,
-            "narrowest" => self.narrowest = v,
-            "widest" => self.widest = v,
+            "narrowest" => self.narrowest = v.max(0.5),
+            "widest" => self.widest = v.max(1.0),
             "spacing" => self.spacing = v.max(0.5),
             "alike" => self.alike = v,
             "length_return" => self.length_return = v,

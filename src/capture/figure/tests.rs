@@ -256,4 +256,15 @@ fn settings_are_set_by_name_and_bad_ones_refused() {
     for bad in ["pull", "pull=x", "nothing=1", "pull=NaN", "pull=-1"] {
         assert!(p.set(bad).is_err(), "{bad}");
     }
+    // Settings at odds with each other still track.
+    for odd in ["narrowest=20", "widest=1", "cap=0", "spacing=0", "sweeps=0"] {
+        p.set(odd).unwrap();
+    }
+    let (frames, truth) = swinging(4, 0.1);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let params = TrackParams {
+        figure: p,
+        ..figure_mode()
+    };
+    assert_eq!(track(&frames, &init, params).unwrap().frames.len(), 4);
 }
