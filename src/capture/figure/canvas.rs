@@ -29,6 +29,29 @@ pub(super) enum Backdrop {
     Unknown(f32),
 }
 
+/// What each pixel of `frame` costs where no layer covers it, row by row.
+pub(super) fn ground(frame: &RgbaImage, backdrop: &Backdrop, cap: f32) -> Vec<f32> {
+    let raw = frame.as_raw();
+    let n = (frame.width() * frame.height()) as usize;
+    match backdrop {
+        Backdrop::Plain(c) => (0..n).map(|i| cost(raw, i * 4, c, cap)).collect(),
+        Backdrop::Still(b) => {
+            let q = b.as_raw();
+            (0..n)
+                .map(|i| {
+                    let c = [
+                        f32::from(q[i * 4]),
+                        f32::from(q[i * 4 + 1]),
+                        f32::from(q[i * 4 + 2]),
+                    ];
+                    cost(raw, i * 4, &c, cap)
+                })
+                .collect()
+        }
+        Backdrop::Unknown(c) => vec![*c; n],
+    }
+}
+
 /// A region of the frame with, per pixel, the depth of the layer in front (−∞ where none) and
 /// the pixel's cost.
 pub(super) struct Canvas {
@@ -59,13 +82,13 @@ impl Canvas {
         (dx >= 0 && dy >= 0 && dx < self.w && dy < self.h).then(|| (dy * self.w + dx) as usize)
     }
 
-    /// Clears the region `[x0, x1) × [y0, y1)` (clipped to the frame) to the backdrop's cost.
+    /// Clears the region `[x0, x1) × [y0, y1)` (clipped to the frame) to the backdrop's cost,
+    /// `ground` (the frame's cost against the backdrop, row by row).
     pub fn clear(
         &mut self,
         frame: &RgbaImage,
         (x0, y0, x1, y1): (i32, i32, i32, i32),
-        backdrop: &Backdrop,
-        cap: f32,
+        ground: &[f32],
     ) {
         let (fw, fh) = (frame.width() as i32, frame.height() as i32);
         self.x0 = x0.clamp(0, fw);
@@ -76,24 +99,10 @@ impl Canvas {
         self.depth.clear();
         self.depth.resize(n, f32::NEG_INFINITY);
         self.cost.clear();
-        let raw = frame.as_raw();
         for y in self.y0..self.y0 + self.h {
-            for x in self.x0..self.x0 + self.w {
-                let i = (y as usize * fw as usize + x as usize) * 4;
-                self.cost.push(match backdrop {
-                    Backdrop::Plain(c) => cost(raw, i, c, cap),
-                    Backdrop::Still(b) => {
-                        let q = &b.as_raw()[i..i + 3];
-                        cost(
-                            raw,
-                            i,
-                            &[f32::from(q[0]), f32::from(q[1]), f32::from(q[2])],
-                            cap,
-                        )
-                    }
-                    Backdrop::Unknown(c) => *c,
-                });
-            }
+            let start = (y * fw + self.x0) as usize;
+            self.cost
+                .extend_from_slice(&ground[start..start + self.w as usize]);
         }
     }
 

@@ -42,6 +42,8 @@ pub struct FigureTracker {
     width: u32,
     height: u32,
     reference: TrackedFrame,
+    /// This frame's cost against the backdrop, per pixel.
+    ground: Vec<f32>,
 }
 
 /// What the figure tracker took the backdrop to be.
@@ -140,6 +142,7 @@ impl FigureTracker {
                 joints: joints.to_vec(),
                 confidence: vec![1.0; n],
             },
+            ground: Vec::new(),
         })
     }
 
@@ -184,6 +187,7 @@ impl FigureTracker {
             let last = self.history[self.history.len() - 1].clone();
             return self.output(&last, vec![0.0; last.len()]);
         }
+        self.ground = canvas::ground(frame, &self.backdrop, self.params.cap);
         let predicted = self.predict();
         let last = self.history[self.history.len() - 1].clone();
         // The body first (the limbs, laid at their predicted angles, may be well off), then
@@ -256,7 +260,7 @@ impl FigureTracker {
         region: (i32, i32, i32, i32),
     ) {
         let cap = self.params.cap;
-        self.canvas.clear(frame, region, &self.backdrop, cap);
+        self.canvas.clear(frame, region, &self.ground);
         for k in 0..self.figure.layers.len() {
             if !skip.contains(&k) {
                 self.canvas.draw(frame, &self.figure, k, pose, cap);

@@ -79,27 +79,32 @@ impl Layer {
         if v.abs() > self.half_width {
             return None;
         }
+        // Rounded and floored by casts: every value cast here is not negative (a library call
+        // each on targets without a rounding instruction, and this runs for every pixel drawn).
         let cap = self.cap as f32;
         let inner = self.rows - 2 * self.cap;
+        let round = |x: f32| (x + 0.5) as i32 as f32;
         let row = if self.patch {
-            ((u + self.half_width) / self.step).floor()
+            if u + self.half_width < 0.0 {
+                return None;
+            }
+            ((u + self.half_width) / self.step) as i32 as f32
         } else if u < 0.0 {
-            cap - (-u / self.step).round()
+            cap - round(-u / self.step)
         } else if u <= placed.len {
             if inner < 2 || placed.len < 1e-3 {
                 cap
             } else {
-                cap + (u / placed.len * (inner - 1) as f32).round()
+                cap + round(u / placed.len * (inner - 1) as f32)
             }
         } else {
-            cap + (inner - 1) as f32 + ((u - placed.len) / self.step).round()
+            cap + (inner - 1) as f32 + round((u - placed.len) / self.step)
         };
         if row < 0.0 || row >= self.rows as f32 {
             return None;
         }
-        let col = ((v + self.half_width) / (2.0 * self.half_width) * self.cols as f32)
-            .floor()
-            .clamp(0.0, (self.cols - 1) as f32);
+        let col = (((v + self.half_width) / (2.0 * self.half_width) * self.cols as f32) as usize)
+            .min(self.cols - 1);
         self.samples.get(row as usize * self.cols + col as usize)
     }
 }

@@ -40,7 +40,7 @@ impl FigureTracker {
             })
             .collect();
         let cap = self.params.cap;
-        self.canvas.clear(frame, region, &self.backdrop, cap);
+        self.canvas.clear(frame, region, &self.ground);
         let weight: f32 = visible
             .iter()
             .map(|v| v.iter().filter(|&&b| b).count() as f32)
