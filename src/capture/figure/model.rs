@@ -105,7 +105,7 @@ impl Layer {
         }
         let col = (((v + self.half_width) / (2.0 * self.half_width) * self.cols as f32) as usize)
             .min(self.cols - 1);
-        self.samples.get(row as usize * self.cols + col as usize)
+        self.samples.get(row as usize * self.cols + col)
     }
 }
 
