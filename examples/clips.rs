@@ -34,25 +34,9 @@ fn colour(r: &mut Rand) -> [f32; 3] {
     ]
 }
 
-/// The joints, numbered as the sample's skeleton is laid out here: pelvis 0, neck 1, head 2; the
-/// near arm 3–5 and far arm 6–8 (shoulder, elbow, hand); the near leg 9–11 and far leg 12–14
-/// (hip, knee, ankle).
-const BONES: [[usize; 2]; 14] = [
-    [0, 1],
-    [1, 2],
-    [1, 3],
-    [3, 4],
-    [4, 5],
-    [1, 6],
-    [6, 7],
-    [7, 8],
-    [0, 9],
-    [9, 10],
-    [10, 11],
-    [0, 12],
-    [12, 13],
-    [13, 14],
-];
+/// The joints as `FIGURE_BONES` numbers them; the near arm 3–5, the far arm 6–8, the near leg
+/// 9–11 and the far leg 12–14.
+use skelanim::capture::synthetic::FIGURE_BONES as BONES;
 
 #[derive(Clone, Copy)]
 enum Motion {

@@ -36,26 +36,30 @@ pub fn ten_joints(n: usize) -> (Vec<RgbaImage>, Init) {
     (frames, Init { rects, bones })
 }
 
+/// A figure's 15 joints joined: pelvis 0, neck 1, head 2; one arm 3–5 and the other 6–8
+/// (shoulder, elbow, hand); one leg 9–11 and the other 12–14 (hip, knee, ankle).
+pub const FIGURE_BONES: [[usize; 2]; 14] = [
+    [0, 1],
+    [1, 2],
+    [1, 3],
+    [3, 4],
+    [4, 5],
+    [1, 6],
+    [6, 7],
+    [7, 8],
+    [0, 9],
+    [9, 10],
+    [10, 11],
+    [0, 12],
+    [12, 13],
+    [13, 14],
+];
+
 /// `n` frames of a 512×512 figure of 15 joints walking in profile (capsules over a textured
 /// backdrop: body, head, two arms and two legs alike in colour), and 15×15 rectangles on its
 /// first frame's joints: the figure tracker's benchmark.
 pub fn walking_figure(n: usize) -> (Vec<RgbaImage>, Init) {
-    let bones: Vec<[usize; 2]> = vec![
-        [0, 1],
-        [1, 2],
-        [1, 3],
-        [3, 4],
-        [4, 5],
-        [1, 6],
-        [6, 7],
-        [7, 8],
-        [0, 9],
-        [9, 10],
-        [10, 11],
-        [0, 12],
-        [12, 13],
-        [13, 14],
-    ];
+    let bones = FIGURE_BONES.to_vec();
     let joints = |t: usize| {
         let s = (t as f32 * 0.3).sin();
         let pelvis = Vec2::new(220.0 + 2.0 * t as f32, 250.0);

@@ -1384,7 +1384,7 @@ pub(crate) mod tests {
     }
 
     /// 15 px squares on `joints`, joined by `bones`.
-    fn squares(joints: &[Vec2], bones: &[[usize; 2]]) -> Init {
+    pub(crate) fn squares(joints: &[Vec2], bones: &[[usize; 2]]) -> Init {
         Init {
             rects: joints
                 .iter()

@@ -539,7 +539,7 @@ fn strip(
             let across = -half_width + (col as f32 + 0.5) * 2.0 * half_width / cols as f32;
             // A cap is round: its corners are not the limb's.
             if past != 0.0 && past * past + across * across > half_width * half_width {
-                continue_sample(&mut layer, along, past, across, None);
+                push_sample(&mut layer, along, past, across, None);
                 continue;
             }
             let mut s = Sample {
@@ -550,20 +550,14 @@ fn strip(
                 weight: 1.0,
             };
             s.colour = pixels::between(img, placed.at(&s) - Vec2::splat(0.5));
-            continue_sample(&mut layer, along, past, across, Some(s.colour));
+            push_sample(&mut layer, along, past, across, Some(s.colour));
         }
     }
     layer
 }
 
-/// Pushes a sample; one with no colour (outside a round cap) keeps no weight.
-fn continue_sample(
-    layer: &mut Layer,
-    along: f32,
-    past: f32,
-    across: f32,
-    colour: Option<[f32; 3]>,
-) {
+/// Pushes a sample; one with no colour (outside a round cap) is marked off the layer (weight −1).
+fn push_sample(layer: &mut Layer, along: f32, past: f32, across: f32, colour: Option<[f32; 3]>) {
     layer.samples.push(Sample {
         along,
         past,
@@ -602,7 +596,7 @@ fn patch_layer(
             let past = -half + (row as f32 + 0.5) * step;
             let across = -half + (col as f32 + 0.5) * 2.0 * half / cols as f32;
             let p = at + Vec2::Y * past + Vec2::Y.perp() * across;
-            continue_sample(
+            push_sample(
                 &mut layer,
                 0.0,
                 past,

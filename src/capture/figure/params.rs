@@ -90,7 +90,6 @@ impl Params {
             return Err(bad());
         }
         match name.trim() {
-            "radius" => self.radius = v.max(1.0),
             "cap" => self.cap = v.max(1.0),
             "unexplained" => self.unexplained = v,
             "pull" => self.pull = v,

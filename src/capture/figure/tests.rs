@@ -1,8 +1,9 @@
 //! §4.1 The figure tracker on drawn figures whose true joints are known.
 
 use super::*;
+use crate::capture::tracker::tests::squares;
 use crate::capture::tracker::{track, Mode, TrackParams};
-use crate::capture::{Init, Rect, Track};
+use crate::capture::Track;
 use crate::geom::segment_distance_f32;
 
 /// A capsule from `a` to `b`, `r` wide each side, of `colour`, shaded across like a tube.
@@ -30,16 +31,6 @@ fn draw(w: u32, h: u32, backdrop: [u8; 3], capsules: &[Capsule]) -> RgbaImage {
     })
 }
 
-fn squares(joints: &[Vec2], bones: &[[usize; 2]]) -> Init {
-    Init {
-        rects: joints
-            .iter()
-            .map(|p| Rect::square(p.x, p.y, 15.0))
-            .collect(),
-        bones: bones.to_vec(),
-    }
-}
-
 fn figure_mode() -> TrackParams {
     TrackParams {
         mode: Mode::Figure,
@@ -47,23 +38,8 @@ fn figure_mode() -> TrackParams {
     }
 }
 
-/// The mean error over every joint and frame.
-fn mean(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
-    let e: Vec<f32> = track
-        .frames
-        .iter()
-        .zip(truth)
-        .flat_map(|(f, t)| {
-            f.joints
-                .iter()
-                .zip(t)
-                .map(|(a, b)| Vec2::new(a[0], a[1]).distance(*b))
-        })
-        .collect();
-    e.iter().sum::<f32>() / e.len().max(1) as f32
-}
-
-fn worst(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
+/// Every joint's error at every frame.
+fn errors(track: &Track, truth: &[Vec<Vec2>]) -> Vec<f32> {
     track
         .frames
         .iter()
@@ -74,7 +50,16 @@ fn worst(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
                 .zip(t)
                 .map(|(a, b)| Vec2::new(a[0], a[1]).distance(*b))
         })
-        .fold(0.0, f32::max)
+        .collect()
+}
+
+fn mean(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
+    let e = errors(track, truth);
+    e.iter().sum::<f32>() / e.len().max(1) as f32
+}
+
+fn worst(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
+    errors(track, truth).into_iter().fold(0.0, f32::max)
 }
 
 /// A body and a two-bone arm swinging in front of it, `turn` radians a frame.
