@@ -64,7 +64,7 @@
 //! never tuned on, all 13 are (the sample's run 2.4 / 7.0, its squats 2.2 / 6.0).
 
 use super::background::plain_border;
-use super::figure::{FigureTracker, Params as FigureParams};
+use super::figure::{BackdropSeen, FigureTracker, Params as FigureParams};
 use super::limb::{self, Limb, Tip};
 use super::pixels;
 use super::{CaptureError, Init, Track, TrackedFrame};
@@ -1126,22 +1126,37 @@ pub enum Tracker {
 }
 
 impl Tracker {
-    /// Starts at the first frame of a sequence, whose joints are the centres of `init`'s
-    /// rectangles (checked against the frame).
-    pub fn new(first: &RgbaImage, init: &Init, params: TrackParams) -> Result<Self, CaptureError> {
+    /// Starts at the first of `frames`, whose joints are the centres of `init`'s rectangles
+    /// (checked against the frame). The figure mode reads the backdrop from all of `frames`.
+    pub fn new(
+        frames: &[RgbaImage],
+        init: &Init,
+        params: TrackParams,
+    ) -> Result<Self, CaptureError> {
+        let Some(first) = frames.first() else {
+            return Err(CaptureError::Track("there are no frames to track".into()));
+        };
         let (w, h) = first.dimensions();
         init.validate(w, h)?;
         let joints: Vec<[f32; 2]> = init.rects.iter().map(|q| [q.x, q.y]).collect();
-        Self::resume(first, init, &joints, params)
+        Self::resume(frames, 0, init, &joints, params)
     }
 
-    /// Starts again at a frame where the joints are known to be at `joints` (a correction).
+    /// Starts again at frame `from` of `frames`, where the joints are known to be at `joints`
+    /// (a correction).
     pub fn resume(
-        reference: &RgbaImage,
+        frames: &[RgbaImage],
+        from: usize,
         init: &Init,
         joints: &[[f32; 2]],
         params: TrackParams,
     ) -> Result<Self, CaptureError> {
+        let Some(reference) = frames.get(from) else {
+            return Err(CaptureError::Track(format!(
+                "frame {from} is not in the {}-frame sequence",
+                frames.len()
+            )));
+        };
         check_start(reference, init, joints, params.radius)?;
         match params.mode {
             Mode::Figure => {
@@ -1150,7 +1165,7 @@ impl Tracker {
                     ..params.figure
                 };
                 Ok(Tracker::Figure(Box::new(FigureTracker::new(
-                    reference, init, joints, figure,
+                    reference, init, joints, figure, frames,
                 )?)))
             }
             _ => Ok(Tracker::Joints(Box::new(JointTracker::resume(
@@ -1166,10 +1181,11 @@ impl Tracker {
         }
     }
 
-    /// Lets the figure mode take a still backdrop from the whole sequence.
-    pub fn see_backdrop(&mut self, frames: &[RgbaImage]) {
-        if let Tracker::Figure(t) = self {
-            t.see_backdrop(frames);
+    /// What the figure mode took the backdrop to be (none for the joint modes).
+    pub fn backdrop(&self) -> Option<BackdropSeen> {
+        match self {
+            Tracker::Joints(_) => None,
+            Tracker::Figure(t) => Some(t.backdrop()),
         }
     }
 
@@ -1249,8 +1265,7 @@ pub fn track(
 ) -> Result<Track, CaptureError> {
     same_size(frames)?;
     enough_frames(frames.len())?;
-    let mut tracker = Tracker::new(&frames[0], init, params)?;
-    tracker.see_backdrop(frames);
+    let mut tracker = Tracker::new(frames, init, params)?;
     let mut out = vec![tracker.reference()];
     out.extend(frames[1..].iter().map(|img| tracker.step(img)));
     Ok(Track { frames: out })
@@ -1274,8 +1289,7 @@ pub fn track_from(
         )));
     }
     let kept = &track.frames[..from];
-    let mut tracker = Tracker::resume(&frames[from], init, joints, params)?;
-    tracker.see_backdrop(frames);
+    let mut tracker = Tracker::resume(frames, from, init, joints, params)?;
     let mut out = kept.to_vec();
     out.push(tracker.reference());
     out.extend(frames[from + 1..].iter().map(|img| tracker.step(img)));

@@ -222,8 +222,7 @@ impl TrackJob {
             crate::capture::tracker::enough_frames(frames.images.len()).map_err(js_err)?;
             let (w, h) = frames.size();
             init.validate(w, h).map_err(js_err)?;
-            let mut t = Tracker::new(reference, &init, params).map_err(js_err)?;
-            t.see_backdrop(&frames.images);
+            let t = Tracker::new(&frames.images, &init, params).map_err(js_err)?;
             let first = t.reference();
             (t, vec![first])
         } else {
@@ -234,8 +233,8 @@ impl TrackJob {
                 ));
             }
             let joints: Vec<[f32; 2]> = joints.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-            let mut t = Tracker::resume(reference, &init, &joints, params).map_err(js_err)?;
-            t.see_backdrop(&frames.images);
+            let t =
+                Tracker::resume(&frames.images, from, &init, &joints, params).map_err(js_err)?;
             let mut out = before.frames[..from].to_vec();
             out.push(t.reference());
             (t, out)

@@ -6,6 +6,7 @@
 //! limb's own pixels left to the backdrop cost what they do not match.
 
 use super::model::{Figure, Layer, Placed, Sample};
+use crate::template::mask::Mask;
 use glam::Vec2;
 use image::RgbaImage;
 
@@ -38,18 +39,38 @@ pub(super) fn ground(frame: &RgbaImage, backdrop: &Backdrop, cap: f32) -> Vec<f3
         Backdrop::Still(b) => {
             let q = b.as_raw();
             (0..n)
-                .map(|i| {
-                    let c = [
-                        f32::from(q[i * 4]),
-                        f32::from(q[i * 4 + 1]),
-                        f32::from(q[i * 4 + 2]),
-                    ];
-                    cost(raw, i * 4, &c, cap)
-                })
+                .map(|i| cost(raw, i * 4, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])), cap))
                 .collect()
         }
         Backdrop::Unknown(c) => vec![*c; n],
     }
+}
+
+/// The figure's pixels in `reference`: those farther than `tolerance` (RGB levels) from a
+/// known backdrop. None where the backdrop is not known.
+pub(super) fn figure_mask(
+    reference: &RgbaImage,
+    backdrop: &Backdrop,
+    tolerance: f32,
+) -> Option<Mask> {
+    let raw = reference.as_raw();
+    let far = |i: usize, c: &[f32; 3]| cost(raw, i * 4, c, f32::INFINITY) > tolerance * tolerance;
+    let (w, h) = (reference.width() as usize, reference.height() as usize);
+    let data = match backdrop {
+        Backdrop::Plain(c) => (0..w * h).map(|i| u8::from(far(i, c))).collect(),
+        Backdrop::Still(b) => {
+            let q = b.as_raw();
+            (0..w * h)
+                .map(|i| u8::from(far(i, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])))))
+                .collect()
+        }
+        Backdrop::Unknown(_) => return None,
+    };
+    Some(Mask {
+        width: w,
+        height: h,
+        data,
+    })
 }
 
 /// A region of the frame with, per pixel, the depth of the layer in front (−∞ where none) and

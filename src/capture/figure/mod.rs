@@ -82,14 +82,44 @@ fn border_match(frame: &RgbaImage, backdrop: &RgbaImage) -> f32 {
     near as f32 / total.max(1) as f32
 }
 
+/// What `reference`'s backdrop is (§4.1's background subtraction): one colour where its
+/// border is plain; where the sequence's frames all match their per-pixel median at the border,
+/// that median, whatever its texture; otherwise unknown.
+fn see_backdrop(reference: &RgbaImage, sequence: &[RgbaImage], params: &Params) -> Backdrop {
+    if plain_border(reference) {
+        let c = border_colour(reference);
+        return Backdrop::Plain([f32::from(c[0]), f32::from(c[1]), f32::from(c[2])]);
+    }
+    let unknown = Backdrop::Unknown(params.cap * params.unexplained);
+    if sequence.len() < 3 {
+        return unknown;
+    }
+    let median = crate::capture::background::median(sequence);
+    if median.dimensions() != reference.dimensions() {
+        return unknown;
+    }
+    let step = (sequence.len() / 8).max(1);
+    let still = sequence
+        .iter()
+        .step_by(step)
+        .all(|f| border_match(f, &median) >= 0.8);
+    if still {
+        Backdrop::Still(std::rc::Rc::new(median))
+    } else {
+        unknown
+    }
+}
+
 impl FigureTracker {
     /// Starts at `reference`, where the joints are at `joints` (the rectangles' centres, or a
-    /// correction); `init` gives the bones and the rectangles' sizes.
+    /// correction); `init` gives the bones and the rectangles' sizes, `sequence` (every frame)
+    /// the backdrop where it is still.
     pub fn new(
         reference: &RgbaImage,
         init: &Init,
         joints: &[[f32; 2]],
         params: Params,
+        sequence: &[RgbaImage],
     ) -> Result<Self, CaptureError> {
         let (w, h) = reference.dimensions();
         if joints.len() != init.rects.len() {
@@ -109,13 +139,9 @@ impl FigureTracker {
         }
         let at: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let sides: Vec<f32> = init.rects.iter().map(|r| r.w.min(r.h)).collect();
-        let figure = Figure::cut(reference, &at, &init.bones, &sides, &params);
-        let backdrop = if plain_border(reference) {
-            let c = border_colour(reference);
-            Backdrop::Plain([f32::from(c[0]), f32::from(c[1]), f32::from(c[2])])
-        } else {
-            Backdrop::Unknown(params.cap * params.unexplained)
-        };
+        let backdrop = see_backdrop(reference, sequence, &params);
+        let mask = canvas::figure_mask(reference, &backdrop, params.backdrop);
+        let figure = Figure::cut(reference, &at, &init.bones, &sides, &params, mask.as_ref());
         let n = at.len();
         let mut subtree: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
         for &j in figure.order.iter().rev() {
@@ -156,27 +182,6 @@ impl FigureTracker {
             Backdrop::Plain(_) => BackdropSeen::Plain,
             Backdrop::Still(_) => BackdropSeen::Still,
             Backdrop::Unknown(_) => BackdropSeen::Unknown,
-        }
-    }
-
-    /// Takes the backdrop from the whole sequence where it is still (§4.1's background
-    /// subtraction): the per-pixel median of the frames, where the frames' borders match it.
-    /// A plain backdrop is kept as its colour; a moving one stays unknown.
-    pub fn see_backdrop(&mut self, frames: &[RgbaImage]) {
-        if !matches!(self.backdrop, Backdrop::Unknown(_)) || frames.len() < 3 {
-            return;
-        }
-        let median = crate::capture::background::median(frames);
-        if median.dimensions() != (self.width, self.height) {
-            return;
-        }
-        let step = (frames.len() / 8).max(1);
-        let still = frames
-            .iter()
-            .step_by(step)
-            .all(|f| border_match(f, &median) >= 0.8);
-        if still {
-            self.backdrop = Backdrop::Still(std::rc::Rc::new(median));
         }
     }
 

@@ -6,6 +6,7 @@
 use super::Params;
 use crate::capture::pixels;
 use crate::rig::tree::{hub_first, walk};
+use crate::template::mask::Mask;
 use glam::Vec2;
 use image::RgbaImage;
 
@@ -151,7 +152,13 @@ fn median_colour(colours: &[[f32; 3]]) -> [f32; 3] {
 /// the distance on each side to the first sharp break in colour (an outline, the backdrop, a
 /// limb of another colour), the median of them. Shading across a tube changes the colour
 /// gradually and is not taken for a break.
-fn half_width(img: &RgbaImage, a: Vec2, b: Vec2, params: &Params) -> Option<f32> {
+fn half_width(
+    img: &RgbaImage,
+    a: Vec2,
+    b: Vec2,
+    params: &Params,
+    mask: Option<&Mask>,
+) -> Option<f32> {
     let len = a.distance(b);
     if len < 2.0 {
         return None;
@@ -159,12 +166,11 @@ fn half_width(img: &RgbaImage, a: Vec2, b: Vec2, params: &Params) -> Option<f32>
     let dir = (b - a) / len;
     let n = dir.perp();
     let reach = (len * 0.75).max(6.0).min(params.widest.max(6.0));
-    // At each point the wider side: a limb of another colour crossing the bone cuts one side
-    // short, and a strip narrower than the figure fits anywhere across it.
     let mut found = Vec::new();
     for k in 0..9 {
         let centre = a + (b - a) * (0.2 + 0.6 * k as f32 / 8.0);
         let axis = pixels::between(img, centre - Vec2::splat(0.5));
+        // Each side's break, and whether the backdrop lies past it.
         let mut sides = [None, None];
         for (side, out) in [-1.0f32, 1.0].into_iter().zip(sides.iter_mut()) {
             let mut last = axis;
@@ -174,20 +180,33 @@ fn half_width(img: &RgbaImage, a: Vec2, b: Vec2, params: &Params) -> Option<f32>
                 if distance2(c, last) > params.edge.powi(2)
                     || distance2(c, axis) > (2.5 * params.edge).powi(2)
                 {
-                    *out = Some(s - 0.5);
+                    let past = centre + n * side * (s + 1.0);
+                    let open = mask.is_some_and(|m| !m.at(past.x as i64, past.y as i64));
+                    *out = Some((s - 0.5, open));
                     break;
                 }
                 last = c;
                 s += 1.0;
             }
         }
-        if let Some(w) = match sides {
-            [Some(l), Some(r)] => Some(l.max(r)),
-            [Some(w), None] | [None, Some(w)] => Some(w),
+        let width = match sides {
+            // With the backdrop known, a side that opens onto it is the limb's own edge: the
+            // other side may stop short at a limb of another colour in front, or run on through
+            // one of the same colour beside it (an arm along the body, legs together). Where
+            // both or neither open onto it, the nearer edge is the limb's.
+            [Some((l, lo)), Some((r, ro))] if mask.is_some() => Some(match (lo, ro) {
+                (true, false) => l,
+                (false, true) => r,
+                _ => l.min(r),
+            }),
+            // Not knowing the backdrop, the wider side: a limb of another colour crossing the
+            // bone cuts one side short, and a strip narrower than the figure fits anywhere
+            // across it.
+            [Some((l, _)), Some((r, _))] => Some(l.max(r)),
+            [Some((w, _)), None] | [None, Some((w, _))] => Some(w),
             [None, None] => None,
-        } {
-            found.push(w);
-        }
+        };
+        found.extend(width);
     }
     // Most points must meet an edge, or the bone lies inside something of its colour.
     if found.len() < 5 {
@@ -225,6 +244,7 @@ impl Figure {
         bones: &[[usize; 2]],
         patch: &[f32],
         params: &Params,
+        mask: Option<&Mask>,
     ) -> Figure {
         let n = joints.len();
         let tree = walk(n, bones, hub_first(n, bones));
@@ -241,7 +261,7 @@ impl Figure {
         for &j in &tree.order {
             if let Some(p) = parent[j] {
                 rest[j] = joints[p].distance(joints[j]);
-                widths[j] = half_width(img, joints[p], joints[j], params);
+                widths[j] = half_width(img, joints[p], joints[j], params, mask);
             }
         }
         // The first bone of a chain (a collar, a hip inside the body) is as wide as the next.
@@ -263,7 +283,7 @@ impl Figure {
         let mut layer_of = vec![None; n];
         for &j in &tree.order {
             let layer = match parent[j] {
-                Some(p) => strip(img, joints, p, j, width[j], chain[j], params),
+                Some(p) => strip(img, joints, p, j, width[j], chain[j], params, mask),
                 None if children[j].is_empty() => {
                     patch_layer(img, joints[j], j, patch[j], chain[j], params)
                 }
@@ -507,6 +527,7 @@ fn strip(
     half_width: f32,
     chain: usize,
     params: &Params,
+    mask: Option<&Mask>,
 ) -> Layer {
     let len = joints[from].distance(joints[to]);
     // One spacing for every layer, so each sample stands for as much of the figure.
@@ -549,14 +570,21 @@ fn strip(
                 colour: [0.0; 3],
                 weight: 1.0,
             };
-            s.colour = pixels::between(img, placed.at(&s) - Vec2::splat(0.5));
+            let p = placed.at(&s);
+            // Where the backdrop is known, what shows it is not the limb's.
+            if mask.is_some_and(|m| !m.at(p.x.floor() as i64, p.y.floor() as i64)) {
+                push_sample(&mut layer, along, past, across, None);
+                continue;
+            }
+            s.colour = pixels::between(img, p - Vec2::splat(0.5));
             push_sample(&mut layer, along, past, across, Some(s.colour));
         }
     }
     layer
 }
 
-/// Pushes a sample; one with no colour (outside a round cap) is marked off the layer (weight −1).
+/// Pushes a sample; one with no colour (outside a round cap, on the backdrop) is marked off the
+/// layer (weight −1).
 fn push_sample(layer: &mut Layer, along: f32, past: f32, across: f32, colour: Option<[f32; 3]>) {
     layer.samples.push(Sample {
         along,

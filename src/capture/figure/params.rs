@@ -32,6 +32,8 @@ pub struct Params {
     pub spacing: f32,
     /// Two chains whose colours are nearer than this (RGB levels) look alike.
     pub alike: f32,
+    /// A pixel nearer than this (RGB levels) to a known backdrop is the backdrop's.
+    pub backdrop: f32,
     /// The share of the way back to its first length a bone's predicted length is drawn.
     pub length_return: f32,
     /// The coarse searches read every `stride`th sample.
@@ -65,6 +67,7 @@ impl Default for Params {
             widest: 60.0,
             spacing: 2.0,
             alike: 40.0,
+            backdrop: 24.0,
             length_return: 0.2,
             reorder: 0.03,
             shows: 30,
@@ -102,6 +105,7 @@ impl Params {
             "widest" => self.widest = v.max(1.0),
             "spacing" => self.spacing = v.max(0.5),
             "alike" => self.alike = v,
+            "backdrop" => self.backdrop = v,
             "length_return" => self.length_return = v,
             "reorder" => self.reorder = v,
             "shows" => self.shows = v as usize,

@@ -144,15 +144,34 @@ impl FigureTracker {
         // A bone that shows is judged by itself (and the next bone, sought with it): the bones
         // further on, carried along at their old angles, would outweigh it. One that shows
         // nothing (a hip inside the body) by everything beyond it.
+        // Past a joint whose bones show nothing (the pelvis's hips), the bones beyond them
+        // (the thighs) are what place it: they count too.
+        let shows = |c: usize| {
+            self.figure.layer_of[c].filter(|&k| !self.figure.layers[k].samples.is_empty())
+        };
+        let beyond = self.figure.children[j]
+            .iter()
+            .filter(|&&c| shows(c).is_none())
+            .flat_map(|&c| self.figure.children[c].iter().filter_map(|&d| shows(d)));
         let scored: Vec<usize> = if own >= self.params.shows {
             self.figure.layer_of[j]
                 .into_iter()
                 .chain(next.and_then(|c| self.figure.layer_of[c]))
+                .chain(beyond)
                 .collect()
         } else {
             moving.clone()
         };
-        let n = (own.max(30)) as f32;
+        // The priors weigh as much as the evidence they hold against: a chain that counts for
+        // little (unseen in the reference) is held as lightly as its samples pull.
+        let weight: f32 = self.figure.layer_of[j].map_or(0.0, |k| {
+            self.figure.layers[k]
+                .samples
+                .iter()
+                .map(|s| s.weight.max(0.0))
+                .sum()
+        });
+        let n = weight.max(30.0 * self.params.unseen);
         let cap = self.params.cap;
         let r = self.params.radius;
         let pull = self.params.pull * cap * n / (r * r);

@@ -211,7 +211,7 @@ fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
     let (mut frames, truth) = swinging(12, 0.1);
     let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
     let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
-    let plain = FigureTracker::new(&frames[0], &init, &joints, Params::default()).unwrap();
+    let plain = FigureTracker::new(&frames[0], &init, &joints, Params::default(), &frames).unwrap();
     assert_eq!(plain.backdrop(), BackdropSeen::Plain);
     // The same figure over a still, textured backdrop.
     for f in &mut frames {
@@ -222,10 +222,10 @@ fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
             }
         }
     }
-    let mut still = FigureTracker::new(&frames[0], &init, &joints, Params::default()).unwrap();
-    assert_eq!(still.backdrop(), BackdropSeen::Unknown);
-    still.see_backdrop(&frames);
-    assert_eq!(still.backdrop(), BackdropSeen::Still);
+    let one = FigureTracker::new(&frames[0], &init, &joints, Params::default(), &frames[..1]);
+    assert_eq!(one.unwrap().backdrop(), BackdropSeen::Unknown);
+    let still = FigureTracker::new(&frames[0], &init, &joints, Params::default(), &frames);
+    assert_eq!(still.unwrap().backdrop(), BackdropSeen::Still);
     let t = track(&frames, &init, figure_mode()).unwrap();
     let e = worst(&t, &truth);
     assert!(e < 4.0, "worst error {e}");
