@@ -212,12 +212,6 @@ impl TrackJob {
             ..TrackParams::default()
         };
         let from = from as usize;
-        let Some(reference) = frames.images.get(from) else {
-            return Err(JsError::new(&format!(
-                "frame {from} is not in the {}-frame sequence",
-                frames.images.len()
-            )));
-        };
         let (tracker, out) = if from == 0 {
             crate::capture::tracker::enough_frames(frames.images.len()).map_err(js_err)?;
             let (w, h) = frames.size();
