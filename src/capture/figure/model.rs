@@ -403,12 +403,18 @@ impl Figure {
     /// sample of the chain behind keeps no weight, and takes its chain's own colour.
     fn settle_depth(&mut self, joints: &[Vec2], params: &Params) {
         let chains = self.depth.len();
-        // The body is the chain of the biggest layer.
-        self.body = self
-            .layers
-            .iter()
-            .max_by(|a, b| area(a, joints).total_cmp(&area(b, joints)))
-            .map_or(0, |l| l.chain);
+        // The body is the chain of the biggest layer on the hub (the torso, not a leg, which
+        // may be bigger but swings), or of the biggest of all where none on the hub shows.
+        let hub = self.order.first().copied();
+        let biggest = |on_hub: bool| {
+            self.layers
+                .iter()
+                .filter(|l| !on_hub || Some(l.from) == hub || Some(l.to) == hub)
+                .filter(|l| !l.samples.is_empty())
+                .max_by(|a, b| area(a, joints).total_cmp(&area(b, joints)))
+                .map(|l| l.chain)
+        };
+        self.body = biggest(true).or_else(|| biggest(false)).unwrap_or(0);
         // Where each sample lies under another chain.
         let mut under: Vec<Vec<Option<usize>>> = Vec::with_capacity(self.layers.len());
         for l in &self.layers {
