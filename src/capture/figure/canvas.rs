@@ -25,13 +25,14 @@ pub(super) fn cost(img: &[u8], i: usize, c: &[f32; 3], cap: f32) -> f32 {
 #[derive(Clone, Debug)]
 pub(super) enum Backdrop {
     Plain([f32; 3]),
-    /// A still backdrop: the per-pixel median of the frames.
+    /// A still backdrop: the per-pixel median of the frames, alpha 0 where it is not known.
     Still(std::rc::Rc<RgbaImage>),
     Unknown(f32),
 }
 
-/// What each pixel of `frame` costs where no layer covers it, row by row.
-pub(super) fn ground(frame: &RgbaImage, backdrop: &Backdrop, cap: f32) -> Vec<f32> {
+/// What each pixel of `frame` costs where no layer covers it, row by row; where the backdrop is
+/// not known, `unknown` of the cap.
+pub(super) fn ground(frame: &RgbaImage, backdrop: &Backdrop, cap: f32, unknown: f32) -> Vec<f32> {
     let raw = frame.as_raw();
     let n = (frame.width() * frame.height()) as usize;
     match backdrop {
@@ -39,15 +40,23 @@ pub(super) fn ground(frame: &RgbaImage, backdrop: &Backdrop, cap: f32) -> Vec<f3
         Backdrop::Still(b) => {
             let q = b.as_raw();
             (0..n)
-                .map(|i| cost(raw, i * 4, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])), cap))
+                .map(|i| match q[i * 4 + 3] {
+                    // Not known (the figure stood there): a fixed share, as if unknown.
+                    0 => cap * unknown,
+                    _ => cost(raw, i * 4, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])), cap),
+                })
                 .collect()
         }
         Backdrop::Unknown(c) => vec![*c; n],
     }
 }
 
-/// The figure's pixels in `reference`: those farther than `tolerance` (RGB levels) from a
-/// known backdrop. None where the backdrop is not known.
+/// A pixel of [`figure_mask`] where the backdrop is not known.
+pub(super) const UNKNOWN: u8 = 2;
+
+/// The figure's pixels in `reference` (1): those farther than `tolerance` (RGB levels) from a
+/// known backdrop; [`UNKNOWN`] where the backdrop is not known there, and none where it is
+/// not known at all.
 pub(super) fn figure_mask(
     reference: &RgbaImage,
     backdrop: &Backdrop,
@@ -61,7 +70,10 @@ pub(super) fn figure_mask(
         Backdrop::Still(b) => {
             let q = b.as_raw();
             (0..w * h)
-                .map(|i| u8::from(far(i, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])))))
+                .map(|i| match q[i * 4 + 3] {
+                    0 => UNKNOWN,
+                    _ => u8::from(far(i, &[0, 1, 2].map(|c| f32::from(q[i * 4 + c])))),
+                })
                 .collect()
         }
         Backdrop::Unknown(_) => return None,
@@ -157,7 +169,7 @@ impl Canvas {
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 if let Some(s) = layer.sample_at(&placed, p).filter(|s| s.weight >= 0.0) {
                     self.depth[at] = depth;
-                    self.cost[at] = cost(raw, (y as usize * fw + x as usize) * 4, &s.colour, cap);
+                    self.cost[at] = layer.cost(raw, (y as usize * fw + x as usize) * 4, s, cap);
                 }
             }
         }

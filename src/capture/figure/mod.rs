@@ -22,6 +22,7 @@ mod tests;
 
 use super::{CaptureError, Init, TrackedFrame};
 use crate::capture::background::plain_border;
+use crate::geom::segment_distance_f32;
 use crate::template::mask::border_colour;
 use canvas::{bounds, Backdrop, Canvas};
 use glam::Vec2;
@@ -82,10 +83,47 @@ fn border_match(frame: &RgbaImage, backdrop: &RgbaImage) -> f32 {
     near as f32 / total.max(1) as f32
 }
 
+/// Marks (alpha 0) the pixels of a median backdrop that are not known: on the figure's bones in
+/// `reference` (as wide as it reads across each), where the median still shows the figure as
+/// it stands there (one that moves little over the sequence stays in its median).
+fn hide_figure(
+    median: &mut RgbaImage,
+    reference: &RgbaImage,
+    bones: &[[Vec2; 2]],
+    params: &Params,
+) {
+    let (w, h) = reference.dimensions();
+    let near = params.backdrop * params.backdrop;
+    for &[a, b] in bones {
+        // As wide as the figure reads across the bone, the backdrop not known.
+        let reach =
+            model::half_width(reference, a, b, params, None).unwrap_or(params.narrowest) + 2.0;
+        let lo = (a.min(b) - Vec2::splat(reach)).max(Vec2::ZERO);
+        let hi = (a.max(b) + Vec2::splat(reach)).min(Vec2::new(w as f32, h as f32));
+        for y in lo.y as u32..hi.y as u32 {
+            for x in lo.x as u32..hi.x as u32 {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let (m, r) = (median.get_pixel(x, y), reference.get_pixel(x, y));
+                let d: f32 = (0..3)
+                    .map(|c| (f32::from(m[c]) - f32::from(r[c])).powi(2))
+                    .sum();
+                if m[3] != 0 && d < near && segment_distance_f32(p, a, b) <= reach {
+                    median.get_pixel_mut(x, y)[3] = 0;
+                }
+            }
+        }
+    }
+}
+
 /// What `reference`'s backdrop is (§4.1's background subtraction): one colour where its
 /// border is plain; where the sequence's frames all match their per-pixel median at the border,
 /// that median, whatever its texture; otherwise unknown.
-fn see_backdrop(reference: &RgbaImage, sequence: &[RgbaImage], params: &Params) -> Backdrop {
+fn see_backdrop(
+    reference: &RgbaImage,
+    sequence: &[RgbaImage],
+    bones: &[[Vec2; 2]],
+    params: &Params,
+) -> Backdrop {
     if plain_border(reference) {
         let c = border_colour(reference);
         return Backdrop::Plain([f32::from(c[0]), f32::from(c[1]), f32::from(c[2])]);
@@ -104,6 +142,8 @@ fn see_backdrop(reference: &RgbaImage, sequence: &[RgbaImage], params: &Params) 
         .step_by(step)
         .all(|f| border_match(f, &median) >= 0.8);
     if still {
+        let mut median = median;
+        hide_figure(&mut median, reference, bones, params);
         Backdrop::Still(std::rc::Rc::new(median))
     } else {
         unknown
@@ -139,7 +179,13 @@ impl FigureTracker {
         }
         let at: Vec<Vec2> = joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let sides: Vec<f32> = init.rects.iter().map(|r| r.w.min(r.h)).collect();
-        let backdrop = see_backdrop(reference, sequence, &params);
+        let bones: Vec<[Vec2; 2]> = init
+            .bones
+            .iter()
+            .filter(|[a, b]| a.max(b) < &at.len())
+            .map(|&[a, b]| [at[a], at[b]])
+            .collect();
+        let backdrop = see_backdrop(reference, sequence, &bones, &params);
         let mask = canvas::figure_mask(reference, &backdrop, params.backdrop);
         let figure = Figure::cut(reference, &at, &init.bones, &sides, &params, mask.as_ref());
         let n = at.len();
@@ -192,7 +238,12 @@ impl FigureTracker {
             let last = self.history[self.history.len() - 1].clone();
             return self.output(&last, vec![0.0; last.len()]);
         }
-        self.ground = canvas::ground(frame, &self.backdrop, self.params.cap);
+        self.ground = canvas::ground(
+            frame,
+            &self.backdrop,
+            self.params.cap,
+            self.params.unexplained,
+        );
         let predicted = self.predict();
         let last = self.history[self.history.len() - 1].clone();
         // The body first (the limbs, laid at their predicted angles, may be well off), then
@@ -305,7 +356,7 @@ impl FigureTracker {
                     continue;
                 }
                 let fi = (p.y as usize * fw + p.x as usize) * 4;
-                sum += s.weight * (canvas::cost(raw, fi, &s.colour, cap) - c.cost[at]);
+                sum += s.weight * (l.cost(raw, fi, s, cap) - c.cost[at]);
                 count += s.weight;
             }
         }

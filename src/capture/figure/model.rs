@@ -3,7 +3,7 @@
 //! half-width read from where the colour breaks across it, the limb chains it belongs to and
 //! which chain is in front where two overlap.
 
-use super::Params;
+use super::{canvas, Params};
 use crate::capture::pixels;
 use crate::rig::tree::{hub_first, walk};
 use crate::template::mask::Mask;
@@ -43,6 +43,9 @@ pub(super) struct Layer {
     pub chain: usize,
     /// A patch is laid without turning, centred on its joint.
     pub patch: bool,
+    /// What each sample costs wherever it lies, for a layer whose colours are not known (its
+    /// chain was hidden in the reference): only its shape is.
+    pub blind: Option<f32>,
 }
 
 /// Where a layer lies: its parent joint, unit direction, length.
@@ -72,6 +75,15 @@ impl Placed {
 }
 
 impl Layer {
+    /// What sample `s` costs on the pixel at `i` of `img`.
+    #[inline]
+    pub fn cost(&self, img: &[u8], i: usize, s: &Sample, cap: f32) -> f32 {
+        match self.blind {
+            Some(c) => c,
+            None => canvas::cost(img, i, &s.colour, cap),
+        }
+    }
+
     /// The sample under world point `p` (nearest on the grid), if `p` is on the strip.
     pub fn sample_at(&self, placed: &Placed, p: Vec2) -> Option<&Sample> {
         let rel = p - placed.a;
@@ -124,6 +136,8 @@ pub(super) struct Figure {
     pub body: usize,
     /// Each chain's own colour (its samples' median where no other chain covers them).
     pub own: Vec<[f32; 3]>,
+    /// Each chain hidden in the reference.
+    pub unseen: Vec<bool>,
     /// Each bone's length in the reference frame, by child joint.
     pub rest: Vec<f32>,
     /// A bone that shows nothing and hangs from the body (a collar, a hip), by child joint:
@@ -152,7 +166,7 @@ fn median_colour(colours: &[[f32; 3]]) -> [f32; 3] {
 /// the distance on each side to the first sharp break in colour (an outline, the backdrop, a
 /// limb of another colour), the median of them. Shading across a tube changes the colour
 /// gradually and is not taken for a break.
-fn half_width(
+pub(super) fn half_width(
     img: &RgbaImage,
     a: Vec2,
     b: Vec2,
@@ -181,7 +195,7 @@ fn half_width(
                     || distance2(c, axis) > (2.5 * params.edge).powi(2)
                 {
                     let past = centre + n * side * (s + 1.0);
-                    let open = mask.is_some_and(|m| !m.at(past.x as i64, past.y as i64));
+                    let open = mask.is_some_and(|m| value(m, past) != 1);
                     *out = Some((s - 0.5, open));
                     break;
                 }
@@ -193,7 +207,8 @@ fn half_width(
             // With the backdrop known, a side that opens onto it is the limb's own edge: the
             // other side may stop short at a limb of another colour in front, or run on through
             // one of the same colour beside it (an arm along the body, legs together). Where
-            // both or neither open onto it, the nearer edge is the limb's.
+            // both or neither open onto it (a pixel of unknown backdrop opens), the nearer edge
+            // is the limb's.
             [Some((l, lo)), Some((r, ro))] if mask.is_some() => Some(match (lo, ro) {
                 (true, false) => l,
                 (false, true) => r,
@@ -213,6 +228,17 @@ fn half_width(
         return None;
     }
     median(found).map(|w| w.max(1.5))
+}
+
+/// The figure mask's value at `p`: 0 the backdrop (off the picture too), 1 the figure,
+/// [`canvas::UNKNOWN`] not known.
+fn value(m: &Mask, p: Vec2) -> u8 {
+    let (x, y) = (p.x.floor() as i64, p.y.floor() as i64);
+    if m.at(x, y) {
+        m.data[y as usize * m.width + x as usize]
+    } else {
+        0
+    }
 }
 
 /// The chain each bone (by child joint) belongs to: a bone carries on its parent bone's chain
@@ -301,11 +327,13 @@ impl Figure {
             depth: vec![0.0; chain_count],
             body: 0,
             own: vec![[0.0; 3]; chain_count],
+            unseen: vec![false; chain_count],
             rest,
             fixed: Vec::new(),
         };
         figure.hollow_inner(joints);
         figure.settle_depth(joints, params);
+        figure.reshape_unseen(img, joints, params);
         figure.fix_to_body(joints);
         figure
     }
@@ -436,7 +464,7 @@ impl Figure {
                 if l.chain != c {
                     continue;
                 }
-                for (i, s) in l.samples.iter().enumerate() {
+                for (i, s) in l.samples.iter().enumerate().filter(|(_, s)| s.weight > 0.0) {
                     all.push(s.colour);
                     if under[k][i].is_none() {
                         free.push(s.colour);
@@ -445,19 +473,16 @@ impl Figure {
             }
             self.own[c] = median_colour(if free.len() >= 4 { &free } else { &all });
             // A chain hidden in the reference (a far leg behind the near one) took its colours
-            // from whatever covered it: they count for little until it is seen.
-            if free.len() * 5 < all.len() && c != self.body {
-                for l in self.layers.iter_mut().filter(|l| l.chain == c) {
-                    for s in l.samples.iter_mut().filter(|s| s.weight > 0.0) {
-                        s.weight = params.unseen;
-                    }
-                }
-            }
+            // from whatever covered it: it is behind what hid it, and only its shape is known.
+            self.unseen[c] = free.len() * 5 < all.len() && c != self.body;
         }
         // votes[a][b] > 0: a is in front of b.
         let mut votes = vec![vec![0i32; chains]; chains];
         for (k, l) in self.layers.iter().enumerate() {
             let a = l.chain;
+            if self.unseen[a] {
+                continue;
+            }
             for (i, s) in l.samples.iter().enumerate() {
                 let Some(b) = under[k][i] else { continue };
                 if distance2(self.own[a], self.own[b]) < params.alike.powi(2) {
@@ -474,7 +499,9 @@ impl Figure {
         }
         let body = self.body;
         for (c, against) in votes.iter().enumerate() {
-            if c != body {
+            if self.unseen[c] {
+                self.depth[c] = -1.0;
+            } else if c != body {
                 self.depth[c] = match against[body] {
                     v if v > 2 => 1.0,
                     v if v < -2 => -1.0,
@@ -506,6 +533,56 @@ impl Figure {
                     }
                 }
             }
+        }
+    }
+
+    /// Recuts each chain hidden in the reference as a shape with no colours: its widths those
+    /// of a chain seen that hangs from the same joint with as many bones (the near leg's for
+    /// the far one), its samples each costing a set share of the cap wherever they lie. So it
+    /// is drawn to pixels no layer explains and that differ from the backdrop, and held by its
+    /// prior where nothing tells.
+    fn reshape_unseen(&mut self, img: &RgbaImage, joints: &[Vec2], params: &Params) {
+        let chains = self.depth.len();
+        let bones: Vec<Vec<usize>> = (0..chains)
+            .map(|c| {
+                (0..self.layers.len())
+                    .filter(|&k| self.layers[k].chain == c && !self.layers[k].patch)
+                    .collect()
+            })
+            .collect();
+        let length =
+            |ks: &[usize]| -> f32 { ks.iter().map(|&k| self.rest[self.layers[k].to]).sum() };
+        let mut widths = Vec::new();
+        for c in (0..chains).filter(|&c| self.unseen[c]) {
+            let own = &bones[c];
+            let Some(&first) = own.first() else { continue };
+            let start = self.layers[first].from;
+            let sibling = (0..chains)
+                .filter(|&d| d != c && !self.unseen[d])
+                .map(|d| &bones[d])
+                .filter(|ks| ks.len() == own.len() && self.layers[ks[0]].from == start)
+                .min_by(|a, b| {
+                    let l = length(own);
+                    (length(a) - l).abs().total_cmp(&(length(b) - l).abs())
+                });
+            for (n, &k) in own.iter().enumerate() {
+                let width = sibling.map_or(self.layers[k].half_width, |ks| {
+                    self.layers[ks[n]].half_width
+                });
+                widths.push((k, width));
+            }
+        }
+        for (k, width) in widths {
+            let l = &self.layers[k];
+            if l.samples.is_empty() {
+                continue;
+            }
+            let mut layer = strip(img, joints, l.from, l.to, width, l.chain, params, None);
+            for s in layer.samples.iter_mut().filter(|s| s.weight > 0.0) {
+                s.weight = params.unseen;
+            }
+            layer.blind = Some(params.cap * params.blind);
+            self.layers[k] = layer;
         }
     }
 
@@ -552,6 +629,7 @@ fn strip(
         step,
         chain,
         patch: false,
+        blind: None,
     };
     let placed = Placed::of(&layer, joints);
     for row in 0..inner + 2 * cap {
@@ -578,7 +656,7 @@ fn strip(
             };
             let p = placed.at(&s);
             // Where the backdrop is known, what shows it is not the limb's.
-            if mask.is_some_and(|m| !m.at(p.x.floor() as i64, p.y.floor() as i64)) {
+            if mask.is_some_and(|m| value(m, p) == 0) {
                 push_sample(&mut layer, along, past, across, None);
                 continue;
             }
@@ -624,6 +702,7 @@ fn patch_layer(
         step,
         chain,
         patch: true,
+        blind: None,
     };
     for row in 0..cols {
         for col in 0..cols {

@@ -40,6 +40,10 @@ pub struct Params {
     pub stride: usize,
     /// What a sample of a chain hidden in the reference counts for.
     pub unseen: f32,
+    /// What a sample of a chain hidden in the reference costs wherever it lies, a share of the
+    /// cap: less than a pixel of the figure left unexplained, more than the backdrop.
+    pub blind: f32,
+
     /// A bone with this many samples or more is judged by its own strip alone.
     pub shows: usize,
     /// A new depth order is taken where it explains the overlap this much better.
@@ -72,6 +76,7 @@ impl Default for Params {
             reorder: 0.03,
             shows: 30,
             unseen: 0.1,
+            blind: 0.3,
             stride: 2,
             velocity: 0.7,
             acceleration: 0.0,
@@ -110,6 +115,7 @@ impl Params {
             "reorder" => self.reorder = v,
             "shows" => self.shows = v as usize,
             "unseen" => self.unseen = v,
+            "blind" => self.blind = v,
             "stride" => self.stride = (v as usize).max(1),
             "velocity" => self.velocity = v,
             "acceleration" => self.acceleration = v,
