@@ -700,12 +700,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .filter(|f| f.confidence.iter().any(|c| *c < 0.2))
                 .count();
             println!(
-                "{} joints through {} frames in {:.1} ms ({:.0} frames a second); {} frames with a joint of low confidence",
+                "{} joints through {} frames in {:.1} ms ({:.0} frames a second); {} frames with a joint of low confidence{}",
                 init.rects.len(),
                 result.frames.len(),
                 elapsed,
                 result.frames.len() as f64 / (elapsed / 1e3).max(1e-9),
-                low
+                low,
+                result
+                    .backdrop
+                    .map_or(String::new(), |b| format!("; {}", b.describe()))
             );
             Ok(())
         }

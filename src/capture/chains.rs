@@ -483,6 +483,7 @@ mod tests {
         let raised = turned(&src, &sr, Role::ArmLeft, -std::f64::consts::FRAC_PI_3);
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(raised.clone())],
+            backdrop: None,
         };
         let out = by_roles(&track, &sr, &dst, &dr, Follow::Directions).unwrap();
         let arm = &sr[&Role::ArmLeft];
@@ -524,6 +525,7 @@ mod tests {
         let both = turned(&swung, &sr, Role::LegRight, 0.349);
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(both)],
+            backdrop: None,
         };
         let out = by_roles(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert!(out.unmatched.is_empty());
@@ -560,6 +562,7 @@ mod tests {
         let dr = assign(&dst.joints, &dst.bones);
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(src.joints.clone())],
+            backdrop: None,
         };
         let out = by_roles(&track, &sr, &dst, &dr, Follow::Turns).unwrap();
         assert_eq!(out.unmatched, vec![Role::ArmLeft]);
@@ -612,6 +615,7 @@ mod tests {
         }
         let track = Track {
             frames: vec![frame(src.joints.clone()), frame(raised)],
+            backdrop: None,
         };
         let with_collars = |roles: &Roles| Anatomy {
             roles: roles.clone(),

@@ -72,6 +72,10 @@ pub struct TrackedFrame {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Track {
     pub frames: Vec<TrackedFrame>,
+    /// What the figure mode took the backdrop to be (§4.1's background subtraction).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(test, ts(optional))]
+    pub backdrop: Option<figure::BackdropSeen>,
 }
 
 impl Init {

@@ -153,6 +153,7 @@ fn same_shape(
                 TrackedFrame { joints, confidence }
             })
             .collect(),
+        backdrop: track.backdrop,
     };
     let bones: Vec<[usize; 2]> = bones.iter().map(|&[a, b]| [map[a], map[b]]).collect();
     same_bones(&renumbered, &bones, target, follow).map(Some)
@@ -253,6 +254,7 @@ mod tests {
                 frame(&[[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]]),
                 frame(&[[0.0, 0.0], [0.0, 10.0], [10.0, 10.0]]),
             ],
+            backdrop: None,
         };
         let bones = [[0usize, 1], [1, 2]];
         // Drawn otherwise: the first bone down, the second up and to the left.
@@ -290,6 +292,7 @@ mod tests {
                 frame(&[[1.0, 0.0], [11.0, 0.0], [11.0, 15.0]]),
                 frame(&[[2.0, 1.0], [2.0, 11.0], [-10.0, 11.0]]),
             ],
+            backdrop: None,
         };
         let bones = [[0usize, 1], [1, 2]];
         // The target: twice the size, the second bone stored the other way round.

@@ -1268,7 +1268,10 @@ pub fn track(
     let mut tracker = Tracker::new(frames, init, params)?;
     let mut out = vec![tracker.reference()];
     out.extend(frames[1..].iter().map(|img| tracker.step(img)));
-    Ok(Track { frames: out })
+    Ok(Track {
+        frames: out,
+        backdrop: tracker.backdrop(),
+    })
 }
 
 /// A correction (§4.1, last paragraph): frame `from` of `track` has its joints moved to `joints`;
@@ -1293,7 +1296,10 @@ pub fn track_from(
     let mut out = kept.to_vec();
     out.push(tracker.reference());
     out.extend(frames[from + 1..].iter().map(|img| tracker.step(img)));
-    Ok(Track { frames: out })
+    Ok(Track {
+        frames: out,
+        backdrop: tracker.backdrop(),
+    })
 }
 
 #[cfg(test)]
@@ -1928,6 +1934,7 @@ pub(crate) mod tests {
             let e = errors(
                 &Track {
                     frames: t.frames[16..].to_vec(),
+                    backdrop: None,
                 },
                 &truth[16..],
             );

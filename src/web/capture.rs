@@ -256,6 +256,7 @@ impl TrackJob {
     pub fn result(&self) -> Result<String, JsError> {
         serde_json::to_string(&Track {
             frames: self.out.clone(),
+            backdrop: self.tracker.backdrop(),
         })
         .map_err(js_err)
     }

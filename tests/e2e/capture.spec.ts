@@ -252,6 +252,8 @@ test("the whole-figure mode tracks a walk whose legs look alike without merging 
   await page.locator("#capture-track").click();
   await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES), { timeout: 60_000 });
   await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  // The hint says the walker's one-colour backdrop was subtracted (§4.1).
+  await expect(page.locator("#capture-hint")).toContainText("against a plain backdrop, subtracted");
   // At every frame where the legs are apart, each knee and ankle is on its own leg.
   for (let f = 1; f < FRAMES; f++) {
     await page.locator("#capture-frame").fill(String(f));

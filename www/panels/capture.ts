@@ -6,16 +6,22 @@
 // where a joint is unsure are marked on the strip. Dragging a tracked joint corrects it and
 // tracking resumes from that frame. Apply to character retargets the motion onto the rig as keys.
 // The built-in motions (walk, run, jump, wave) are applied from the Motion panel in one click.
-import { drawScene, drawStrip, fitPicture, type Preview, type TrackedFrame } from "../capture/draw";
+import { drawScene, drawStrip, fitPicture, type Preview } from "../capture/draw";
 import { cornerAt, rectAt, rectsFromRig, withoutRect, type Bone, type Rect } from "../capture/rects";
 import type { TrackReply, TrackRequest } from "../capture/worker";
 import type { Capture, Engine, Follow } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText } from "./dom";
+import type { BackdropSeen } from "../api/BackdropSeen";
+import type { Track } from "../api/Track";
 
-interface Track {
-  frames: TrackedFrame[];
-}
+/** What the figure mode took the backdrop to be, as the hint says it (§4.1). */
+const BACKDROP_SAID: Record<BackdropSeen, string> = {
+  plain: " against a plain backdrop, subtracted",
+  still: " against a still backdrop (the frames' median), subtracted",
+  unknown: " against a moving backdrop, not subtracted",
+};
+
 type Drag =
   | { kind: "draw"; x0: number; y0: number; x1: number; y1: number }
   | { kind: "move"; k: number; dx: number; dy: number }
@@ -309,8 +315,9 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
         finish();
         const unsure = strip.dataset.unsure ? strip.dataset.unsure.split(",").length : 0;
         const secs = ((performance.now() - t0) / 1000).toFixed(1);
+        const backdrop = track.backdrop ? BACKDROP_SAID[track.backdrop] : "";
         say(
-          `Tracked ${track.frames.length} frames in ${secs} s` +
+          `Tracked ${track.frames.length} frames in ${secs} s${backdrop}` +
             (unsure > 0 ? `; ${unsure} are marked red where a joint is unsure — drag a joint there to correct it.` : ".") +
             " Then press Apply to character.",
         );

@@ -48,7 +48,9 @@ pub struct FigureTracker {
 }
 
 /// What the figure tracker took the backdrop to be.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(test, derive(ts_rs::TS), ts(export))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum BackdropSeen {
     /// One colour, the border's.
     Plain,
@@ -56,6 +58,17 @@ pub enum BackdropSeen {
     Still,
     /// Neither: a pixel no layer covers costs a fixed share of a mismatch.
     Unknown,
+}
+
+impl BackdropSeen {
+    /// How a person would say it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            BackdropSeen::Plain => "a plain backdrop, subtracted",
+            BackdropSeen::Still => "a still backdrop (the frames' median), subtracted",
+            BackdropSeen::Unknown => "a moving backdrop, not subtracted",
+        }
+    }
 }
 
 /// The share of `frame`'s border pixels within a small distance of `backdrop`'s.

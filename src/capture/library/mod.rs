@@ -56,7 +56,10 @@ impl Motion {
         frames.extend(self.frames.iter().cloned());
         let source = self.anatomy();
         let mut out = retarget_any(
-            &Track { frames },
+            &Track {
+                frames,
+                backdrop: None,
+            },
             (&self.bones, &source.exits),
             target,
             exits,
