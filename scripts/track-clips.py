@@ -89,6 +89,15 @@ def opencv(kind, gif, init):
     return {"frames": out}
 
 
+def off_picture(folder, name):
+    """Whether a first-frame joint's square reaches off the clip's picture (init.json is refused)."""
+    init = json.loads((folder / f"{name}.init.json").read_text())
+    with open(folder / f"{name}.gif", "rb") as f:
+        head = f.read(10)
+    w, h = int.from_bytes(head[6:8], "little"), int.from_bytes(head[8:10], "little")
+    return any(r["x"] - r["w"] / 2 < 0 or r["y"] - r["h"] / 2 < 0 or r["x"] + r["w"] / 2 > w or r["y"] + r["h"] / 2 > h for r in init["rects"])
+
+
 def main():
     folder = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/clips")
     clips = sorted(p.name[: -len(".gif")] for p in folder.glob("*.gif"))
@@ -98,6 +107,10 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name in clips:
             truth = json.loads((folder / f"{name}.truth.json").read_text())
+            if off_picture(folder, name):
+                # A joint starting off the picture cannot be marked; every mode refuses it.
+                print(f"| {name} | all | skipped: a joint's square starts off the picture | | |")
+                continue
             for mode in MODES:
                 if mode in ("csrt", "kcf"):
                     init = json.loads((folder / f"{name}.init.json").read_text())
