@@ -10,7 +10,8 @@
 //!
 //! `cargo run --release --example clips [-- OUT_DIR]` writes, per clip, `NAME.gif`,
 //! `NAME.init.json` (15 px squares on the first frame's joints, and the bones) and
-//! `NAME.truth.json` (`{"frames": [{"joints": [[x, y], ...]}, ...]}`), default `target/clips`;
+//! `NAME.truth.json` (`{"frames": [{"joints": [[x, y], ...]}, ...], "half_widths": [{"bone":
+//! [a, b], "half_width": w}, ...]}`, the half-widths as drawn), default `target/clips`;
 //! `python3 scripts/track-clips.py` tracks them and prints the errors.
 
 use glam::Vec2;
@@ -350,6 +351,8 @@ struct Clip {
     frames: Vec<RgbaImage>,
     joints: Vec<Vec<Vec2>>,
     fps: u32,
+    /// Each drawn bone's half-width, by its joints (the head's radius on the neck's bone).
+    widths: Vec<([usize; 2], f32)>,
 }
 
 fn clip(set: &str, seed: u64) -> Clip {
@@ -393,11 +396,25 @@ fn clip(set: &str, seed: u64) -> Clip {
         if figure.alike { "-alike" } else { "" },
         if swap_at.is_some() { "-swap" } else { "" }
     );
+    let (arm, leg) = (figure.arm_width, figure.leg_width);
+    let widths = vec![
+        ([1, 0], figure.torso_width * 0.5),
+        ([1, 2], figure.head),
+        ([3, 4], arm),
+        ([4, 5], arm * 0.9),
+        ([6, 7], arm),
+        ([7, 8], arm * 0.9),
+        ([9, 10], leg),
+        ([10, 11], leg * 0.9),
+        ([12, 13], leg),
+        ([13, 14], leg * 0.9),
+    ];
     Clip {
         name,
         frames,
         joints,
         fps,
+        widths,
     }
 }
 
@@ -421,6 +438,7 @@ fn write(dir: &Path, c: &Clip) -> std::io::Result<()> {
     std::fs::write(dir.join(format!("{}.init.json", c.name)), init.to_string())?;
     let truth = serde_json::json!({
         "fps": c.fps,
+        "half_widths": c.widths.iter().map(|(b, w)| serde_json::json!({"bone": b, "half_width": w})).collect::<Vec<_>>(),
         "frames": c.joints.iter().map(|j| serde_json::json!({
             "joints": j.iter().map(point).collect::<Vec<_>>()
         })).collect::<Vec<_>>()

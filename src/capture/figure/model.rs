@@ -194,8 +194,11 @@ pub(super) fn half_width(
                 if distance2(c, last) > params.edge.powi(2)
                     || distance2(c, axis) > (2.5 * params.edge).powi(2)
                 {
-                    let past = centre + n * side * (s + 1.0);
-                    let open = mask.is_some_and(|m| value(m, past) != 1);
+                    // An outline's soft edge reads as the figure for a pixel or two.
+                    let open = mask.is_some_and(|m| {
+                        (1..=OUTLINE_SOFT)
+                            .any(|d| value(m, centre + n * side * (s + d as f32)) != 1)
+                    });
                     *out = Some((s - 0.5, open));
                     break;
                 }
@@ -229,6 +232,9 @@ pub(super) fn half_width(
     }
     median(found).map(|w| w.max(1.5))
 }
+
+/// How many pixels past a colour break the outline may lie and the break still be the outline.
+const OUTLINE_SOFT: usize = 2;
 
 /// The figure mask's value at `p`: 0 the backdrop (off the picture too), 1 the figure,
 /// [`canvas::UNKNOWN`] not known.

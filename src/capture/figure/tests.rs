@@ -253,3 +253,160 @@ fn settings_are_set_by_name_and_bad_ones_refused() {
     };
     assert_eq!(track(&frames, &init, params).unwrap().frames.len(), 4);
 }
+/// A diagnostic, not a check: the figure cut from a generated clip, then each frame's cost as
+/// tracked against its cost at the true joints, and each joint's error.
+/// `CLIP=DIR/NAME UPTO=10 cargo test --release --lib trace_a_clip -- --ignored --nocapture`
+/// (the clips from `cargo run --release --example clips -- DIR`).
+#[test]
+#[ignore]
+fn trace_a_clip() {
+    let base = std::env::var("CLIP").unwrap();
+    let frames =
+        crate::capture::frames::decode(&std::fs::read(format!("{base}.gif")).unwrap()).unwrap();
+    let init: Init =
+        serde_json::from_str(&std::fs::read_to_string(format!("{base}.init.json")).unwrap())
+            .unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(format!("{base}.truth.json")).unwrap())
+            .unwrap();
+    let tpose = |f: usize| -> Vec<Vec2> {
+        truth["frames"][f]["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| Vec2::new(p[0].as_f64().unwrap() as f32, p[1].as_f64().unwrap() as f32))
+            .collect()
+    };
+    let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
+    let mut t = FigureTracker::new(
+        &frames.images[0],
+        &init,
+        &joints,
+        Params::default(),
+        &frames.images,
+    )
+    .unwrap();
+    let f = &t.figure;
+    eprintln!(
+        "body {} depth {:?} unseen {:?} backdrop {:?} torso hw {:.1}",
+        f.body,
+        f.depth,
+        f.unseen,
+        t.backdrop(),
+        f.layers[0].half_width
+    );
+    for (k, l) in f.layers.iter().enumerate() {
+        let w: f32 = l.samples.iter().map(|s| s.weight.max(0.0)).sum();
+        eprintln!(
+            "layer {k} {}->{} chain {} hw {:.1} n {} w {:.1} fixed {:?}",
+            l.from,
+            l.to,
+            l.chain,
+            l.half_width,
+            l.samples.len(),
+            w,
+            f.fixed[l.to]
+        );
+    }
+    let upto: usize = std::env::var("UPTO").map_or(5, |v| v.parse().unwrap());
+    for n in 1..=upto {
+        let img = &frames.images[n];
+        let out = t.step(img);
+        let pose: Vec<Vec2> = out.joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        let truth = tpose(n);
+        let total = |t: &mut FigureTracker, pose: &[Vec2]| {
+            t.draw_others(
+                img,
+                pose,
+                &[],
+                (0, 0, img.width() as i32, img.height() as i32),
+            );
+            t.canvas.cost.iter().sum::<f32>()
+        };
+        let a = total(&mut t, &pose);
+        let b = total(&mut t, &truth);
+        let e: Vec<String> = pose
+            .iter()
+            .zip(&truth)
+            .map(|(p, q)| format!("{:.0}", p.distance(*q)))
+            .collect();
+        eprintln!(
+            "frame {n}: tracked {a:.3e} truth {b:.3e} errors {}",
+            e.join(" ")
+        );
+    }
+}
+
+/// A diagnostic, not a check: each bone's half-width as the figure tracker reads it in the first
+/// frame against the generator's, over every clip in `DIR`, by kind of bone.
+/// `DIR=... cargo test --release --lib widths_against_the_generator -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn widths_against_the_generator() {
+    let dir = std::env::var("DIR").unwrap();
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().into_string().unwrap();
+            n.strip_suffix(".gif").map(String::from)
+        })
+        .collect();
+    names.sort();
+    let mut err = std::collections::BTreeMap::<String, (f32, usize, usize)>::new();
+    for name in names {
+        let base = format!("{dir}/{name}");
+        let frames =
+            crate::capture::frames::decode(&std::fs::read(format!("{base}.gif")).unwrap()).unwrap();
+        let init: Init =
+            serde_json::from_str(&std::fs::read_to_string(format!("{base}.init.json")).unwrap())
+                .unwrap();
+        let truth: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(format!("{base}.truth.json")).unwrap())
+                .unwrap();
+        let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
+        let Ok(t) = FigureTracker::new(
+            &frames.images[0],
+            &init,
+            &joints,
+            Params::default(),
+            &frames.images,
+        ) else {
+            continue;
+        };
+        let f = &t.figure;
+        let mut line = format!(
+            "{name:30} body {} unseen {:?}",
+            f.body,
+            f.unseen.iter().map(|&u| u as u8).collect::<Vec<_>>()
+        );
+        for w in truth["half_widths"].as_array().unwrap() {
+            let a = w["bone"][0].as_u64().unwrap() as usize;
+            let b = w["bone"][1].as_u64().unwrap() as usize;
+            let hw = w["half_width"].as_f64().unwrap() as f32;
+            let Some(l) = f.layers.iter().find(|l| l.from == a && l.to == b) else {
+                continue;
+            };
+            let kind = match b {
+                0 => "torso",
+                2 => "head",
+                4 | 7 => "upperarm",
+                5 | 8 => "forearm",
+                10 | 13 => "thigh",
+                _ => "shin",
+            };
+            let e = l.half_width - hw;
+            let entry = err.entry(kind.into()).or_default();
+            entry.0 += e.abs();
+            entry.1 += 1;
+            entry.2 += usize::from(e.abs() > 3.0);
+            line += &format!(" {b}:{e:+.0}");
+        }
+        eprintln!("{line}");
+    }
+    for (k, (s, n, bad)) in err {
+        eprintln!(
+            "{k:10} mean |err| {:.2} off by >3px {bad}/{n}",
+            s / n as f32
+        );
+    }
+}
