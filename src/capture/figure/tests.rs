@@ -253,14 +253,15 @@ fn settings_are_set_by_name_and_bad_ones_refused() {
     };
     assert_eq!(track(&frames, &init, params).unwrap().frames.len(), 4);
 }
-/// A diagnostic, not a check: the figure cut from a generated clip, then each frame's cost as
-/// tracked against its cost at the true joints, and each joint's error.
-/// `CLIP=DIR/NAME UPTO=10 cargo test --release --lib trace_a_clip -- --ignored --nocapture`
-/// (the clips from `cargo run --release --example clips -- DIR`).
-#[test]
-#[ignore]
-fn trace_a_clip() {
-    let base = std::env::var("CLIP").unwrap();
+/// A clip written by `examples/clips.rs` at `base` (its path without `.gif`): its frames, its
+/// init rectangles and its truth, and the figure tracker started on the rectangles' centres.
+fn generated_clip(
+    base: &str,
+) -> (
+    Vec<RgbaImage>,
+    serde_json::Value,
+    Result<FigureTracker, crate::capture::CaptureError>,
+) {
     let frames =
         crate::capture::frames::decode(&std::fs::read(format!("{base}.gif")).unwrap()).unwrap();
     let init: Init =
@@ -269,6 +270,26 @@ fn trace_a_clip() {
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(format!("{base}.truth.json")).unwrap())
             .unwrap();
+    let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
+    let tracker = FigureTracker::new(
+        &frames.images[0],
+        &init,
+        &joints,
+        Params::default(),
+        &frames.images,
+    );
+    (frames.images, truth, tracker)
+}
+
+/// A diagnostic, not a check: the figure cut from a generated clip, then each frame's cost as
+/// tracked against its cost at the true joints, and each joint's error.
+/// `CLIP=DIR/NAME UPTO=10 cargo test --release --lib trace_a_clip -- --ignored --nocapture`
+/// (the clips from `cargo run --release --example clips -- DIR`).
+#[test]
+#[ignore]
+fn trace_a_clip() {
+    let base = std::env::var("CLIP").unwrap();
+    let (images, truth, tracker) = generated_clip(&base);
     let tpose = |f: usize| -> Vec<Vec2> {
         truth["frames"][f]["joints"]
             .as_array()
@@ -277,15 +298,7 @@ fn trace_a_clip() {
             .map(|p| Vec2::new(p[0].as_f64().unwrap() as f32, p[1].as_f64().unwrap() as f32))
             .collect()
     };
-    let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
-    let mut t = FigureTracker::new(
-        &frames.images[0],
-        &init,
-        &joints,
-        Params::default(),
-        &frames.images,
-    )
-    .unwrap();
+    let mut t = tracker.unwrap();
     let f = &t.figure;
     eprintln!(
         "body {} depth {:?} unseen {:?} backdrop {:?} torso hw {:.1}",
@@ -309,8 +322,7 @@ fn trace_a_clip() {
         );
     }
     let upto: usize = std::env::var("UPTO").map_or(5, |v| v.parse().unwrap());
-    for n in 1..=upto {
-        let img = &frames.images[n];
+    for (n, img) in images.iter().enumerate().take(upto + 1).skip(1) {
         let out = t.step(img);
         let pose: Vec<Vec2> = out.joints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
         let truth = tpose(n);
@@ -354,25 +366,8 @@ fn widths_against_the_generator() {
     names.sort();
     let mut err = std::collections::BTreeMap::<String, (f32, usize, usize)>::new();
     for name in names {
-        let base = format!("{dir}/{name}");
-        let frames =
-            crate::capture::frames::decode(&std::fs::read(format!("{base}.gif")).unwrap()).unwrap();
-        let init: Init =
-            serde_json::from_str(&std::fs::read_to_string(format!("{base}.init.json")).unwrap())
-                .unwrap();
-        let truth: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(format!("{base}.truth.json")).unwrap())
-                .unwrap();
-        let joints: Vec<[f32; 2]> = init.rects.iter().map(|r| [r.x, r.y]).collect();
-        let Ok(t) = FigureTracker::new(
-            &frames.images[0],
-            &init,
-            &joints,
-            Params::default(),
-            &frames.images,
-        ) else {
-            continue;
-        };
+        let (_, truth, tracker) = generated_clip(&format!("{dir}/{name}"));
+        let Ok(t) = tracker else { continue };
         let f = &t.figure;
         let mut line = format!(
             "{name:30} body {} unseen {:?}",
