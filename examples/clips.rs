@@ -5,8 +5,8 @@
 //! jacks at 12–30 fps, drifting across the picture, its far limbs behind the body and its near
 //! limbs in front (and in some clips the other way round halfway through).
 //!
-//! Two sets split by seed and fixed before any tuning: `tuning` (seeds 1–60; 1–20 at first) and
-//! `heldout` (seeds 1001–1020), to be only measured.
+//! Two sets split by seed and fixed before any tuning: `tuning` (seeds 1–120; 1–20 at first,
+//! then 1–60) and `heldout` (seeds 1001–1020), to be only measured.
 //!
 //! `cargo run --release --example clips [-- OUT_DIR]` writes, per clip, `NAME.gif`,
 //! `NAME.init.json` (15 px squares on the first frame's joints, and the bones) and
@@ -456,7 +456,7 @@ fn main() -> std::io::Result<()> {
             .unwrap_or_else(|| "target/clips".into()),
     );
     std::fs::create_dir_all(&dir)?;
-    for (set, seeds) in [("tuning", 1..=60u64), ("heldout", 1001..=1020u64)] {
+    for (set, seeds) in [("tuning", 1..=120u64), ("heldout", 1001..=1020u64)] {
         for seed in seeds {
             let c = clip(set, seed);
             write(&dir, &c)?;

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """§4.1 The tracker on clips of figures drawn at random (`examples/clips.rs`): every clip of the
-`tuning` set (seeds 1–20) and the `heldout` set (seeds 1001–1020, fixed before any tuning and
+`tuning` set (seeds 1–120) and the `heldout` set (seeds 1001–1020, fixed before any tuning and
 only to be measured) tracked from 15 px squares on the first frame's joints, in each mode, and
 measured over frames 1–30 against the true joints. Prints, per clip and mode, the mean and
 95th-percentile error (issue 29's target: ≤ 3 px and ≤ 8 px) and whether a left or right limb

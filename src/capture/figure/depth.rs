@@ -114,6 +114,7 @@ impl FigureTracker {
             }
             if total > 0.0 {
                 let seen = shown / total;
+                self.seen[k] = seen;
                 let matched = if shown > 0.0 { fit / shown } else { 0.0 };
                 layer_conf[k] = Some((0.3 + 0.7 * seen) * matched);
             }

@@ -4,11 +4,15 @@
 //! bone's angle and length) puts it, moved as a whole within r of there, and then each bone is
 //! turned and stretched about its parent joint, carrying the bones beyond it, to where the
 //! layers drawn in depth order explain the frame best (`canvas`), with the paper's pull towards
-//! the prediction (`w_b·D_g`, formula 6). Two layers never explain one pixel, so two limbs that
-//! look alike cannot both settle on the one in front, and a limb behind the body, matched only
-//! where it shows, keeps to its predicted swing where it does not. Which chain is in front is
-//! tried again each frame where two overlap. Where two alike limbs overlap, nothing in the
-//! picture tells them apart: they keep their sides by their motion, and their joints are
+//! the prediction (`w_b·D_g`, formula 6), which grows no more past 1.5 r. Each frame is fitted so
+//! from several starts (the prediction, the last pose, and two more) and the fit whose layers
+//! explain the frame best is taken: a greedy fit from the prediction alone, once a bone was
+//! misread, stays in the wrong minimum. A limb that hardly showed in the last frame is sought all
+//! round its joint, so it is found again where it shows. Two layers never explain one pixel, so
+//! two limbs that look alike cannot both settle on the one in front, and a limb behind the body,
+//! matched only where it shows, keeps to its predicted swing where it does not. Which chain is
+//! in front is tried again each frame where two overlap. Where two alike limbs overlap, nothing
+//! in the picture tells them apart: they keep their sides by their motion, and their joints are
 //! marked unsure.
 
 mod canvas;
@@ -45,6 +49,8 @@ pub struct FigureTracker {
     reference: TrackedFrame,
     /// This frame's cost against the backdrop, per pixel.
     ground: Vec<f32>,
+    /// The share of each layer's samples that showed in the last frame.
+    seen: Vec<f32>,
 }
 
 /// What the figure tracker took the backdrop to be.
@@ -213,6 +219,7 @@ impl FigureTracker {
             .iter()
             .map(|s| s.iter().filter_map(|&j| figure.layer_of[j]).collect())
             .collect();
+        let layer_count = figure.layers.len();
         Ok(FigureTracker {
             params,
             figure,
@@ -228,6 +235,7 @@ impl FigureTracker {
                 confidence: vec![1.0; n],
             },
             ground: Vec::new(),
+            seen: vec![1.0; layer_count],
         })
     }
 
@@ -257,13 +265,71 @@ impl FigureTracker {
             self.params.cap,
             self.params.unexplained,
         );
-        let predicted = self.predict();
+        // The figure fitted from each start; the fit that explains the frame best is taken.
         let last = self.history[self.history.len() - 1].clone();
+        let fits: Vec<Vec<Vec2>> = self
+            .starts()
+            .iter()
+            .map(|start| self.fit(frame, start, &last))
+            .collect();
+        let all: Vec<usize> = (0..self.figure.layers.len()).collect();
+        let region = fits
+            .iter()
+            .map(|f| self.region(&all, f, 1.0))
+            .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3)))
+            .unwrap_or((0, 0, 0, 0));
+        let mut pose = last;
+        let mut best = f32::INFINITY;
+        for f in fits {
+            let cost = self.total(frame, &f, region);
+            if cost < best {
+                best = cost;
+                pose = f;
+            }
+        }
+        self.reorder(frame, &pose);
+        let confidence = self.confidence(frame, &pose);
+        self.history.push(pose.clone());
+        if self.history.len() > 3 {
+            self.history.remove(0);
+        }
+        self.output(&pose, confidence)
+    }
+
+    /// Where each fit of a frame starts, the first `starts` of: the prediction; where the
+    /// figure was, standing still (a bone misplaced in the last frames is predicted to swing
+    /// on the wrong way); the figure moved as predicted, its bones as they were; and every
+    /// bone swinging on twice as far as predicted (a fast motion).
+    fn starts(&self) -> Vec<Vec<Vec2>> {
+        let predicted = self.predict();
+        let last = &self.history[self.history.len() - 1];
+        let root = self.figure.order[0];
+        let t = predicted[root] - last[root];
+        let starts = [
+            predicted,
+            last.clone(),
+            last.iter().map(|p| *p + t).collect(),
+            self.predict_by(2.0 * self.params.velocity),
+        ];
+        // A start within a pixel of an earlier one (a figure standing still) would fit alike.
+        let mut distinct: Vec<Vec<Vec2>> = Vec::with_capacity(starts.len());
+        for s in starts.into_iter().take(self.params.starts.max(1)) {
+            let near = |d: &Vec<Vec2>| d.iter().zip(&s).all(|(a, b)| a.distance(*b) < 1.0);
+            if !distinct.iter().any(near) {
+                distinct.push(s);
+            }
+        }
+        distinct
+    }
+
+    /// The figure fitted to `frame` from `predicted` (the prior's centre), `last` the pose of
+    /// the frame before.
+    fn fit(&mut self, frame: &RgbaImage, predicted: &[Vec2], last: &[Vec2]) -> Vec<Vec2> {
         // The body first (the limbs, laid at their predicted angles, may be well off), then
         // each bone, then the whole figure again a little and each bone again.
         let body = self.chain_layers(self.figure.body);
         let all: Vec<usize> = (0..self.figure.layers.len()).collect();
-        let mut pose = self.place_whole(frame, &predicted, &body, self.params.radius, 3);
+        let mut pose = self.place_whole(frame, predicted, &body, self.params.radius, 3);
         let order = self.figure.order.clone();
         for sweep in 0..self.params.sweeps {
             if sweep > 0 {
@@ -272,7 +338,7 @@ impl FigureTracker {
             for &j in &order {
                 if let Some(p) = self.figure.parent[j] {
                     if self.figure.fixed[j].is_none() {
-                        self.turn_bone(frame, &mut pose, &predicted, &last, p, j, sweep == 0);
+                        self.turn_bone(frame, &mut pose, predicted, last, p, j, sweep == 0);
                     }
                     let on_body = self.figure.layer_of[j]
                         .and_then(|k| self.figure.layers.get(k))
@@ -283,13 +349,7 @@ impl FigureTracker {
                 }
             }
         }
-        self.reorder(frame, &pose);
-        let confidence = self.confidence(frame, &pose);
-        self.history.push(pose.clone());
-        if self.history.len() > 3 {
-            self.history.remove(0);
-        }
-        self.output(&pose, confidence)
+        pose
     }
 
     fn output(&self, pose: &[Vec2], confidence: Vec<f32>) -> TrackedFrame {

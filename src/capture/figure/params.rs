@@ -53,6 +53,13 @@ pub struct Params {
     /// predicted to turn on faster, and the whole figure spun off.
     pub velocity: f32,
     pub acceleration: f32,
+    /// How many starts each frame is fitted from (1–4: the prediction, the last pose, the last
+    /// pose moved as predicted, twice the predicted swing); the fit explaining it best is taken.
+    pub starts: usize,
+    /// A limb showing less than this share of its samples is sought all round.
+    pub wide: f32,
+    /// The pull towards the prediction grows no more past this many r.
+    pub far: f32,
 }
 
 impl Default for Params {
@@ -80,6 +87,9 @@ impl Default for Params {
             stride: 2,
             velocity: 0.7,
             acceleration: 0.0,
+            starts: 4,
+            wide: 0.3,
+            far: 1.5,
         }
     }
 }
@@ -119,6 +129,9 @@ impl Params {
             "stride" => self.stride = (v as usize).max(1),
             "velocity" => self.velocity = v,
             "acceleration" => self.acceleration = v,
+            "starts" => self.starts = (v as usize).clamp(1, 4),
+            "wide" => self.wide = v,
+            "far" => self.far = v,
             _ => return Err(bad()),
         }
         Ok(())

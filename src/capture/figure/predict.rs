@@ -28,6 +28,11 @@ impl FigureTracker {
     /// Where formula 7 puts the figure: the root by its position, every bone by its angle and
     /// length, laid out from the root.
     pub(super) fn predict(&self) -> Vec<Vec2> {
+        self.predict_by(self.params.velocity)
+    }
+
+    /// [`Self::predict`] with `velocity` the share of the velocity carried on.
+    pub(super) fn predict_by(&self, velocity: f32) -> Vec<Vec2> {
         let last = &self.history[self.history.len() - 1];
         let mut out = last.clone();
         for &j in &self.figure.order {
@@ -35,11 +40,11 @@ impl FigureTracker {
                 None => {
                     let xs: Vec<f32> = self.history.iter().map(|h| h[j].x).collect();
                     let ys: Vec<f32> = self.history.iter().map(|h| h[j].y).collect();
-                    let keep = (self.params.velocity, self.params.acceleration);
+                    let keep = (velocity, self.params.acceleration);
                     out[j] = Vec2::new(ahead(&xs, keep), ahead(&ys, keep));
                 }
                 Some(p) => {
-                    let (angle, len) = self.bone_ahead(p, j);
+                    let (angle, len) = self.bone_ahead(p, j, velocity);
                     out[j] = out[p] + Vec2::from_angle(angle) * len;
                 }
             }
@@ -49,7 +54,7 @@ impl FigureTracker {
 
     /// A bone's next angle (unwrapped, by constant angular acceleration) and length (the last,
     /// drawn back towards its first).
-    fn bone_ahead(&self, p: usize, j: usize) -> (f32, f32) {
+    fn bone_ahead(&self, p: usize, j: usize, velocity: f32) -> (f32, f32) {
         let mut angles: Vec<f32> = Vec::with_capacity(self.history.len());
         for h in &self.history {
             let a = (h[j] - h[p]).to_angle();
@@ -61,7 +66,7 @@ impl FigureTracker {
         let last = &self.history[self.history.len() - 1];
         let len = last[p].distance(last[j]);
         let rest = self.figure.rest[j];
-        let keep = (self.params.velocity, self.params.acceleration);
+        let keep = (velocity, self.params.acceleration);
         (
             ahead(&angles, keep),
             len + (rest - len) * self.params.length_return,

@@ -91,6 +91,15 @@ impl FigureTracker {
         if !first {
             return (now - span * 0.3, now + span * 0.3);
         }
+        // A limb that hardly showed in the last frame may be anywhere it can turn: sought
+        // all round, so it is found again where it shows.
+        let hidden = self.figure.layer_of[j].is_some_and(|k| {
+            self.seen[k] < self.params.wide && self.figure.layers[k].chain != self.figure.body
+        });
+        if hidden {
+            let pi = std::f32::consts::PI;
+            return (now - pi, now + pi);
+        }
         let pred = unwrap((predicted[j] - predicted[p]).to_angle(), now);
         let was = unwrap((last[j] - last[p]).to_angle(), now);
         (now.min(pred).min(was) - span, now.max(pred).max(was) + span)
@@ -202,9 +211,13 @@ impl FigureTracker {
                 let sum = sum * stride as f32;
                 let off = (len - rest) / rest;
                 let b = trial[j];
-                let mut prior = pull * b.distance_squared(target) + stretch * off * off;
+                let far = (self.params.far * r).powi(2);
+                let mut prior = pull * b.distance_squared(target).min(far) + stretch * off * off;
                 if let Some(c) = next {
-                    prior += pull * trial[c].distance_squared(b + (predicted[c] - predicted[j]));
+                    prior += pull
+                        * trial[c]
+                            .distance_squared(b + (predicted[c] - predicted[j]))
+                            .min(far);
                 }
                 sum + prior
             };
