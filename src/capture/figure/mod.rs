@@ -267,11 +267,20 @@ impl FigureTracker {
         );
         // The figure fitted from each start; the fit that explains the frame best is taken.
         let last = self.history[self.history.len() - 1].clone();
-        let fits: Vec<Vec<Vec2>> = self
-            .starts()
-            .iter()
-            .map(|start| self.fit(frame, start, &last))
-            .collect();
+        let mut fits: Vec<Vec<Vec2>> = Vec::new();
+        for start in self.starts() {
+            let pose = self.fit(frame, &start, &last);
+            // Where the first two starts end alike, the frame has one clear minimum.
+            let agree = fits.len() == 1
+                && fits[0]
+                    .iter()
+                    .zip(&pose)
+                    .all(|(a, b)| a.distance(*b) < self.params.agree);
+            fits.push(pose);
+            if agree {
+                break;
+            }
+        }
         let all: Vec<usize> = (0..self.figure.layers.len()).collect();
         let region = fits
             .iter()

@@ -60,6 +60,9 @@ pub struct Params {
     pub wide: f32,
     /// The pull towards the prediction grows no more past this many r.
     pub far: f32,
+    /// Where the fits from the first two starts end within this (pixels) of each other, the
+    /// others are not tried.
+    pub agree: f32,
 }
 
 impl Default for Params {
@@ -90,6 +93,7 @@ impl Default for Params {
             starts: 4,
             wide: 0.3,
             far: 1.5,
+            agree: 2.0,
         }
     }
 }
@@ -132,6 +136,7 @@ impl Params {
             "starts" => self.starts = (v as usize).clamp(1, 4),
             "wide" => self.wide = v,
             "far" => self.far = v,
+            "agree" => self.agree = v,
             _ => return Err(bad()),
         }
         Ok(())
