@@ -312,8 +312,11 @@ impl FigureTracker {
     fn starts(&self) -> Vec<Vec<Vec2>> {
         let predicted = self.predict();
         let last = &self.history[self.history.len() - 1];
-        let root = self.figure.order[0];
-        let t = predicted[root] - last[root];
+        let t = self
+            .figure
+            .order
+            .first()
+            .map_or(Vec2::ZERO, |&root| predicted[root] - last[root]);
         let starts = [
             predicted,
             last.clone(),
