@@ -77,6 +77,11 @@ impl BackdropSeen {
     }
 }
 
+/// Whether every joint of `a` lies within `d` pixels of the same joint of `b`.
+fn within(a: &[Vec2], b: &[Vec2], d: f32) -> bool {
+    a.iter().zip(b).all(|(p, q)| p.distance(*q) < d)
+}
+
 /// The share of `frame`'s border pixels within a small distance of `backdrop`'s.
 fn border_match(frame: &RgbaImage, backdrop: &RgbaImage) -> f32 {
     let (w, h) = frame.dimensions();
@@ -271,11 +276,7 @@ impl FigureTracker {
         for start in self.starts() {
             let pose = self.fit(frame, &start, &last);
             // Where the first two starts end alike, the frame has one clear minimum.
-            let agree = fits.len() == 1
-                && fits[0]
-                    .iter()
-                    .zip(&pose)
-                    .all(|(a, b)| a.distance(*b) < self.params.agree);
+            let agree = fits.len() == 1 && within(&fits[0], &pose, self.params.agree);
             fits.push(pose);
             if agree {
                 break;
@@ -326,8 +327,7 @@ impl FigureTracker {
         // A start within a pixel of an earlier one (a figure standing still) would fit alike.
         let mut distinct: Vec<Vec<Vec2>> = Vec::with_capacity(starts.len());
         for s in starts.into_iter().take(self.params.starts.max(1)) {
-            let near = |d: &Vec<Vec2>| d.iter().zip(&s).all(|(a, b)| a.distance(*b) < 1.0);
-            if !distinct.iter().any(near) {
+            if !distinct.iter().any(|d| within(d, &s, 1.0)) {
                 distinct.push(s);
             }
         }

@@ -185,6 +185,7 @@ impl FigureTracker {
         let r = self.params.radius;
         let pull = self.params.pull * cap * n / (r * r);
         let stretch = self.params.stretch * cap * n / 0.01;
+        let far = (self.params.far * r).powi(2);
         let subtree = self.subtree[j].clone();
         let next_subtree = next.map(|c| self.subtree[c].clone()).unwrap_or_default();
         let mut trial = pose.clone();
@@ -211,7 +212,6 @@ impl FigureTracker {
                 let sum = sum * stride as f32;
                 let off = (len - rest) / rest;
                 let b = trial[j];
-                let far = (self.params.far * r).powi(2);
                 let mut prior = pull * b.distance_squared(target).min(far) + stretch * off * off;
                 if let Some(c) = next {
                     prior += pull
