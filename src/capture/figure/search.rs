@@ -204,23 +204,29 @@ impl FigureTracker {
                 }
             }
         };
-        // Coarse looks read every `stride`th sample, the fine one every sample.
-        let score =
-            |angle: f32, len: f32, turn: Option<f32>, trial: &mut Vec<Vec2>, stride: usize| {
-                lay(angle, len, turn, trial);
-                let (sum, _) = self.change(frame, &scored, trial, stride, None);
-                let sum = sum * stride as f32;
-                let off = (len - rest) / rest;
-                let b = trial[j];
-                let mut prior = pull * b.distance_squared(target).min(far) + stretch * off * off;
-                if let Some(c) = next {
-                    prior += pull
-                        * trial[c]
-                            .distance_squared(b + (predicted[c] - predicted[j]))
-                            .min(far);
-                }
-                sum + prior
-            };
+        // The scored layers the next bone's turn moves, and those only this bone's angle and
+        // length move: the pair search reads the latter once per angle.
+        let (turned, held): (Vec<usize>, Vec<usize>) = scored
+            .iter()
+            .partition(|k| next.is_some_and(|c| self.subtree_layers[c].contains(k)));
+        // What the layers this bone moves cost, laid by `trial`, with its pull and stretch; then
+        // what the next bone's layers cost with its pull. Coarse looks read every `stride`th
+        // sample, the fine one every sample.
+        let held_score = |len: f32, trial: &[Vec2], stride: usize| {
+            let (sum, _) = self.change(frame, &held, trial, stride, None);
+            let off = (len - rest) / rest;
+            sum * stride as f32
+                + pull * trial[j].distance_squared(target).min(far)
+                + stretch * off * off
+        };
+        let turned_score = |trial: &[Vec2], stride: usize| match next {
+            Some(c) => {
+                let (sum, _) = self.change(frame, &turned, trial, stride, None);
+                let aim = trial[j] + (predicted[c] - predicted[j]);
+                sum * stride as f32 + pull * trial[c].distance_squared(aim).min(far)
+            }
+            None => 0.0,
+        };
         let step = (2.0 / len_now).clamp(0.02, 0.1);
         let mut best = (f32::INFINITY, angle_now, len_now);
         if let (Some(c), Some((nlo, nhi))) = (next, next_range) {
@@ -229,10 +235,14 @@ impl FigureTracker {
             let next_step = (2.0 / next_len).clamp(0.02, 0.1).max(0.08);
             let mut turn_best = None;
             let mut angle = lo;
+            let stride = self.params.stride;
             while angle <= hi {
+                lay(angle, len_now, None, &mut trial);
+                let base = held_score(len_now, &trial, stride);
                 let mut turn = nlo;
                 while turn <= nhi {
-                    let s = score(angle, len_now, Some(turn), &mut trial, self.params.stride);
+                    lay(angle, len_now, Some(turn), &mut trial);
+                    let s = base + turned_score(&trial, stride);
                     if s < best.0 {
                         best = (s, angle, len_now);
                         turn_best = Some(turn);
@@ -248,7 +258,8 @@ impl FigureTracker {
         }
         let mut angle = lo;
         while angle <= hi {
-            let s = score(angle, len_now, None, &mut trial, self.params.stride);
+            lay(angle, len_now, None, &mut trial);
+            let s = held_score(len_now, &trial, self.params.stride);
             if s < best.0 {
                 best = (s, angle, len_now);
             }
@@ -260,7 +271,8 @@ impl FigureTracker {
                 let angle = centre + da as f32 * step * 0.25;
                 // A bone is seen shortened (turned out of the picture), but never past these.
                 let len = (len_now * (1.0 + dl as f32 * 0.04)).clamp(rest * 0.5, rest * 1.3);
-                let s = score(angle, len, None, &mut trial, 1);
+                lay(angle, len, None, &mut trial);
+                let s = held_score(len, &trial, 1);
                 if s < best.0 {
                     best = (s, angle, len);
                 }
