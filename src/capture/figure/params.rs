@@ -63,6 +63,9 @@ pub struct Params {
     /// Where the fits from the first two starts end within this (pixels) of each other, the
     /// others are not tried.
     pub agree: f32,
+    /// A bone and the one beyond it are sought together on a grid every `pair_coarse` steps
+    /// (reading every `pair_coarse`th sample), then every step about the best.
+    pub pair_coarse: usize,
 }
 
 impl Default for Params {
@@ -94,6 +97,7 @@ impl Default for Params {
             wide: 0.3,
             far: 1.5,
             agree: 2.0,
+            pair_coarse: 2,
         }
     }
 }
@@ -137,6 +141,7 @@ impl Params {
             "wide" => self.wide = v,
             "far" => self.far = v,
             "agree" => self.agree = v,
+            "pair_coarse" => self.pair_coarse = (v as usize).max(1),
             _ => return Err(bad()),
         }
         Ok(())

@@ -233,24 +233,45 @@ impl FigureTracker {
             let coarse = step.max(0.08);
             let next_len = pose[c].distance(pose[j]).max(1.0);
             let next_step = (2.0 / next_len).clamp(0.02, 0.1).max(0.08);
-            let mut turn_best = None;
-            let mut angle = lo;
+            // Sought every `coarse` steps reading every `coarse`th sample, then every step
+            // within `coarse` steps of the best.
+            let coarse_by = self.params.pair_coarse.max(1);
             let stride = self.params.stride;
-            while angle <= hi {
-                lay(angle, len_now, None, &mut trial);
-                let base = held_score(len_now, &trial, stride);
-                let mut turn = nlo;
-                while turn <= nhi {
-                    lay(angle, len_now, Some(turn), &mut trial);
-                    let s = base + turned_score(&trial, stride);
-                    if s < best.0 {
-                        best = (s, angle, len_now);
-                        turn_best = Some(turn);
+            // `best`: the best score, angle and turn.
+            let mut grid =
+                |alo: f32, ahi: f32, tlo: f32, thi: f32, by: usize, best: &mut (f32, f32, f32)| {
+                    let mut angle = alo;
+                    while angle <= ahi {
+                        lay(angle, len_now, None, &mut trial);
+                        let base = held_score(len_now, &trial, stride * by);
+                        let mut turn = tlo;
+                        while turn <= thi {
+                            lay(angle, len_now, Some(turn), &mut trial);
+                            let s = base + turned_score(&trial, stride * by);
+                            if s < best.0 {
+                                *best = (s, angle, turn);
+                            }
+                            turn += next_step * by as f32;
+                        }
+                        angle += coarse * by as f32;
                     }
-                    turn += next_step;
-                }
-                angle += coarse;
+                };
+            let mut found = (f32::INFINITY, angle_now, 0.0);
+            grid(lo, hi, nlo, nhi, coarse_by, &mut found);
+            if coarse_by > 1 && found.0.is_finite() {
+                let (a, t, k) = (found.1, found.2, coarse_by as f32);
+                found.0 = f32::INFINITY;
+                grid(
+                    a - coarse * k,
+                    a + coarse * k,
+                    t - next_step * k,
+                    t + next_step * k,
+                    1,
+                    &mut found,
+                );
             }
+            let turn_best = found.0.is_finite().then_some(found.2);
+            best = (found.0, found.1, len_now);
             // Lay both there, and go on from there with this bone alone.
             lay(best.1, best.2, turn_best, &mut trial);
             pose.clone_from(&trial);
