@@ -87,6 +87,14 @@ test("rectangles are drawn, moved, resized and joined by bones on the first fram
   // Drag to draw one around the head, click to make another at the neck.
   await drag(page, await onCapture(page, 94, 30), await onCapture(page, 110, 46), 6);
   await expect(layer(page)).toHaveAttribute("data-rects", "1");
+  // Escape in the middle of drawing one drops it.
+  const [sx, sy] = await onCapture(page, 150, 120);
+  await page.mouse.move(sx, sy);
+  await page.mouse.down();
+  await page.mouse.move(sx + 30, sy + 30, { steps: 4 });
+  await page.keyboard.press("Escape");
+  await page.mouse.up();
+  await expect(layer(page)).toHaveAttribute("data-rects", "1");
   const neck = await onCapture(page, 100, 68);
   await page.mouse.click(neck[0], neck[1]);
   await expect(layer(page)).toHaveAttribute("data-rects", "2");

@@ -6,8 +6,11 @@
 // where a joint is unsure are marked on the strip. Dragging a tracked joint corrects it and
 // tracking resumes from that frame. Apply to character retargets the motion onto the rig as keys.
 // The built-in motions (walk, run, jump, wave) are applied from the Motion panel in one click.
-import { drawScene, drawStrip, fitPicture, type Preview } from "../capture/draw";
-import { cornerAt, rectAt, rectsFromRig, withoutRect, type Bone, type Rect } from "../capture/rects";
+// The gestures are the capture tool's states (`capture/tools`); this panel opens and closes the
+// capture, runs the tracker, forwards the pointer and draws.
+import { drawScene, drawStrip, fitPicture } from "../capture/draw";
+import { rectsFromRig, withoutRect, type Bone } from "../capture/rects";
+import { CaptureTool, type CaptureContext, type CaptureDoc, type CapturePointer } from "../capture/tools";
 import type { TrackReply, TrackRequest } from "../capture/worker";
 import type { Capture, Engine, Follow } from "../engine";
 import type { Store } from "../store";
@@ -22,22 +25,12 @@ const BACKDROP_SAID: Record<BackdropSeen, string> = {
   unknown: " against a moving backdrop, not subtracted",
 };
 
-type Drag =
-  | { kind: "draw"; x0: number; y0: number; x1: number; y1: number }
-  | { kind: "move"; k: number; dx: number; dy: number }
-  | { kind: "resize"; k: number }
-  | { kind: "bone"; from: number; x: number; y: number }
-  | { kind: "joint"; j: number };
-
 export interface CaptureActions {
   engine(): Engine | null;
   /** The motion went onto the character: refresh the page. */
   applied(what: string): void;
 }
 
-/** The rectangle a click (without a drag) makes, and the handle's reach, in screen pixels. */
-const CLICK_RECT = 15;
-const HANDLE_PX = 8;
 const MAX_FILE_BYTES = 64 * 1024 * 1024;
 
 /** What the character's bones take from a motion: its turns (formula 7) or its directions. */
@@ -65,12 +58,8 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
 
   let cap: Capture | null = null;
   let files: Uint8Array[] = [];
-  let rects: Rect[] = [];
-  let bones: Bone[] = [];
-  let track: Track | null = null;
-  let frame = 0;
-  let selected = -1;
-  let drag: Drag | null = null;
+  const doc: CaptureDoc = { rects: [], bones: [], track: null, frame: 0, selected: -1 };
+  const tool = new CaptureTool();
   let worker: Worker | null = null;
   let guide: number[] = [];
   const pictures = new Map<string, HTMLCanvasElement>();
@@ -132,41 +121,40 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     return c;
   };
 
-  const tracked = () => (track && track.frames[frame] ? track.frames[frame] : null);
-  const editingRects = () => !track;
+  const tracked = () => (doc.track && doc.track.frames[doc.frame] ? doc.track.frames[doc.frame] : null);
+  const editingRects = () => !doc.track;
 
   // ---- drawing ----
   const draw = () => {
     if (!cap) return;
     const t = tracked();
-    const preview: Preview = drag?.kind === "draw" || drag?.kind === "bone" ? drag : null;
     drawScene(canvas, {
-      picture: picture(frame),
+      picture: picture(doc.frame),
       size: size(),
-      guide: showGuide.checked && frame === 0 ? guide : [],
+      guide: showGuide.checked && doc.frame === 0 ? guide : [],
       tracked: t,
-      rects: editingRects() ? rects : null,
-      bones,
-      selected,
-      preview,
+      rects: editingRects() ? doc.rects : null,
+      bones: doc.bones,
+      selected: doc.selected,
+      preview: tool.preview(),
     });
-    const frames = Array.from({ length: count() }, (_, f) => track?.frames[f]);
-    strip.dataset.unsure = drawStrip(strip, frames, frame).join(",");
-    label.textContent = `Frame ${frame + 1} / ${count()}${t ? "" : track ? " · not tracked" : ""}`;
+    const frames = Array.from({ length: count() }, (_, f) => doc.track?.frames[f]);
+    strip.dataset.unsure = drawStrip(strip, frames, doc.frame).join(",");
+    label.textContent = `Frame ${doc.frame + 1} / ${count()}${t ? "" : doc.track ? " · not tracked" : ""}`;
     const busy = worker !== null;
-    trackButton.disabled = busy || rects.length === 0;
-    applyButton.disabled = busy || !track || track.frames.length < count();
-    layer.dataset.rects = String(rects.length);
-    layer.dataset.rectList = JSON.stringify(rects);
-    layer.dataset.bones = String(bones.length);
-    layer.dataset.tracked = String(track?.frames.length ?? 0);
+    trackButton.disabled = busy || doc.rects.length === 0;
+    applyButton.disabled = busy || !doc.track || doc.track.frames.length < count();
+    layer.dataset.rects = String(doc.rects.length);
+    layer.dataset.rectList = JSON.stringify(doc.rects);
+    layer.dataset.bones = String(doc.bones.length);
+    layer.dataset.tracked = String(doc.track?.frames.length ?? 0);
     layer.dataset.joints = JSON.stringify(t?.joints ?? []);
     layer.dataset.busy = busy ? "1" : "0";
   };
 
   const show = (f: number) => {
-    frame = Math.min(Math.max(0, f), Math.max(0, count() - 1));
-    slider.value = String(frame);
+    doc.frame = Math.min(Math.max(0, f), Math.max(0, count() - 1));
+    slider.value = String(doc.frame);
     draw();
   };
 
@@ -212,10 +200,11 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     cap?.free();
     cap = opened;
     files = bytes;
-    rects = [];
-    bones = [];
-    track = null;
-    selected = -1;
+    doc.rects = [];
+    doc.bones = [];
+    doc.track = null;
+    doc.selected = -1;
+    tool.cancel();
     pictures.clear();
     slider.max = String(Math.max(0, count() - 1));
     reveal();
@@ -239,9 +228,9 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
 
   // ---- rectangles and bones ----
   const removeRect = (k: number) => {
-    ({ rects, bones } = withoutRect(rects, bones, k));
-    selected = -1;
-    track = null;
+    ({ rects: doc.rects, bones: doc.bones } = withoutRect(doc.rects, doc.bones, k));
+    doc.selected = -1;
+    doc.track = null;
   };
 
   /** One rectangle per joint of the character's rig, its rest shape fitted onto the first
@@ -263,12 +252,12 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     } catch {
       // Fitted by the joints' own box instead.
     }
-    rects = rectsFromRig(rig.joints, own, box, size());
-    bones = rig.bones.map(([a, b]) => [a, b] as Bone);
-    track = null;
-    selected = -1;
+    doc.rects = rectsFromRig(rig.joints, own, box, size());
+    doc.bones = rig.bones.map(([a, b]) => [a, b] as Bone);
+    doc.track = null;
+    doc.selected = -1;
     show(0);
-    say(`${rects.length} rectangles from the rig: drag each onto its joint in the first frame, then press Track.`);
+    say(`${doc.rects.length} rectangles from the rig: drag each onto its joint in the first frame, then press Track.`);
   };
 
   // ---- tracking in the worker ----
@@ -282,7 +271,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
 
   const run = (from: number, joints: [number, number][]) => {
     if (!cap || worker) return;
-    const init = JSON.stringify({ rects, bones });
+    const init = JSON.stringify({ rects: doc.rects, bones: doc.bones });
     if (from === 0) {
       try {
         act.engine()?.withCapture(() => cap?.check_init(init));
@@ -298,7 +287,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       radius: Math.round(Number(radius.value)),
       from,
       joints: joints.flat(),
-      track: from > 0 && track ? JSON.stringify({ frames: track.frames.slice(0, from) }) : "",
+      track: from > 0 && doc.track ? JSON.stringify({ frames: doc.track.frames.slice(0, from) }) : "",
     };
     worker = new Worker(new URL("../capture/worker.ts", import.meta.url), { type: "module" });
     progress.hidden = false;
@@ -311,13 +300,13 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       if ("progress" in m) {
         progress.value = m.progress;
       } else if ("done" in m) {
-        track = JSON.parse(m.done) as Track;
+        doc.track = JSON.parse(m.done) as Track;
         finish();
         const unsure = strip.dataset.unsure ? strip.dataset.unsure.split(",").length : 0;
         const secs = ((performance.now() - t0) / 1000).toFixed(1);
-        const backdrop = track.backdrop ? BACKDROP_SAID[track.backdrop] : "";
+        const backdrop = doc.track.backdrop ? BACKDROP_SAID[doc.track.backdrop] : "";
         say(
-          `Tracked ${track.frames.length} frames in ${secs} s${backdrop}` +
+          `Tracked ${doc.track.frames.length} frames in ${secs} s${backdrop}` +
             (unsure > 0 ? `; ${unsure} are marked red where a joint is unsure — drag a joint there to correct it.` : ".") +
             " Then press Apply to character.",
         );
@@ -339,94 +328,35 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     // The character's tools underneath must not see the capture's gestures.
     layer.addEventListener(type, (e) => e.stopPropagation());
   }
+  const context: CaptureContext = {
+    doc,
+    scale: () => fit().scale,
+    show,
+    say: (text) => say(text),
+    retrack: (from, joints) => run(from, joints),
+  };
+  const at = (e: PointerEvent, clamp: boolean): CapturePointer => {
+    const [x, y] = clamp ? clampToPicture(toImage(e)) : toImage(e);
+    return { x, y, shift: e.shiftKey };
+  };
   canvas.addEventListener("pointerdown", (e) => {
     if (!cap || worker || e.button !== 0) return;
-    const [x, y] = toImage(e);
-    const t = tracked();
-    if (t) {
-      const reach = 12 / fit().scale;
-      let best = -1;
-      let bestD = reach;
-      t.joints.forEach(([jx, jy], j) => {
-        const d = Math.hypot(jx - x, jy - y);
-        if (d <= bestD) [best, bestD] = [j, d];
-      });
-      if (best < 0) return;
-      drag = { kind: "joint", j: best };
-    } else if (editingRects()) {
-      const corner = cornerAt(rects, x, y, HANDLE_PX / fit().scale);
-      const inside = rectAt(rects, x, y);
-      if (corner >= 0) {
-        drag = { kind: "resize", k: corner };
-        selected = corner;
-      } else if (inside >= 0 && e.shiftKey) {
-        drag = { kind: "bone", from: inside, x, y };
-      } else if (inside >= 0) {
-        drag = { kind: "move", k: inside, dx: rects[inside].x - x, dy: rects[inside].y - y };
-        selected = inside;
-      } else {
-        if (frame !== 0) show(0);
-        drag = { kind: "draw", x0: x, y0: y, x1: x, y1: y };
-        selected = -1;
-      }
-    } else {
-      return;
-    }
+    if (!tool.down(at(e, false), context)) return;
     canvas.setPointerCapture(e.pointerId);
     draw();
   });
   canvas.addEventListener("pointermove", (e) => {
-    if (!drag || !cap) return;
-    const [x, y] = clampToPicture(toImage(e));
-    if (drag.kind === "draw") [drag.x1, drag.y1] = [x, y];
-    else if (drag.kind === "bone") [drag.x, drag.y] = [x, y];
-    else if (drag.kind === "move") [rects[drag.k].x, rects[drag.k].y] = [Math.round(x + drag.dx), Math.round(y + drag.dy)];
-    else if (drag.kind === "resize") {
-      const r = rects[drag.k];
-      r.w = Math.max(5, Math.round(2 * Math.abs(x - r.x)));
-      r.h = Math.max(5, Math.round(2 * Math.abs(y - r.y)));
-    } else if (drag.kind === "joint" && track) {
-      const joints = track.frames[frame].joints.map((p) => [...p] as [number, number]);
-      joints[drag.j] = [x, y];
-      track.frames[frame] = { ...track.frames[frame], joints };
-    }
+    if (!tool.busy() || !cap) return;
+    tool.move(at(e, true), context);
     draw();
   });
-  const release = (e: PointerEvent) => {
-    const d = drag;
-    drag = null;
-    if (!d || !cap) return;
-    const [x, y] = clampToPicture(toImage(e));
-    if (d.kind === "draw") {
-      const scale = fit().scale;
-      let r: Rect;
-      if (Math.hypot(d.x1 - d.x0, d.y1 - d.y0) * scale < 4) {
-        const side = Math.max(5, Math.round(CLICK_RECT / Math.max(scale, 1e-3)));
-        r = { x: Math.round(d.x0), y: Math.round(d.y0), w: side, h: side };
-      } else {
-        r = {
-          x: Math.round((d.x0 + d.x1) / 2),
-          y: Math.round((d.y0 + d.y1) / 2),
-          w: Math.max(5, Math.round(Math.abs(d.x1 - d.x0))),
-          h: Math.max(5, Math.round(Math.abs(d.y1 - d.y0))),
-        };
-      }
-      rects.push(r);
-      selected = rects.length - 1;
-      say(`Joint ${rects.length} marked. Shift-drag between rectangles to join them with bones; Delete removes the selected one.`);
-    } else if (d.kind === "bone") {
-      const to = rectAt(rects, x, y);
-      const exists = bones.some(([a, b]) => (a === d.from && b === to) || (a === to && b === d.from));
-      if (to >= 0 && to !== d.from && !exists) bones.push([d.from, to]);
-    } else if (d.kind === "joint" && track) {
-      // The corrected frame becomes the reference and tracking goes on from it.
-      run(frame, track.frames[frame].joints);
-    }
+  canvas.addEventListener("pointerup", (e) => {
+    if (!tool.busy() || !cap) return;
+    tool.up(at(e, true), context);
     draw();
-  };
-  canvas.addEventListener("pointerup", release);
+  });
   canvas.addEventListener("pointercancel", () => {
-    drag = null;
+    tool.cancel();
     draw();
   });
 
@@ -444,15 +374,15 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   showGuide.addEventListener("change", () => draw());
   byId("capture-from-rig").addEventListener("click", fromRig);
   byId("capture-clear").addEventListener("click", () => {
-    rects = [];
-    bones = [];
-    track = null;
-    selected = -1;
+    doc.rects = [];
+    doc.bones = [];
+    doc.track = null;
+    doc.selected = -1;
     show(0);
     say("Cleared. Drag to draw a rectangle around each joint on the first frame.");
   });
   trackButton.addEventListener("click", () => {
-    track = null;
+    doc.track = null;
     show(0);
     run(0, []);
   });
@@ -462,14 +392,14 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   });
   applyButton.addEventListener("click", () => {
     const e = act.engine();
-    if (!e || !cap || !track) return;
+    if (!e || !cap || !doc.track) return;
     try {
-      e.applyMotion(JSON.stringify(track), JSON.stringify(bones), cap.fps(), follow());
+      e.applyMotion(JSON.stringify(doc.track), JSON.stringify(doc.bones), cap.fps(), follow());
     } catch (err) {
       say(`Cannot put this motion on the character: ${errorText(err)}`, true);
       return;
     }
-    const n = track.frames.length;
+    const n = doc.track.frames.length;
     hide();
     act.applied(`The captured motion is on the character: ${n} keys. Press Play (Space) to see it.`);
   });
@@ -480,16 +410,16 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     (e) => {
       if (layer.hidden) return;
       const k = e.key.toLowerCase();
-      if ((k === "delete" || k === "backspace") && selected >= 0 && editingRects() && !worker) {
+      if ((k === "delete" || k === "backspace") && doc.selected >= 0 && editingRects() && !worker) {
         e.preventDefault();
-        removeRect(selected);
+        removeRect(doc.selected);
         draw();
       } else if (k === "arrowleft" || k === ",") {
-        show(frame - 1);
+        show(doc.frame - 1);
       } else if (k === "arrowright" || k === ".") {
-        show(frame + 1);
+        show(doc.frame + 1);
       } else if (k === "escape") {
-        drag = null;
+        tool.cancel();
         draw();
       } else {
         return;
