@@ -206,6 +206,65 @@ fn where_two_alike_legs_overlap_their_joints_are_unsure() {
     assert!(crossed > 0);
 }
 
+/// A body and a two-bone arm hung from its neck: the arm out to the left, swung in behind the
+/// body to its far side, held there hidden for some frames, and swung back out to the left in
+/// two frames (the other way from where it was moving when it went out of sight).
+fn hidden_and_back(n: usize) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
+    let mut frames = Vec::new();
+    let mut truth = Vec::new();
+    for t in 0..n {
+        let neck = Vec2::new(110.0, 50.0);
+        let pelvis = neck + Vec2::new(0.0, 80.0);
+        // Radians from straight down, towards +x: out at −1.3, behind the body within ±0.35.
+        let tt = t as f32;
+        let a = match t {
+            0..=5 => -1.3 + 1.55 * tt / 6.0,
+            6..=11 => 0.25,
+            12 => -0.6,
+            _ => -1.3,
+        };
+        let elbow = neck + Vec2::new(a.sin(), a.cos()) * 40.0;
+        let hand = elbow + Vec2::new(a.sin(), a.cos()) * 32.0;
+        let caps = [
+            Capsule {
+                a: neck,
+                b: elbow,
+                r: 6.0,
+                colour: [60.0, 60.0, 210.0],
+            },
+            Capsule {
+                a: elbow,
+                b: hand,
+                r: 5.0,
+                colour: [60.0, 60.0, 210.0],
+            },
+            Capsule {
+                a: neck,
+                b: pelvis,
+                r: 30.0,
+                colour: [200.0, 60.0, 60.0],
+            },
+        ];
+        frames.push(draw(220, 200, [230, 230, 200], &caps));
+        truth.push(vec![neck, pelvis, elbow, hand]);
+    }
+    (frames, truth)
+}
+
+#[test]
+fn an_arm_hidden_behind_the_body_is_found_again_where_it_comes_out() {
+    let (frames, truth) = hidden_and_back(24);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let t = track(&frames, &init, figure_mode()).unwrap();
+    // Once out again (frame 14 on), the arm is where it shows.
+    for (f, (got, want)) in t.frames.iter().zip(&truth).enumerate().skip(14) {
+        for j in [2, 3] {
+            let e = Vec2::new(got.joints[j][0], got.joints[j][1]).distance(want[j]);
+            assert!(e < 4.0, "frame {f}: joint {j} {e:.1} px off");
+        }
+    }
+}
+
 #[test]
 fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
     let (mut frames, truth) = swinging(12, 0.1);
