@@ -1011,26 +1011,44 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
         r#"{"rects": [{"x":40,"y":60,"w":15,"h":15},{"x":110,"y":60,"w":15,"h":15},{"x":180,"y":60,"w":15,"h":15}], "bones": [[0,1],[1,2],[2,0]]}"#,
     )
     .unwrap();
-    let track_args = |gif: &str, init: &str| {
-        vec![
-            "track".to_string(),
-            p(gif),
-            "--init".into(),
-            p(init),
-            "--json".into(),
-            p("x.json"),
-        ]
-    };
-    let args = track_args("wave.gif", "loop.json");
-    assert_bad_input(&args.iter().map(String::as_str).collect::<Vec<_>>(), "loop");
     let first = image::open(p("wave.gif")).unwrap().to_rgba8();
     std::fs::create_dir_all(p("one")).unwrap();
     first.save(p("one/frame.png")).unwrap();
-    let args = track_args("one", "init.json");
-    assert_bad_input(
-        &args.iter().map(String::as_str).collect::<Vec<_>>(),
-        "has 1 frame",
-    );
+    std::fs::write(
+        p("short.json"),
+        r#"{"frame": 4, "joints": [[40,60],[110,60]]}"#,
+    )
+    .unwrap();
+    // Each mode refuses each with its one line.
+    for mode in ["robust", "paper", "figure"] {
+        let track_args = |gif: &str, init: &str| {
+            vec![
+                "track".to_string(),
+                p(gif),
+                "--init".into(),
+                p(init),
+                "--json".into(),
+                p("x.json"),
+                "--mode".into(),
+                mode.into(),
+            ]
+        };
+        let args = track_args("wave.gif", "loop.json");
+        assert_bad_input(&args.iter().map(String::as_str).collect::<Vec<_>>(), "loop");
+        let args = track_args("one", "init.json");
+        assert_bad_input(
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            "has 1 frame",
+        );
+        // A correction with a joint too few.
+        let mut args = track_args("wave.gif", "init.json");
+        args.extend(["--correct".into(), p("short.json")]);
+        args.extend(["--track".into(), p("track.json")]);
+        assert_bad_input(
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            "needs 3 joints",
+        );
+    }
 
     // The motion on the bar: its forearm bends as the third disc did.
     let img = save(&bar(), d.path(), "bar.png");
