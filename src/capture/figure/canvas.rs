@@ -157,11 +157,27 @@ impl Canvas {
         let (lo, hi) = bounds(layer, &placed);
         let fw = frame.width() as usize;
         let raw = frame.as_raw();
+        let (x_lo, x_hi) = (
+            (lo.x.floor() as i32).max(self.x0),
+            (hi.x.ceil() as i32 + 1).min(self.x0 + self.w),
+        );
+        let n = placed.dir.perp();
         for y in (lo.y.floor() as i32).max(self.y0)..(hi.y.ceil() as i32 + 1).min(self.y0 + self.h)
         {
-            for x in
-                (lo.x.floor() as i32).max(self.x0)..(hi.x.ceil() as i32 + 1).min(self.x0 + self.w)
-            {
+            // Only the pixels of this row within the strip's width of its axis (a pixel or
+            // two over: `sample_at` decides each), not the whole box of a slanting strip.
+            let (from, to) = if n.x.abs() > 1e-3 {
+                let c = (y as f32 + 0.5 - placed.a.y) * n.y;
+                let e0 = placed.a.x + (-layer.half_width - c) / n.x;
+                let e1 = placed.a.x + (layer.half_width - c) / n.x;
+                (
+                    (e0.min(e1).floor() as i32 - 1).max(x_lo),
+                    (e0.max(e1).ceil() as i32 + 1).min(x_hi),
+                )
+            } else {
+                (x_lo, x_hi)
+            };
+            for x in from..to {
                 let Some(at) = self.index(x, y) else { continue };
                 if self.depth[at] > depth {
                     continue;
