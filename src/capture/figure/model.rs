@@ -575,10 +575,10 @@ impl Figure {
                 let width = sibling.map_or(self.layers[k].half_width, |ks| {
                     self.layers[ks[n]].half_width
                 });
-                widths.push((k, width));
+                widths.push((k, width, sibling.map(|ks| ks[n])));
             }
         }
-        for (k, width) in widths {
+        for (k, width, twin) in widths {
             let l = &self.layers[k];
             if l.samples.is_empty() {
                 continue;
@@ -587,7 +587,21 @@ impl Figure {
             for s in layer.samples.iter_mut().filter(|s| s.weight > 0.0) {
                 s.weight = params.unseen;
             }
-            layer.blind = Some(params.cap * params.blind);
+            // Left and right limbs mostly look alike: a limb hidden in the reference takes
+            // the colours of its twin on the other side, row for row, where asked.
+            match twin.map(|t| &self.layers[t]).filter(|_| params.borrow) {
+                Some(t) if !t.samples.is_empty() && layer.cols > 0 => {
+                    let (rows, cols) = (layer.rows.max(2) - 1, layer.cols);
+                    for (i, s) in layer.samples.iter_mut().enumerate() {
+                        let r = ((i / cols) * (t.rows.max(1) - 1) + rows / 2) / rows;
+                        let c = (i % cols).min(t.cols - 1);
+                        if let Some(from) = t.samples.get(r * t.cols + c) {
+                            s.colour = from.colour;
+                        }
+                    }
+                }
+                _ => layer.blind = Some(params.cap * params.blind),
+            }
             self.layers[k] = layer;
         }
     }

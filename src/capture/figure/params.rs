@@ -66,6 +66,9 @@ pub struct Params {
     /// A bone and the one beyond it are sought together on a grid every `pair_coarse` steps
     /// (reading every `pair_coarse`th sample), then every step about the best.
     pub pair_coarse: usize,
+    /// A limb hidden in the reference takes its twin's colours (rather than costing the same
+    /// wherever it lies).
+    pub borrow: bool,
 }
 
 impl Default for Params {
@@ -98,6 +101,7 @@ impl Default for Params {
             far: 1.5,
             agree: 2.0,
             pair_coarse: 2,
+            borrow: true,
         }
     }
 }
@@ -142,6 +146,7 @@ impl Params {
             "far" => self.far = v,
             "agree" => self.agree = v,
             "pair_coarse" => self.pair_coarse = (v as usize).max(1),
+            "borrow" => self.borrow = v > 0.5,
             _ => return Err(bad()),
         }
         Ok(())
