@@ -542,11 +542,12 @@ impl Figure {
         }
     }
 
-    /// Recuts each chain hidden in the reference as a shape with no colours: its widths those
-    /// of a chain seen that hangs from the same joint with as many bones (the near leg's for
-    /// the far one), its samples each costing a set share of the cap wherever they lie. So it
-    /// is drawn to pixels no layer explains and that differ from the backdrop, and held by its
-    /// prior where nothing tells.
+    /// Recuts each chain hidden in the reference by its twin: a chain seen that hangs from the
+    /// same joint with as many bones (the near leg for the far one) gives its widths and, with
+    /// `borrow`, its colours, row for row, at a small weight. With no twin (or not `borrow`)
+    /// its samples each cost a set share of the cap wherever they lie: it is drawn to pixels no
+    /// layer explains and that differ from the backdrop, and held by its prior where nothing
+    /// tells.
     fn reshape_unseen(&mut self, img: &RgbaImage, joints: &[Vec2], params: &Params) {
         let chains = self.depth.len();
         let bones: Vec<Vec<usize>> = (0..chains)
