@@ -332,7 +332,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     doc,
     scale: () => fit().scale,
     show,
-    say: (text) => say(text),
+    say,
     retrack: (from, joints) => run(from, joints),
   };
   const at = (e: PointerEvent, clamp: boolean): CapturePointer => {

@@ -62,6 +62,30 @@ fn worst(track: &Track, truth: &[Vec<Vec2>]) -> f32 {
     errors(track, truth).into_iter().fold(0.0, f32::max)
 }
 
+/// A red body `body` wide each side and a blue two-bone arm, drawn at `joints` (neck, pelvis,
+/// elbow, hand) over a pale backdrop, the arm `behind` the body or in front of it.
+fn body_and_arm(joints: &[Vec2], body: f32, behind: bool) -> RgbaImage {
+    let [neck, pelvis, elbow, hand] = [joints[0], joints[1], joints[2], joints[3]];
+    let torso = Capsule {
+        a: neck,
+        b: pelvis,
+        r: body,
+        colour: [200.0, 60.0, 60.0],
+    };
+    let arm = |a, b, r| Capsule {
+        a,
+        b,
+        r,
+        colour: [60.0, 60.0, 210.0],
+    };
+    let caps = if behind {
+        [arm(neck, elbow, 6.0), arm(elbow, hand, 5.0), torso]
+    } else {
+        [torso, arm(neck, elbow, 6.0), arm(elbow, hand, 5.0)]
+    };
+    draw(220, 200, [230, 230, 200], &caps)
+}
+
 /// A body and a two-bone arm swinging in front of it, `turn` radians a frame.
 fn swinging(n: usize, turn: f32) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
     let mut frames = Vec::new();
@@ -72,28 +96,9 @@ fn swinging(n: usize, turn: f32) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
         let a = 0.3 + turn * t as f32;
         let elbow = neck + Vec2::new(a.sin(), a.cos()) * 40.0;
         let hand = elbow + Vec2::new((a * 1.5).sin(), (a * 1.5).cos()) * 35.0;
-        let caps = [
-            Capsule {
-                a: neck,
-                b: pelvis,
-                r: 16.0,
-                colour: [200.0, 60.0, 60.0],
-            },
-            Capsule {
-                a: neck,
-                b: elbow,
-                r: 6.0,
-                colour: [60.0, 60.0, 210.0],
-            },
-            Capsule {
-                a: elbow,
-                b: hand,
-                r: 5.0,
-                colour: [60.0, 60.0, 210.0],
-            },
-        ];
-        frames.push(draw(220, 200, [230, 230, 200], &caps));
-        truth.push(vec![neck, pelvis, elbow, hand]);
+        let joints = vec![neck, pelvis, elbow, hand];
+        frames.push(body_and_arm(&joints, 16.0, false));
+        truth.push(joints);
     }
     (frames, truth)
 }
@@ -225,28 +230,9 @@ fn hidden_and_back(n: usize) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
         };
         let elbow = neck + Vec2::new(a.sin(), a.cos()) * 40.0;
         let hand = elbow + Vec2::new(a.sin(), a.cos()) * 32.0;
-        let caps = [
-            Capsule {
-                a: neck,
-                b: elbow,
-                r: 6.0,
-                colour: [60.0, 60.0, 210.0],
-            },
-            Capsule {
-                a: elbow,
-                b: hand,
-                r: 5.0,
-                colour: [60.0, 60.0, 210.0],
-            },
-            Capsule {
-                a: neck,
-                b: pelvis,
-                r: 30.0,
-                colour: [200.0, 60.0, 60.0],
-            },
-        ];
-        frames.push(draw(220, 200, [230, 230, 200], &caps));
-        truth.push(vec![neck, pelvis, elbow, hand]);
+        let joints = vec![neck, pelvis, elbow, hand];
+        frames.push(body_and_arm(&joints, 30.0, true));
+        truth.push(joints);
     }
     (frames, truth)
 }
