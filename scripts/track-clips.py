@@ -118,8 +118,10 @@ def main():
                     report(name, mode, track, truth, summary)
                     continue
                 out = pathlib.Path(tmp, f"{name}-{mode}.json")
-                # SET="pull=0.2 span=0.8" sweeps the figure mode's settings.
-                settings = [a for s in os.environ.get("SET", "").split() for a in ("--set", s)] if mode == "figure" else []
+                # SET="pull=0.2 span=0.8" sweeps the figure mode's settings, ROBUST_SET the robust
+                # mode's (the paper's mode has none).
+                sweep = {"figure": "SET", "robust": "ROBUST_SET"}.get(mode)
+                settings = [a for s in os.environ.get(sweep, "").split() for a in ("--set", s)] if sweep else []
                 r = subprocess.run(
                     [str(CLI), "track", str(folder / f"{name}.gif"), "--init", str(folder / f"{name}.init.json"), "--mode", mode, "--json", str(out)] + settings,
                     capture_output=True,

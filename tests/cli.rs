@@ -1049,6 +1049,43 @@ fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character
             "needs 3 joints",
         );
     }
+    // A robust setting takes effect (without the drift correction the matches stay on whole
+    // pixels); a wrong one, and any setting of the paper's mode, are refused.
+    let with = |mode: &str, setting: &str| {
+        vec![
+            "track".to_string(),
+            p("wave.gif"),
+            "--init".into(),
+            p("init.json"),
+            "--json".into(),
+            p("set.json"),
+            "--mode".into(),
+            mode.into(),
+            "--set".into(),
+            setting.into(),
+        ]
+    };
+    let args = with("robust", "anchor_rounds=0");
+    let o = skelanim(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (set, robust) = (read("set.json"), read("track.json"));
+    assert_ne!(set["frames"][5], robust["frames"][5]);
+    let whole = |v: &Value| v.as_f64().is_some_and(|x| x.fract() == 0.0);
+    assert!(set["frames"][5]["joints"][2]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(whole));
+    let args = with("robust", "anchor_round=0");
+    assert_bad_input(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "not NAME=VALUE",
+    );
+    let args = with("paper", "anchor_rounds=0");
+    assert_bad_input(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "takes no --set",
+    );
 
     // The motion on the bar: its forearm bends as the third disc did.
     let img = save(&bar(), d.path(), "bar.png");

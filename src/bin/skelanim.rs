@@ -173,7 +173,8 @@ enum Command {
         /// The track.json a correction applies to.
         #[arg(long, requires = "correct")]
         track: Option<PathBuf>,
-        /// A setting of the figure mode, NAME=VALUE (repeatable), e.g. `--set pull=0.2`.
+        /// A setting of the robust or the figure mode, NAME=VALUE (repeatable), e.g. `--set pull=0.2`
+        /// (the names are the fields of `capture::tracker::Params` and `capture::figure::Params`).
         #[arg(long = "set")]
         settings: Vec<String>,
     },
@@ -672,15 +673,24 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let init: skelanim::capture::Init = read_json(&init)?;
             let seq = read_frames(&frames)?;
             let t = Instant::now();
-            let mut figure = skelanim::capture::figure::Params::default();
-            for s in &settings {
-                figure.set(s).map_err(|e| CliError::Input(e.to_string()))?;
-            }
-            let params = TrackParams {
+            let mut params = TrackParams {
                 radius,
                 mode,
-                figure,
+                ..TrackParams::default()
             };
+            for s in &settings {
+                match mode {
+                    Mode::Robust => params.robust.set(s),
+                    Mode::Figure => params.figure.set(s),
+                    Mode::Paper => {
+                        return Err(CliError::Input(
+                            "--mode paper is the paper's tracker as written: it takes no --set"
+                                .into(),
+                        ))
+                    }
+                }
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            }
             let result = match (correct, previous) {
                 (Some(correct), Some(previous)) => {
                     let c: Correction = read_json(&correct)?;

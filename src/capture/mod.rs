@@ -8,7 +8,6 @@ pub mod chains;
 pub mod figure;
 pub mod frames;
 pub mod library;
-mod limb;
 pub mod mapping;
 mod pixels;
 pub mod retarget;
@@ -27,6 +26,25 @@ pub enum CaptureError {
     Track(String),
     #[error("{0}")]
     Retarget(String),
+}
+
+/// A `NAME=VALUE` setting of a tracker (`skelanim track --set`): its name, trimmed, and its
+/// value, a finite number not below 0.
+pub(crate) fn parse_setting(setting: &str) -> Result<(&str, f32), CaptureError> {
+    let (name, value) = setting
+        .split_once('=')
+        .ok_or_else(|| setting_error(setting))?;
+    match value.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok((name.trim(), v)),
+        _ => Err(setting_error(setting)),
+    }
+}
+
+/// The one message for a setting that is not `NAME=VALUE` with a known name and a number.
+pub(crate) fn setting_error(setting: &str) -> CaptureError {
+    CaptureError::Track(format!(
+        "{setting:?} is not NAME=VALUE with a known NAME and a number"
+    ))
 }
 
 /// A joint's rectangle on the first frame: centre and size (pixels).

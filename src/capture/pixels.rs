@@ -85,6 +85,16 @@ pub(crate) fn spread<const N: usize>(colours: &[[f32; N]], weight: &[f32]) -> f3
     (var / (3.0 * total)).sqrt()
 }
 
+/// The sub-pixel offset of a minimum `z` between its neighbours `m` and `p` (a parabola's vertex).
+pub(crate) fn parabola(m: Option<f32>, z: f32, p: Option<f32>) -> f32 {
+    match (m, p) {
+        (Some(m), Some(p)) if m + p - 2.0 * z > 1e-9 => {
+            (0.5 * (m - p) / (m + p - 2.0 * z)).clamp(-0.5, 0.5)
+        }
+        _ => 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

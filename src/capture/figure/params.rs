@@ -1,7 +1,7 @@
 //! §4.1 The figure tracker's settings, in one struct with defaults, so a script can sweep them
 //! (`skelanim track --mode figure --set NAME=VALUE`).
 
-use crate::capture::CaptureError;
+use crate::capture::{parse_setting, setting_error, CaptureError};
 
 /// The settings of the figure tracker, so that a script can sweep them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,17 +109,8 @@ impl Default for Params {
 impl Params {
     /// Sets one setting from `NAME=VALUE`.
     pub fn set(&mut self, setting: &str) -> Result<(), CaptureError> {
-        let bad = || {
-            CaptureError::Track(format!(
-                "{setting:?} is not NAME=VALUE with a known NAME and a number"
-            ))
-        };
-        let (name, value) = setting.split_once('=').ok_or_else(bad)?;
-        let v: f32 = value.trim().parse().map_err(|_| bad())?;
-        if !v.is_finite() || v < 0.0 {
-            return Err(bad());
-        }
-        match name.trim() {
+        let (name, v) = parse_setting(setting)?;
+        match name {
             "cap" => self.cap = v.max(1.0),
             "unexplained" => self.unexplained = v,
             "pull" => self.pull = v,
@@ -147,7 +138,7 @@ impl Params {
             "agree" => self.agree = v,
             "pair_coarse" => self.pair_coarse = (v as usize).max(1),
             "borrow" => self.borrow = v > 0.5,
-            _ => return Err(bad()),
+            _ => return Err(setting_error(setting)),
         }
         Ok(())
     }
