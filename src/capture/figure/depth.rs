@@ -1,7 +1,7 @@
 //! §4.1 Self-occlusion (the paper's Fig. 7): which limb chain is in front where two overlap,
 //! tried again each frame, and each joint's confidence, lowered where two alike limbs overlap.
 
-use super::model::Placed;
+use super::model::{Placed, Sample};
 use super::{canvas, FigureTracker};
 use glam::Vec2;
 use image::RgbaImage;
@@ -52,6 +52,27 @@ impl FigureTracker {
         }
     }
 
+    /// Each sample of layer `k` that counts, laid by `pose`, with its pixel's index into a
+    /// frame `fw` wide where it shows in front of the canvas as drawn.
+    pub(super) fn showing<'a>(
+        &'a self,
+        k: usize,
+        pose: &[Vec2],
+        fw: usize,
+    ) -> impl Iterator<Item = (&'a Sample, Option<usize>)> + 'a {
+        let l = &self.figure.layers[k];
+        let placed = Placed::of(l, pose);
+        let depth = self.figure.depth_of(k);
+        let c = &self.canvas;
+        l.samples.iter().filter(|s| s.weight > 0.0).map(move |s| {
+            let q = placed.at(s);
+            let front = c
+                .index(q.x as i32, q.y as i32)
+                .is_some_and(|at| c.depth[at] <= depth && q.x >= 0.0 && q.y >= 0.0);
+            (s, front.then(|| (q.y as usize * fw + q.x as usize) * 4))
+        })
+    }
+
     pub(super) fn chain_layers(&self, c: usize) -> Vec<usize> {
         (0..self.figure.layers.len())
             .filter(|&k| {
@@ -96,19 +117,12 @@ impl FigureTracker {
         let fw = frame.width() as usize;
         let cap = self.params.cap;
         let mut layer_conf = vec![None; self.figure.layers.len()];
-        for (k, l) in self.figure.layers.iter().enumerate() {
-            let placed = Placed::of(l, pose);
-            let depth = self.figure.depth_of(k);
+        for (k, conf) in layer_conf.iter_mut().enumerate() {
             let (mut total, mut shown, mut fit) = (0.0, 0.0, 0.0);
-            for s in l.samples.iter().filter(|s| s.weight > 0.0) {
+            for (s, at) in self.showing(k, pose, fw) {
                 total += s.weight;
-                let q = placed.at(s);
-                let Some(at) = self.canvas.index(q.x as i32, q.y as i32) else {
-                    continue;
-                };
-                if self.canvas.depth[at] <= depth && q.x >= 0.0 && q.y >= 0.0 {
+                if let Some(fi) = at {
                     shown += s.weight;
-                    let fi = (q.y as usize * fw + q.x as usize) * 4;
                     fit += s.weight * (1.0 - canvas::cost(raw, fi, &s.colour, cap) / cap);
                 }
             }
@@ -116,7 +130,7 @@ impl FigureTracker {
                 let seen = shown / total;
                 self.seen[k] = seen;
                 let matched = if shown > 0.0 { fit / shown } else { 0.0 };
-                layer_conf[k] = Some((0.3 + 0.7 * seen) * matched);
+                *conf = Some((0.3 + 0.7 * seen) * matched);
             }
         }
         let mut out = vec![1.0f32; n];

@@ -8,7 +8,8 @@
 //! from several starts (the prediction, the last pose, and two more) and the fit whose layers
 //! explain the frame best is taken: a greedy fit from the prediction alone, once a bone was
 //! misread, stays in the wrong minimum. A limb that hardly showed in the last frame is sought all
-//! round its joint, so it is found again where it shows. Two layers never explain one pixel, so
+//! round its joint, so it is found again where it shows; so is a limb left mostly hidden where
+//! pixels of the figure that no layer explains lie within its reach (`recover`). Two layers never explain one pixel, so
 //! two limbs that look alike cannot both settle on the one in front, and a limb behind the body,
 //! matched only where it shows, keeps to its predicted swing where it does not. Which chain is
 //! in front is tried again each frame where two overlap. Where two alike limbs overlap, nothing
@@ -20,6 +21,7 @@ mod depth;
 mod model;
 mod params;
 mod predict;
+mod recover;
 mod search;
 #[cfg(test)]
 mod tests;
@@ -51,6 +53,8 @@ pub struct FigureTracker {
     ground: Vec<f32>,
     /// The share of each layer's samples that showed in the last frame.
     seen: Vec<f32>,
+    /// Every bone turned now is sought all round (`recover`).
+    all_round: bool,
 }
 
 /// What the figure tracker took the backdrop to be.
@@ -241,6 +245,7 @@ impl FigureTracker {
             },
             ground: Vec::new(),
             seen: vec![1.0; layer_count],
+            all_round: false,
         })
     }
 
@@ -288,7 +293,7 @@ impl FigureTracker {
             .map(|f| self.region(&all, f, 1.0))
             .reduce(|a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3)))
             .unwrap_or((0, 0, 0, 0));
-        let mut pose = last;
+        let mut pose = last.clone();
         let mut best = f32::INFINITY;
         for f in fits {
             let cost = self.total(frame, &f, region);
@@ -297,6 +302,7 @@ impl FigureTracker {
                 pose = f;
             }
         }
+        let pose = self.recover(frame, pose, &last);
         self.reorder(frame, &pose);
         let confidence = self.confidence(frame, &pose);
         self.history.push(pose.clone());

@@ -433,7 +433,9 @@ impl Figure {
     /// Decides which chain is in front where two overlap in the reference: the covered samples
     /// look like the chain in front. The body (the chain with the most samples) stays at depth
     /// 0; a chain in front of it goes to +1, behind it to −1, and a chain crossing another
-    /// stays on its side of the body, a quarter in front of or behind the other. A covered
+    /// goes a quarter in front of the other where it looks like itself there, which can take a
+    /// chain behind the body in front of it (ordering only chains on one side did worse on the
+    /// tuning clips, BENCHMARKS.md, sixth round). A covered
     /// sample of the chain behind keeps no weight, and takes its chain's own colour.
     fn settle_depth(&mut self, joints: &[Vec2], params: &Params) {
         let chains = self.depth.len();

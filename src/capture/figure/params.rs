@@ -69,6 +69,13 @@ pub struct Params {
     /// A limb hidden in the reference takes its twin's colours (rather than costing the same
     /// wherever it lies).
     pub borrow: bool,
+    /// Pixels no layer covers costing over this share of the cap against a known backdrop are
+    /// the figure's, unexplained; where they add up to `recover_area` of a limb's last bone
+    /// within its reach, the limb is sought again all round (0: never).
+    pub recover: f32,
+    pub recover_area: f32,
+    /// The share of the pull towards where it was a limb sought again so keeps.
+    pub recover_pull: f32,
 }
 
 impl Default for Params {
@@ -102,6 +109,9 @@ impl Default for Params {
             agree: 2.0,
             pair_coarse: 2,
             borrow: true,
+            recover: 0.5,
+            recover_area: 0.25,
+            recover_pull: 0.1,
         }
     }
 }
@@ -138,6 +148,9 @@ impl Params {
             "agree" => self.agree = v,
             "pair_coarse" => self.pair_coarse = (v as usize).max(1),
             "borrow" => self.borrow = v > 0.5,
+            "recover" => self.recover = v,
+            "recover_area" => self.recover_area = v,
+            "recover_pull" => self.recover_pull = v,
             _ => return Err(setting_error(setting)),
         }
         Ok(())

@@ -93,9 +93,10 @@ impl FigureTracker {
         }
         // A limb that hardly showed in the last frame may be anywhere it can turn: sought
         // all round, so it is found again where it shows.
-        let hidden = self.figure.layer_of[j].is_some_and(|k| {
-            self.seen[k] < self.params.wide && self.figure.layers[k].chain != self.figure.body
-        });
+        let hidden = self.all_round
+            || self.figure.layer_of[j].is_some_and(|k| {
+                self.seen[k] < self.params.wide && self.figure.layers[k].chain != self.figure.body
+            });
         if hidden {
             let pi = std::f32::consts::PI;
             return (now - pi, now + pi);
@@ -183,7 +184,14 @@ impl FigureTracker {
         let n = weight.max(30.0 * self.params.unseen);
         let cap = self.params.cap;
         let r = self.params.radius;
-        let pull = self.params.pull * cap * n / (r * r);
+        // A limb sought again all round (`recover`) was lost where it was predicted: held
+        // there by the full pull, its own pixels in the open could never outweigh it.
+        let lost = if self.all_round {
+            self.params.recover_pull
+        } else {
+            1.0
+        };
+        let pull = self.params.pull * cap * n / (r * r) * lost;
         let stretch = self.params.stretch * cap * n / 0.01;
         let far = (self.params.far * r).powi(2);
         let subtree = self.subtree[j].clone();

@@ -251,6 +251,47 @@ fn an_arm_hidden_behind_the_body_is_found_again_where_it_comes_out() {
     }
 }
 
+/// A body and a two-bone arm hung from its neck, behind the body with only its hand showing
+/// past the body's edge, swung out to the other side in one frame at frame `out` (faster than
+/// any limb is sought from where it was) and held there.
+fn swung_out_from_behind(n: usize, out: usize) -> (Vec<RgbaImage>, Vec<Vec<Vec2>>) {
+    let mut frames = Vec::new();
+    let mut truth = Vec::new();
+    for t in 0..n {
+        let neck = Vec2::new(110.0 + t as f32, 50.0);
+        let pelvis = neck + Vec2::new(0.0, 80.0);
+        // Radians from straight down, towards +x.
+        let a: f32 = if t < out { 0.45 } else { -1.35 };
+        let elbow = neck + Vec2::new(a.sin(), a.cos()) * 40.0;
+        let hand = elbow + Vec2::new((a * 1.2).sin(), (a * 1.2).cos()) * 34.0;
+        let joints = vec![neck, pelvis, elbow, hand];
+        frames.push(body_and_arm(&joints, 24.0, true));
+        truth.push(joints);
+    }
+    (frames, truth)
+}
+
+#[test]
+fn an_arm_left_behind_the_body_is_sought_again_where_its_pixels_are_unexplained() {
+    let (frames, truth) = swung_out_from_behind(10, 3);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let hand = |params: TrackParams| {
+        let t = track(&frames, &init, params).unwrap();
+        (4..10)
+            .map(|f| {
+                Vec2::new(t.frames[f].joints[3][0], t.frames[f].joints[3][1]).distance(truth[f][3])
+            })
+            .fold(0.0, f32::max)
+    };
+    let found = hand(figure_mode());
+    assert!(found < 4.0, "the hand {found:.1} px off once out");
+    // Without the second look it stays behind the body, where it costs nothing.
+    let mut params = figure_mode();
+    params.figure.recover = 0.0;
+    let left = hand(params);
+    assert!(left > 20.0, "without it the hand is {left:.1} px off");
+}
+
 #[test]
 fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
     let (mut frames, truth) = swinging(12, 0.1);
