@@ -4,7 +4,7 @@
 //! squared distance from the prediction).
 //!
 //! `Mode::Paper` is exactly that, matching against the previous frame, but for one addition in
-//! both modes: the prediction is kept within r of the picture (see `step`). `Mode::Robust` (the
+//! both modes: the prediction is kept within r of the picture (see `search`). `Mode::Robust` (the
 //! default) keeps the same cost but adds what the paper lacks where limbs cross and turn: joints
 //! are tracked parents first and predicted from their parent's new position and their bone's
 //! recent motion, the template mixes the first frame's with the last match (no drift, but it
@@ -46,11 +46,10 @@
 //!
 //! A joint that has no strip (a hip inside the shorts) and whose template fits far worse than it
 //! has been fitting is taken as partly covered (a hand over it) and kept where its parent and
-//! bone put it (`UNSURE`). A limb's end whose template and end both fit far worse than they have
+//! bone put it (`unsure`, in `occlusion`). A limb's end whose template and end both fit far worse than they have
 //! been (a hand over the thigh, the backdrop round it now the trousers) keeps its bone's
 //! predicted length: its template slid up the plain forearm to where skin still met the
 //! backdrop. A hidden joint keeps its bend to its parent's bone.
-//!
 //!
 //! The parts: the settings (`params`), what is kept of each joint and one frame's step
 //! (`joints`), the prediction (`predict`), the templates (`template`), the bone laid by its limb
