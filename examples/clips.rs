@@ -6,7 +6,10 @@
 //! limbs in front (and in some clips the other way round halfway through).
 //!
 //! Two sets split by seed and fixed before any tuning: `tuning` (seeds 1–120; 1–20 at first,
-//! then 1–60) and `heldout` (seeds 1001–1020), to be only measured.
+//! then 1–60) and `heldout` (seeds 1001–1020), to be only measured. Two more of squats seen
+//! from the front, the thighs and shins seen shortened as the knees come towards the camera
+//! (added later, so the first sets' clips stay as they were): `fore` (seeds 2001–2020) and
+//! `foreheld` (seeds 3001–3010), held out the same way.
 //!
 //! `cargo run --release --example clips [-- OUT_DIR]` writes, per clip, `NAME.gif`,
 //! `NAME.init.json` (15 px squares on the first frame's joints, and the bones) and
@@ -45,6 +48,9 @@ enum Motion {
     Run,
     Kicks,
     Jacks,
+    /// Seen from the front, squatting with the knees coming towards the camera: the thighs
+    /// and shins are seen shortened.
+    Squats,
 }
 
 impl Motion {
@@ -54,6 +60,7 @@ impl Motion {
             Motion::Run => "run",
             Motion::Kicks => "kicks",
             Motion::Jacks => "jacks",
+            Motion::Squats => "squats",
         }
     }
 }
@@ -188,6 +195,34 @@ impl Figure {
                     1.0,
                 )
             }
+            Motion::Squats => {
+                let down = 0.5 - 0.5 * c;
+                (
+                    0.0,
+                    deg(30.0) * down,
+                    -deg(50.0) * down,
+                    -deg(30.0) * down,
+                    deg(50.0) * down,
+                    deg(70.0) * down,
+                    deg(15.0),
+                    -deg(70.0) * down,
+                    -deg(15.0),
+                    self.thigh * 0.45 * down,
+                    1.0,
+                )
+            }
+        };
+        // The shares of their lengths the thigh and shin are seen at: a squat's thighs come
+        // towards the camera (seen up to half as long), its shins less.
+        let (thigh, shin) = match motion {
+            Motion::Squats => {
+                let down = 0.5 - 0.5 * c;
+                (
+                    self.thigh * (1.0 - 0.5 * down),
+                    self.shin * (1.0 - 0.3 * down),
+                )
+            }
+            _ => (self.thigh, self.shin),
         };
         let pelvis = at + Vec2::new(0.0, bob);
         let up = -dir(lean);
@@ -209,8 +244,8 @@ impl Figure {
         };
         let (ne_at, nh_at) = limb(near_shoulder, ns, ne, self.upper_arm, self.forearm);
         let (fe_at, fh_at) = limb(far_shoulder, fs, fe, self.upper_arm, self.forearm);
-        let (nk_at, na_at) = limb(near_hip, nh, nk, self.thigh, self.shin);
-        let (fk_at, fa_at) = limb(far_hip, fh, fk, self.thigh, self.shin);
+        let (nk_at, na_at) = limb(near_hip, nh, nk, thigh, shin);
+        let (fk_at, fa_at) = limb(far_hip, fh, fk, thigh, shin);
         vec![
             pelvis,
             neck,
@@ -355,7 +390,9 @@ struct Clip {
     widths: Vec<([usize; 2], f32)>,
 }
 
-fn clip(set: &str, seed: u64) -> Clip {
+/// Clip `seed` of `set`, doing `motion` where given (the draws are the same either way, so the
+/// first sets' clips do not change).
+fn clip(set: &str, seed: u64, motion: Option<Motion>) -> Clip {
     let mut r = Rand(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5DEE_CE66);
     for _ in 0..4 {
         r.next();
@@ -363,8 +400,9 @@ fn clip(set: &str, seed: u64) -> Clip {
     let (w, h) = (384u32, 384u32);
     let size = r.range(250.0, 330.0);
     let figure = Figure::random(&mut r, size);
-    let motion =
+    let drawn =
         [Motion::Walk, Motion::Run, Motion::Kicks, Motion::Jacks][(r.next() * 4.0) as usize % 4];
+    let motion = motion.unwrap_or(drawn);
     let fps = [12, 15, 20, 24, 30][(r.next() * 5.0) as usize % 5];
     let cycle_s = r.range(0.8, 1.6);
     let amp = r.range(0.8, 1.2);
@@ -456,9 +494,15 @@ fn main() -> std::io::Result<()> {
             .unwrap_or_else(|| "target/clips".into()),
     );
     std::fs::create_dir_all(&dir)?;
-    for (set, seeds) in [("tuning", 1..=120u64), ("heldout", 1001..=1020u64)] {
+    let sets = [
+        ("tuning", 1..=120u64, None),
+        ("heldout", 1001..=1020, None),
+        ("fore", 2001..=2020, Some(Motion::Squats)),
+        ("foreheld", 3001..=3010, Some(Motion::Squats)),
+    ];
+    for (set, seeds, motion) in sets {
         for seed in seeds {
-            let c = clip(set, seed);
+            let c = clip(set, seed, motion);
             write(&dir, &c)?;
             println!("{}", c.name);
         }
