@@ -134,6 +134,8 @@ impl Figure {
         let c = (tau * p).cos();
         let dir = |a: f32| Vec2::new(a.sin(), a.cos());
         let deg = |d: f32| d.to_radians() * amp;
+        // How far down a squat is, 0 standing to 1 at the bottom.
+        let down = 0.5 - 0.5 * c;
         // (lean, near hip, near knee, far hip, far knee, near shoulder, near elbow, far shoulder,
         // far elbow, bob, hips spread, arms spread)
         let (lean, nh, nk, fh, fk, ns, ne, fs, fe, bob, spread) = match motion {
@@ -195,33 +197,27 @@ impl Figure {
                     1.0,
                 )
             }
-            Motion::Squats => {
-                let down = 0.5 - 0.5 * c;
-                (
-                    0.0,
-                    deg(30.0) * down,
-                    -deg(50.0) * down,
-                    -deg(30.0) * down,
-                    deg(50.0) * down,
-                    deg(70.0) * down,
-                    deg(15.0),
-                    -deg(70.0) * down,
-                    -deg(15.0),
-                    self.thigh * 0.45 * down,
-                    1.0,
-                )
-            }
+            Motion::Squats => (
+                0.0,
+                deg(30.0) * down,
+                -deg(50.0) * down,
+                -deg(30.0) * down,
+                deg(50.0) * down,
+                deg(70.0) * down,
+                deg(15.0),
+                -deg(70.0) * down,
+                -deg(15.0),
+                self.thigh * 0.45 * down,
+                1.0,
+            ),
         };
         // The shares of their lengths the thigh and shin are seen at: a squat's thighs come
         // towards the camera (seen up to half as long), its shins less.
         let (thigh, shin) = match motion {
-            Motion::Squats => {
-                let down = 0.5 - 0.5 * c;
-                (
-                    self.thigh * (1.0 - 0.5 * down),
-                    self.shin * (1.0 - 0.3 * down),
-                )
-            }
+            Motion::Squats => (
+                self.thigh * (1.0 - 0.5 * down),
+                self.shin * (1.0 - 0.3 * down),
+            ),
             _ => (self.thigh, self.shin),
         };
         let pelvis = at + Vec2::new(0.0, bob);

@@ -9,12 +9,12 @@
 //! explain the frame best is taken: a greedy fit from the prediction alone, once a bone was
 //! misread, stays in the wrong minimum. A limb that hardly showed in the last frame is sought all
 //! round its joint, so it is found again where it shows; so is a limb left mostly hidden where
-//! pixels of the figure that no layer explains lie within its reach (`recover`). Two layers never explain one pixel, so
-//! two limbs that look alike cannot both settle on the one in front, and a limb behind the body,
-//! matched only where it shows, keeps to its predicted swing where it does not. Which chain is
-//! in front is tried again each frame where two overlap. Where two alike limbs overlap, nothing
-//! in the picture tells them apart: they keep their sides by their motion, and their joints are
-//! marked unsure.
+//! pixels of the figure that no layer explains lie within its reach (`recover`). Two layers
+//! never explain one pixel, so two limbs that look alike cannot both settle on the one in
+//! front, and a limb behind the body, matched only where it shows, keeps to its predicted swing
+//! where it does not. Which chain is in front is tried again each frame where two overlap. Where
+//! two alike limbs overlap, nothing in the picture tells them apart: they keep their sides by
+//! their motion, and their joints are marked unsure.
 
 mod canvas;
 mod depth;

@@ -1,7 +1,7 @@
 //! §4.1 The figure tracker on drawn figures whose true joints are known.
 
 use super::*;
-use crate::capture::tracker::tests::squares;
+use crate::capture::tracker::tests::{errors, squares};
 use crate::capture::tracker::{track, Mode, TrackParams};
 use crate::capture::Track;
 use crate::geom::segment_distance_f32;
@@ -36,21 +36,6 @@ fn figure_mode() -> TrackParams {
         mode: Mode::Figure,
         ..TrackParams::default()
     }
-}
-
-/// Every joint's error at every frame.
-fn errors(track: &Track, truth: &[Vec<Vec2>]) -> Vec<f32> {
-    track
-        .frames
-        .iter()
-        .zip(truth)
-        .flat_map(|(f, t)| {
-            f.joints
-                .iter()
-                .zip(t)
-                .map(|(a, b)| Vec2::new(a[0], a[1]).distance(*b))
-        })
-        .collect()
 }
 
 fn mean(track: &Track, truth: &[Vec<Vec2>]) -> f32 {

@@ -122,7 +122,8 @@ fn robust(radius: u32) -> TrackParams {
     }
 }
 
-fn errors(track: &Track, truth: &[[Vec2; 3]]) -> Vec<f32> {
+/// Every joint's error at every frame, against each frame's true joints.
+pub(crate) fn errors<T: AsRef<[Vec2]>>(track: &Track, truth: &[T]) -> Vec<f32> {
     track
         .frames
         .iter()
@@ -130,7 +131,7 @@ fn errors(track: &Track, truth: &[[Vec2; 3]]) -> Vec<f32> {
         .flat_map(|(f, t)| {
             f.joints
                 .iter()
-                .zip(t)
+                .zip(t.as_ref())
                 .map(|(j, g)| Vec2::new(j[0], j[1]).distance(*g))
         })
         .collect()
