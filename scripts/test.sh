@@ -14,13 +14,13 @@ cargo fmt --check
 step "cargo clippy (native)"
 cargo clippy --all-targets -- -D warnings
 step "cargo clippy (wasm32)"
-cargo clippy --lib --target wasm32-unknown-unknown -- -D warnings
+cargo clippy --lib --target wasm32-unknown-unknown --all-features -- -D warnings
 
 step "cargo test"
 cargo test
 
 step "build the page (release wasm, type check, vite build)"
-bash scripts/build-wasm.sh
+bash scripts/build-wasm.sh faults
 npx tsc -p tsconfig.json
 npx vite build --logLevel warn
 

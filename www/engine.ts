@@ -3,9 +3,11 @@
 // - a lost GPU device (driver reset, GPU process crash, a destroyed device) is noticed on every
 //   frame and by a watchdog, and a new viewport is attached — the same backend on the same canvas,
 //   else WebGL2 on a fresh canvas — while the document is untouched;
-// - a Rust panic (a WebAssembly trap) marks the handle broken once: no call reaches it again, and
-//   the page is told so it can show its banner.
-import init, { App, Capture, Viewport, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
+// - a Rust panic is recorded by the wasm's own hook, which tells the engine at once: the handle is
+//   marked broken, no call reaches it (or a capture sharing its instance) again, and the page is
+//   told once so it can show its banner. A trap that is not a panic (a stack overflow) is taken
+//   the same way.
+import init, { App, Capture, Viewport, on_panic, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -18,7 +20,6 @@ import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
 
 export type { Ease, Follow, MaskMode, ModelParams, ModelStats, Part, Role, Summary, Timings, ViewOptions };
-export type { Capture };
 
 
 export type Backend = "webgpu" | "webgl";
@@ -82,7 +83,10 @@ export class Engine {
 
   static async start(canvas: HTMLCanvasElement, events: EngineEvents): Promise<Engine> {
     await init();
-    const engine = new Engine(new App(), canvas, events);
+    let engine: Engine | null = null;
+    // Called from inside the panicking call, before its trap: nothing here may call the wasm.
+    on_panic((message: string) => engine?.markBroken(message));
+    engine = new Engine(new App(), canvas, events);
     await engine.attachViewport(false);
     return engine;
   }
@@ -91,15 +95,23 @@ export class Engine {
     return this.broken;
   }
 
-  /** Every call goes through here: a trap marks the handle broken; other errors pass on. */
+  /** Marks the handle broken and tells the page, once. */
+  private markBroken(reason: string): void {
+    if (this.broken) return;
+    this.broken = true;
+    // After the trap has unwound out of the call that panicked.
+    queueMicrotask(() => this.events.broken(reason));
+  }
+
+  /** Every call goes through here: after a panic (or any trap) no call reaches the wasm again;
+   * other errors pass on. */
   private guard<T>(f: (app: App) => T): T {
     if (this.broken) throw new EngineBroken();
     try {
       return f(this.app);
     } catch (e) {
-      if (e instanceof WebAssembly.RuntimeError || /recursive use of an object/.test(errorText(e))) {
-        this.broken = true;
-        this.events.broken(errorText(e));
+      if (this.broken || e instanceof WebAssembly.RuntimeError) {
+        this.markBroken(errorText(e));
         throw new EngineBroken();
       }
       throw e;
@@ -280,9 +292,13 @@ export class Engine {
   setChainRole(joints: number[], role: Role | ""): void {
     this.guard((app) => app.set_chain_role(new Uint32Array(joints), role));
   }
-  /** For the browser tests: a real Rust panic inside the handle. */
+  /** For the browser tests: a real Rust panic inside the handle (only in the tests' build). */
   panicForTest(): void {
-    this.guard((app) => app.panic_for_test());
+    this.guard((app) => {
+      const hook = (app as unknown as { panic_for_test?: () => void }).panic_for_test;
+      if (!hook) throw new Error("this build has no test panic");
+      hook.call(app);
+    });
   }
   /** The joints shown now, in image pixels. */
   joints(): [number, number][] {
@@ -384,13 +400,9 @@ export class Engine {
   }
 
   /** Opens a sequence to capture motion from (one GIF, or several images in order). */
-  openCapture(files: Uint8Array[]): Capture {
-    return this.guard(() => new Capture(files));
-  }
-
-  /** A call on a capture: it shares the wasm instance, so a panic there stops the page too. */
-  withCapture<T>(f: () => T): T {
-    return this.guard(() => f());
+  openCapture(files: Uint8Array[]): CaptureHandle {
+    const raw = this.guard(() => new Capture(files));
+    return new CaptureHandle((f) => this.guard(() => f(raw)));
   }
 
   /** Puts a built-in motion on the character; returns the parts it had nothing for. */
@@ -459,5 +471,52 @@ export class Engine {
   }
   exportEnd(): void {
     this.guard((app) => app.export_end());
+  }
+}
+
+/** A sequence opened to capture motion from. It shares the wasm instance with the document, so
+ * every call on it goes through the engine's guard: a panic in either stops both. */
+export class CaptureHandle {
+  constructor(private readonly guard: <T>(f: (c: Capture) => T) => T) {}
+  width(): number {
+    return this.guard((c) => c.width());
+  }
+  height(): number {
+    return this.guard((c) => c.height());
+  }
+  frameCount(): number {
+    return this.guard((c) => c.frame_count());
+  }
+  fps(): number {
+    return this.guard((c) => c.fps());
+  }
+  frame(i: number): Uint8Array | undefined {
+    return this.guard((c) => c.frame(i));
+  }
+  mask(i: number): Uint8Array | undefined {
+    return this.guard((c) => c.mask(i));
+  }
+  setBackground(kind: string, tolerance: number): void {
+    this.guard((c) => c.set_background(kind, tolerance));
+  }
+  backgroundKind(): string {
+    return this.guard((c) => c.background_kind());
+  }
+  characterBox(i: number): Float32Array {
+    return this.guard((c) => c.character_box(i));
+  }
+  guide(): Float32Array {
+    return this.guard((c) => c.guide());
+  }
+  checkInit(init: string): void {
+    this.guard((c) => c.check_init(init));
+  }
+  /** Frees the sequence; nothing to do once the instance is broken. */
+  free(): void {
+    try {
+      this.guard((c) => c.free());
+    } catch {
+      // A broken instance keeps its memory until the reload.
+    }
   }
 }

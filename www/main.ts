@@ -323,7 +323,10 @@ async function main(): Promise<void> {
   engine = await Engine.start(byId<HTMLCanvasElement>("view"), {
     broken: (reason) => {
       console.error(`skelanim stopped: ${reason}`);
-      showBanner("skelanim hit an internal error and stopped so it cannot damage your work. Reload the page to go on.");
+      showBanner(
+        "skelanim hit an internal error and stopped, so that it cannot damage your work. " +
+          "Your work as last saved is kept in this browser: reload the page to go on from it.",
+      );
     },
     recovered: (backend, reason) => {
       console.info(`renderer restarted on ${backend} after: ${reason}`);

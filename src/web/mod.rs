@@ -7,11 +7,13 @@
 mod capture;
 mod export;
 mod modeller;
+mod panic;
 mod timing;
 mod viewport;
 
 pub use capture::{Capture, TrackJob};
 pub use modeller::Modeller;
+pub use panic::{on_panic, panicked};
 pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
@@ -40,7 +42,7 @@ const LIVE_STAGE2_MS: f64 = 8.0;
 
 #[wasm_bindgen(start)]
 pub fn start() {
-    console_error_panic_hook::set_once();
+    panic::install();
 }
 
 fn now_ms() -> f64 {
@@ -802,7 +804,8 @@ impl App {
     }
 
     /// Panics on purpose, so the browser tests can check that a panic leaves a working page
-    /// with a banner (the page calls it only from its test hook).
+    /// with a banner: only in the build the tests use (the `faults` feature).
+    #[cfg(feature = "faults")]
     pub fn panic_for_test(&self) {
         panic!("a panic asked for by the test hook");
     }

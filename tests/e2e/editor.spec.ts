@@ -260,10 +260,21 @@ test("a destroyed GPU device is replaced and the character is drawn again, work 
   await expect.poll(async () => difference(posed, await pixels(page))).toBeGreaterThan(0.003);
 });
 
-test("a panic leaves a banner that offers a reload, and the page no longer calls the broken handle", async ({ page }) => {
+test("a panic is told once with a banner, no call reaches the broken handle, and a reload brings the saved work back", async ({ page }) => {
   const errors: string[] = [];
+  const stops: string[] = [];
   await openPage(page);
   page.on("pageerror", (e) => errors.push(e.message));
+  page.on("console", (m) => {
+    if (m.type() === "error" && m.text().startsWith("skelanim stopped")) stops.push(m.text());
+  });
+  // A pose, saved.
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 40, hand[1] - 30]);
+  await revisionAbove(page, rev);
+  await expect(page.locator("#saved-at")).toContainText("Saved");
+  const posed = await pixels(page);
   await page.evaluate(() => {
     try {
       (window as unknown as { skelanim: { engine: { panicForTest(): void } } }).skelanim.engine.panicForTest();
@@ -272,12 +283,20 @@ test("a panic leaves a banner that offers a reload, and the page no longer calls
     }
   });
   await expect(page.locator("#banner")).toBeVisible();
+  await expect(page.locator("#banner")).toContainText("last saved is kept");
   await expect(page.locator("#banner")).toContainText("Reload");
+  // Everything the user may still press: each call is refused at once, none reaches the wasm
+  // (a call on the trapped handle would throw "recursive use of an object" as a page error).
   await page.getByRole("button", { name: "Auto rig" }).click();
   await page.keyboard.press("Control+z");
-  const hand = await jointOnPage(page, RIGHT_HAND).catch(() => [300, 300] as [number, number]);
-  await drag(page, hand, [hand[0] + 20, hand[1]]);
+  await drag(page, [hand[0] + 40, hand[1] - 30], [hand[0], hand[1]]);
+  await page.waitForTimeout(1500);
   expect(errors).toEqual([]);
+  expect(stops).toHaveLength(1);
+  // The autosave wrote nothing over the last good save.
+  await page.reload();
+  await expect(page.locator("body")).toHaveAttribute("data-ready", "1", { timeout: 60_000 });
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
 });
 
 test("fine tuning: a dragged point pulls its neighbourhood, a sketch curve reshapes the outline, both undoable", async ({ page }) => {

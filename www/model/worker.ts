@@ -2,7 +2,7 @@
 // (mask, silhouette, mesh, curve skeleton) with the wasm Modeller, and answers with the model as
 // JSON (and, for a newly opened picture, its pixels). The page supersedes a job by ending the
 // worker; a failure, or a panic in the wasm, comes back as an error message.
-import init, { Modeller } from "../../pkg/skelanim.js";
+import init, { Modeller, panicked } from "../../pkg/skelanim.js";
 import type { ModelParams } from "../api/ModelParams";
 
 export type ModelRequest =
@@ -36,7 +36,9 @@ self.onmessage = async (ev: MessageEvent<ModelRequest>) => {
       reply({ built: modeller.build(r.params, r.strokes) });
     }
   } catch (e) {
-    // A panic (a trap) leaves the instance unusable: the page starts a fresh worker.
-    reply({ error: e instanceof Error ? e.message : String(e), fatal: e instanceof WebAssembly.RuntimeError });
+    // A panic (recorded by the wasm's hook) or any other trap leaves the instance unusable: the
+    // page starts a fresh worker.
+    const fatal = e instanceof WebAssembly.RuntimeError || panicked() !== undefined;
+    reply({ error: e instanceof Error ? e.message : String(e), fatal });
   }
 };

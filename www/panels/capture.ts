@@ -12,7 +12,7 @@ import { drawScene, drawStrip, fitPicture } from "../capture/draw";
 import { rectsFromRig, withoutRect, type Bone } from "../capture/rects";
 import { CaptureTool, type CaptureContext, type CaptureDoc, type CapturePointer } from "../capture/tools";
 import type { TrackReply, TrackRequest } from "../capture/worker";
-import type { Capture, Engine, Follow } from "../engine";
+import type { CaptureHandle, Engine, Follow } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText } from "./dom";
 import type { BackdropSeen } from "../api/BackdropSeen";
@@ -56,7 +56,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   const progress = byId<HTMLProgressElement>("capture-progress");
   const cancel = byId<HTMLButtonElement>("capture-cancel");
 
-  let cap: Capture | null = null;
+  let cap: CaptureHandle | null = null;
   let files: Uint8Array[] = [];
   const doc: CaptureDoc = { rects: [], bones: [], track: null, frame: 0, selected: -1 };
   const tool = new CaptureTool();
@@ -69,17 +69,15 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     hint.classList.toggle("error", error);
   };
   const call = <T>(f: () => T): T | undefined => {
-    const e = act.engine();
-    if (!e) return undefined;
     try {
-      return e.withCapture(f);
+      return f();
     } catch (err) {
       say(errorText(err), true);
       return undefined;
     }
   };
-  const size = (): [number, number] => (cap ? [cap.width(), cap.height()] : [1, 1]);
-  const count = () => (cap ? cap.frame_count() : 0);
+  const size = (): [number, number] => call(() => (cap ? [cap.width(), cap.height()] : undefined)) ?? [1, 1];
+  const count = () => call(() => cap?.frameCount()) ?? 0;
 
   // ---- where things are on screen ----
   const fit = () => fitPicture(canvas.clientWidth, canvas.clientHeight, ...size());
@@ -188,7 +186,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       return;
     }
     const bytes = await Promise.all(list.map(async (f) => new Uint8Array(await f.arrayBuffer())));
-    let opened: Capture;
+    let opened: CaptureHandle;
     try {
       opened = e.openCapture(bytes);
     } catch (err) {
@@ -208,7 +206,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     pictures.clear();
     slider.max = String(Math.max(0, count() - 1));
     reveal();
-    bg.value = call(() => cap?.background_kind()) ?? "median";
+    bg.value = call(() => cap?.backgroundKind()) ?? "median";
     byId("capture-title").textContent = list.length === 1 ? list[0].name : `${list.length} images`;
     refreshBackground();
     show(0);
@@ -220,7 +218,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
 
   const refreshBackground = () => {
     if (!cap) return;
-    call(() => cap?.set_background(bg.value, Number(tolerance.value)));
+    call(() => cap?.setBackground(bg.value, Number(tolerance.value)));
     guide = Array.from(call(() => cap?.guide()) ?? []);
     pictures.clear();
     draw();
@@ -245,7 +243,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       say(`The character has no rig to take joints from: ${errorText(err)}`, true);
       return;
     }
-    const box = Array.from(call(() => cap?.character_box(0)) ?? []);
+    const box = Array.from(call(() => cap?.characterBox(0)) ?? []);
     let own: number[] = [];
     try {
       own = e.characterBox();
@@ -274,7 +272,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     const init = JSON.stringify({ rects: doc.rects, bones: doc.bones });
     if (from === 0) {
       try {
-        act.engine()?.withCapture(() => cap?.check_init(init));
+        cap.checkInit(init);
       } catch (err) {
         say(`Cannot track yet: ${errorText(err)}`, true);
         return;
