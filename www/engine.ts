@@ -133,7 +133,8 @@ export class Engine {
         this.guard((app) => app.attach(vp));
         return;
       } catch (e) {
-        if (e instanceof EngineBroken) throw e;
+        // A panic while the viewport was made stops everything, as anywhere else.
+        if (e instanceof EngineBroken || this.broken) throw new EngineBroken();
         lastError = e;
         console.info(`${backend} unavailable: ${errorText(e)}`);
         // A failed WebGPU attempt may still have claimed the canvas.
