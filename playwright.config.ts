@@ -24,6 +24,9 @@ export default defineConfig({
   use: {
     baseURL: "http://127.0.0.1:4173",
     viewport: { width: 1000, height: 760 },
+    // The built page registers a service worker; only the offline tests let it run, so the
+    // others see the network as the page asks for it.
+    serviceWorkers: "block",
   },
   webServer: {
     command: "npx vite preview --host 127.0.0.1 --port 4173 --strictPort",

@@ -16,6 +16,7 @@ import { toolbar } from "./panels/toolbar";
 import { viewPanel } from "./panels/view";
 import { Input } from "./input";
 import { Modelling, Superseded, type Remesh } from "./model/client";
+import { keepOffline } from "./offline";
 import { SketchLayer } from "./sketch-layer";
 import { defaultView, Store, type ToolId } from "./store";
 import { tool, tools } from "./tools";
@@ -525,6 +526,7 @@ async function main(): Promise<void> {
     Object.assign(window, { skelanim: { engine: e, store, autosave } });
   }
   modelling.warm();
+  keepOffline();
   document.body.dataset.ready = "1";
 }
 
