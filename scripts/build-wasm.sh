@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Builds the wasm package into pkg/ (release: the page's timings depend on it).
+# Builds the wasm package into pkg/ (the `wasm` profile: release with whole-program LTO; the
+# page's timings depend on it), then shrinks it with binaryen's wasm-opt (the npm package, pinned
+# in package.json: Debian's is too old for the reference types rustc now emits).
 #   scripts/build-wasm.sh          the page users get
 #   scripts/build-wasm.sh faults   the browser tests' build: adds a call that panics on purpose
 set -euo pipefail
@@ -8,4 +10,11 @@ features=()
 if [ "${1:-}" = "faults" ]; then
   features=(-- --features faults)
 fi
-wasm-pack build --release --target web --out-dir pkg --no-pack "${features[@]}"
+# wasm-pack's own wasm-opt would be fetched from GitHub: the pinned one is run below.
+wasm-pack build --profile wasm --no-opt --target web --out-dir pkg --no-pack "${features[@]}"
+# The features rustc's wasm32 target turns on by default.
+node_modules/.bin/wasm-opt -O2 --enable-bulk-memory --enable-nontrapping-float-to-int \
+  --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
+  pkg/skelanim_bg.wasm -o pkg/skelanim_bg.opt.wasm
+mv pkg/skelanim_bg.opt.wasm pkg/skelanim_bg.wasm
+echo "build-wasm: pkg/skelanim_bg.wasm $(wc -c < pkg/skelanim_bg.wasm) bytes, $(gzip -9 -c pkg/skelanim_bg.wasm | wc -c) gzipped"

@@ -32,14 +32,18 @@ if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modu
   npm ci --no-audit --no-fund
 fi
 
+missing=()
 if [ "${1:-}" = "--test" ]; then
-  missing=()
   command -v chromium >/dev/null 2>&1 || missing+=(chromium)
   dpkg -s mesa-vulkan-drivers >/dev/null 2>&1 || missing+=(mesa-vulkan-drivers libvulkan1)
-  if [ ${#missing[@]} -gt 0 ]; then
+fi
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     say "installing ${missing[*]} from Debian"
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq
     apt-get install -y -qq "${missing[@]}"
+  else
+    say "missing ${missing[*]}: install them from your distribution (Debian: apt-get install ${missing[*]})"
   fi
 fi

@@ -47,12 +47,18 @@ let engine: Engine | null = null;
 const layer = new SketchLayer(byId<HTMLCanvasElement>("sketch"), () => engine);
 
 let frameQueued = false;
+let firstFrame = false;
 function redraw(): void {
   if (frameQueued || !engine) return;
   frameQueued = true;
   requestAnimationFrame(() => {
     frameQueued = false;
     if (engine?.render()) redraw();
+    else if (!firstFrame && document.body.dataset.ready === "1") {
+      // The first frame with everything drawn (scripts/start-bench.mjs reads it).
+      firstFrame = true;
+      performance.mark("skelanim-first-frame");
+    }
     showParts();
   });
 }
