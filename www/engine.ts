@@ -1,8 +1,9 @@
 // The one module of the page that talks to the wasm package (the capture worker loads its own). It owns the `App` handle (the document) and its
 // `Viewport` (the GPU side), gives the rest of the page typed calls, and keeps the page alive:
 // - a lost GPU device (driver reset, GPU process crash, a destroyed device) is noticed on every
-//   frame and by a watchdog, and a new viewport is attached — the same backend on the same canvas,
-//   else WebGL2 on a fresh canvas — while the document is untouched;
+//   frame and by a watchdog, and a lost WebGL2 context by its canvas's event; a new viewport is
+//   attached — the same backend on the same canvas (a fresh one after a lost WebGL2 context,
+//   which that canvas keeps), else WebGL2 on a fresh canvas — while the document is untouched;
 // - a Rust panic is recorded by the wasm's own hook, which tells the engine at once: the handle is
 //   marked broken, no call reaches it (or a capture sharing its instance) again, and the page is
 //   told once so it can show its banner. A trap that is not a panic (a stack overflow) is taken
@@ -70,6 +71,8 @@ export class Engine {
   private broken = false;
   private recovering = false;
   private lostAt: number[] = [];
+  /** Why the WebGL2 context went, once its canvas said so. */
+  private glLost: string | null = null;
   backend = "";
 
   private constructor(
@@ -124,13 +127,15 @@ export class Engine {
     let lastError: unknown = null;
     for (const backend of tries) {
       try {
-        if (backend === "webgl" && this.canvas.dataset.context === "webgpu") {
+        // A canvas that held a WebGPU context, or a WebGL2 context now lost, takes no other.
+        if (backend === "webgl" && (this.canvas.dataset.context === "webgpu" || this.canvas.dataset.context === "lost")) {
           this.canvas = freshCanvas(this.canvas);
         }
         const vp = await Viewport.create(this.canvas, backend);
         this.canvas.dataset.context = backend;
         this.backend = vp.backend;
         this.guard((app) => app.attach(vp));
+        if (backend === "webgl") this.watchContext(this.canvas);
         return;
       } catch (e) {
         // A panic while the viewport was made stops everything, as anywhere else.
@@ -144,16 +149,32 @@ export class Engine {
     throw new Error(`no renderer could start: ${errorText(lastError)}`);
   }
 
+  /** A WebGL2 context is lost with an event on its canvas (a GPU reset, too many contexts): the
+   * renderer does not report it, so the event starts the recovery. */
+  private watchContext(canvas: HTMLCanvasElement): void {
+    canvas.addEventListener(
+      "webglcontextlost",
+      () => {
+        if (canvas !== this.canvas) return;
+        canvas.dataset.context = "lost";
+        this.glLost = "the WebGL2 context was lost";
+        void this.checkDevice();
+      },
+      { once: true },
+    );
+  }
+
   /** If the device is gone, attach a new viewport; after two losses within 10 s, use WebGL2. */
   async checkDevice(): Promise<boolean> {
     if (this.broken || this.recovering) return false;
-    let reason: string | undefined;
+    let reason: string | undefined | null = this.glLost;
     try {
-      reason = this.guard((app) => app.device_lost());
+      reason ??= this.guard((app) => app.device_lost());
     } catch {
       return false;
     }
     if (reason === undefined || reason === null) return false;
+    this.glLost = null;
     this.recovering = true;
     try {
       const now = performance.now();

@@ -260,6 +260,34 @@ test("a destroyed GPU device is replaced and the character is drawn again, work 
   await expect.poll(async () => difference(posed, await pixels(page))).toBeGreaterThan(0.003);
 });
 
+test("a lost WebGL2 context is recovered like a lost device: drawn again, work intact", async ({ page }, info) => {
+  test.skip(info.project.name !== "webgl", "the WebGL2 renderer's context");
+  await openPage(page);
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 60, hand[1] - 120]);
+  await revisionAbove(page, rev);
+  const posed = await pixels(page);
+  // As a GPU reset would: the context the renderer draws with is taken away.
+  const lost = await page.evaluate(() => {
+    const canvas = document.getElementById("view") as HTMLCanvasElement;
+    const gl = canvas.getContext("webgl2");
+    const ext = gl?.getExtension("WEBGL_lose_context");
+    ext?.loseContext();
+    return gl?.isContextLost() ?? false;
+  });
+  expect(lost).toBe(true);
+  await expect(page.locator("body")).toHaveAttribute("data-recoveries", /[1-9]/, { timeout: 15_000 });
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
+  // Still a working editor on the new canvas.
+  await page.keyboard.press("Control+z");
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeGreaterThan(0.003);
+  const again = await jointOnPage(page, RIGHT_HAND);
+  const rev2 = await revision(page);
+  await drag(page, again, [again[0] + 30, again[1]]);
+  await revisionAbove(page, rev2);
+});
+
 test("a panic is told once with a banner, no call reaches the broken handle, and a reload brings the saved work back", async ({ page }) => {
   const errors: string[] = [];
   const stops: string[] = [];
