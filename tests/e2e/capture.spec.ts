@@ -5,7 +5,7 @@
 // refused with the work kept, and a built-in motion goes on in one click.
 import { expect, test, type Page } from "@playwright/test";
 import { GifWriter } from "omggif";
-import { drag, openPage, revision, revisionAbove } from "./helpers";
+import { difference, drag, jointOnPage, openPage, pixels, revision, revisionAbove } from "./helpers";
 
 // The sample's rig (assets/sample_rig.json), drawn at 0.4 of its size.
 const RIG = [
@@ -293,3 +293,54 @@ async function rectCentre(page: Page, j: number): Promise<[number, number]> {
   }, j);
   return [r.x, r.y];
 }
+
+/** Opens a long clip of the figure with its joints marked from the rig: ready to track. */
+async function markedLongClip(page: Page, frames: number): Promise<void> {
+  await page.locator("#capture-file").setInputFiles({ name: "long.gif", mimeType: "image/gif", buffer: gif(frames) });
+  await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 1 / ${frames}`);
+  await page.locator("#capture-from-rig").click();
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  const truth = joints(0);
+  for (let j = 0; j < truth.length; j++) {
+    const at = await rectCentre(page, j);
+    await drag(page, await onCapture(page, at[0], at[1]), await onCapture(page, truth[j][0], truth[j][1]), 4);
+  }
+  // The slowest mode, so the run is still going when it is cancelled.
+  await page.locator("#capture-mode").selectOption("figure");
+}
+
+test("cancelling a tracking run keeps the rectangles and the work, and tracking runs again", async ({ page }) => {
+  await openPage(page);
+  const rev = await revision(page);
+  await markedLongClip(page, 240);
+  await page.locator("#capture-track").click();
+  await expect(layer(page)).toHaveAttribute("data-busy", "1");
+  await expect.poll(() => page.locator("#capture-progress").evaluate((p: HTMLProgressElement) => p.value)).toBeGreaterThan(0);
+  await page.locator("#capture-cancel").click();
+  await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  await expect(page.locator("#capture-hint")).toContainText("Tracking cancelled");
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  await expect(layer(page)).toHaveAttribute("data-bones", "14");
+  // Nothing reached the document.
+  expect(await revision(page)).toBe(rev);
+  await page.locator("#capture-mode").selectOption("robust");
+  await page.locator("#capture-track").click();
+  await expect(layer(page)).toHaveAttribute("data-tracked", "240", { timeout: 60_000 });
+});
+
+test("reloading while tracking brings back the work as last saved", async ({ page }) => {
+  await openPage(page);
+  const hand = await jointOnPage(page, 8);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 40, hand[1] - 40]);
+  await revisionAbove(page, rev);
+  await expect(page.locator("#saved-at")).toContainText("Saved");
+  const posed = await pixels(page);
+  await markedLongClip(page, 240);
+  await page.locator("#capture-track").click();
+  await expect.poll(() => page.locator("#capture-progress").evaluate((p: HTMLProgressElement) => p.value)).toBeGreaterThan(0);
+  await page.reload();
+  await expect(page.locator("body")).toHaveAttribute("data-ready", "1", { timeout: 60_000 });
+  await expect(page.locator("#message")).toBeHidden();
+  await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
+});
