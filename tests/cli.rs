@@ -289,6 +289,17 @@ fn bad_input_exits_2_with_one_line() {
 
     assert_bad_input(&["model", &p("missing.png")], "cannot read");
 
+    // A file past 64 MB (sparse: nothing is written) is refused before it is read, whatever it is.
+    std::fs::File::create(p("huge.json"))
+        .unwrap()
+        .set_len(65 << 20)
+        .unwrap();
+    assert_bad_input(&["model", &p("huge.json")], "over 64 MB are refused");
+    assert_bad_input(
+        &["animate", &p("huge.json"), "--gif", &p("out.gif")],
+        "over 64 MB are refused",
+    );
+
     save(
         &RgbaImage::from_pixel(64, 64, Rgba([255, 255, 255, 255])),
         d.path(),

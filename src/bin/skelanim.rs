@@ -282,8 +282,23 @@ fn parse_weights(s: &str) -> Result<(f64, f64), String> {
     Ok((num(a)?, num(b)?))
 }
 
+/// Largest file read, as in the page: a picture past it would pass the pixel limit anyway, and
+/// a project or JSON file that big is not one this tool wrote.
+const MAX_INPUT_BYTES: u64 = 64 << 20;
+
 fn read_input(path: &Path) -> Result<Vec<u8>, CliError> {
-    std::fs::read(path).map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))
+    let cannot =
+        |e: std::io::Error| CliError::Input(format!("cannot read {}: {e}", path.display()));
+    let size = std::fs::metadata(path).map_err(cannot)?.len();
+    if size > MAX_INPUT_BYTES {
+        return Err(CliError::Input(format!(
+            "{} is {} MB; files over {} MB are refused",
+            path.display(),
+            size >> 20,
+            MAX_INPUT_BYTES >> 20
+        )));
+    }
+    std::fs::read(path).map_err(cannot)
 }
 
 fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CliError> {

@@ -287,6 +287,8 @@ impl Document {
     /// re-meshes: one undo step. The rig and pose stay.
     pub fn paint_mask(&mut self, stroke: MaskStroke) -> Result<(), DocError> {
         stroke.check().map_err(DocError::Json)?;
+        crate::template::brush::check_count(self.state.strokes.len() + 1)
+            .map_err(DocError::Json)?;
         let label = if stroke.add {
             "Add to the mask"
         } else {
@@ -776,6 +778,22 @@ mod tests {
         img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
             .unwrap();
         out
+    }
+
+    #[test]
+    fn a_mask_past_the_stroke_limit_refuses_the_next_stroke_and_keeps_the_rest() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        let dot = MaskStroke {
+            add: true,
+            radius: 3.0,
+            points: vec![[5.0, 5.0]],
+        };
+        let mut s = d.state.clone();
+        s.strokes = Arc::new(vec![dot.clone(); crate::template::brush::MAX_STROKES]);
+        d.state = s;
+        let err = d.paint_mask(dot).unwrap_err().to_string();
+        assert!(err.contains("at most"), "{err}");
+        assert_eq!(d.mask_strokes().len(), crate::template::brush::MAX_STROKES);
     }
 
     #[test]

@@ -131,6 +131,8 @@ impl Document {
             None => sample::character(super::SAMPLE_SIZE),
         };
         project.timeline.validate()?;
+        crate::template::brush::check_count(project.mask_strokes.len())
+            .map_err(|e| DocError::Json(format!("the project's mask: {e}")))?;
         for stroke in &project.mask_strokes {
             stroke
                 .check()

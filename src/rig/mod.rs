@@ -39,6 +39,8 @@ pub enum RigError {
     Cycle(usize),
     #[error("bone {0} has zero length in the rest pose (it must be at least a pixel long)")]
     ZeroLengthBone(usize),
+    #[error("the rig has {0} joints; at most {max} are allowed", max = skeleton::MAX_JOINTS)]
+    TooManyJoints(usize),
     #[error("the pose has {got} joints but the rig has {want}")]
     JointCount { got: usize, want: usize },
     #[error("key {0}: {1}")]

@@ -21,7 +21,12 @@ pub enum GestureError {
     JointCount { got: usize, want: usize },
     #[error("there is no joint {0}")]
     NoSuchJoint(usize),
+    #[error("the stroke has {0} points; at most {MAX_STROKE_POINTS} are taken")]
+    TooManyPoints(usize),
 }
+
+/// Most points one sketched stroke may have (a minute of drawing at 300 points a second).
+pub const MAX_STROKE_POINTS: usize = 20_000;
 
 /// Strokes shorter than this (pixels) are clicks, not strokes.
 const MIN_STROKE_PX: f64 = 2.0;
@@ -202,6 +207,9 @@ pub fn fit_stroke(
     snap: f64,
 ) -> Result<Vec<[f32; 2]>, GestureError> {
     check(rig, joints)?;
+    if stroke.len() > MAX_STROKE_POINTS {
+        return Err(GestureError::TooManyPoints(stroke.len()));
+    }
     if stroke.iter().flatten().any(|v| !v.is_finite()) {
         return Err(GestureError::NotFinite);
     }
@@ -294,6 +302,18 @@ mod tests {
 
     fn p(j: [f32; 2]) -> DVec2 {
         to_dvec(j)
+    }
+
+    #[test]
+    fn a_stroke_past_the_point_limit_is_refused() {
+        let rig = figure();
+        let long: Vec<[f32; 2]> = (0..=MAX_STROKE_POINTS)
+            .map(|i| [180.0 + (i % 40) as f32, 50.0])
+            .collect();
+        assert_eq!(
+            fit_stroke(&rig, &rig.joints, &long, 10.0),
+            Err(GestureError::TooManyPoints(MAX_STROKE_POINTS + 1))
+        );
     }
 
     #[test]

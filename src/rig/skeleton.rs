@@ -59,6 +59,9 @@ pub struct Keys {
 
 /// Most frames one animation may have (and so the last frame a key may sit at, less one).
 pub const MAX_FRAMES: usize = 10_000;
+/// Most joints a rig may have: far more than a figure needs, and every gesture and in-between is
+/// linear or better in them.
+pub const MAX_JOINTS: usize = 1_000;
 
 /// How far outside the picture a rest joint may be, as a share of the picture's larger side.
 const REST_MARGIN: f32 = 0.25;
@@ -104,6 +107,9 @@ impl Rig {
     pub fn validate(&self) -> Result<(), RigError> {
         if self.bones.is_empty() {
             return Err(RigError::NoBones);
+        }
+        if self.joints.len() > MAX_JOINTS {
+            return Err(RigError::TooManyJoints(self.joints.len()));
         }
         check_finite(&self.joints)?;
         let n = self.joints.len();
@@ -383,6 +389,20 @@ mod tests {
             bones: vec![[0, 1], [1, 2]],
             roles: None,
         }
+    }
+
+    #[test]
+    fn a_rig_past_the_joint_limit_is_refused_before_anything_else() {
+        let chain = |n: usize| Rig {
+            joints: (0..n).map(|i| [i as f32 * 2.0, 0.0]).collect(),
+            bones: (1..n).map(|i| [i - 1, i]).collect(),
+            roles: None,
+        };
+        assert_eq!(chain(MAX_JOINTS).validate(), Ok(()));
+        assert_eq!(
+            chain(MAX_JOINTS + 1).validate(),
+            Err(RigError::TooManyJoints(MAX_JOINTS + 1))
+        );
     }
 
     #[test]

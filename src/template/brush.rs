@@ -12,6 +12,18 @@ use serde::{Deserialize, Serialize};
 pub const MAX_RADIUS: f32 = 2000.0;
 /// Most points one stroke keeps.
 pub const MAX_POINTS: usize = 20_000;
+/// Most strokes one picture's mask may have: each is replayed whenever the mask is built.
+pub const MAX_STROKES: usize = 2_000;
+
+/// Refuses a list of strokes longer than [`MAX_STROKES`].
+pub fn check_count(count: usize) -> Result<(), String> {
+    if count > MAX_STROKES {
+        return Err(format!(
+            "the mask has {count} brush strokes; at most {MAX_STROKES} are kept (paint with a bigger brush)"
+        ));
+    }
+    Ok(())
+}
 
 /// One stroke of the brush, in picture pixels.
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
