@@ -120,7 +120,9 @@ function changed(): void {
 }
 
 let ctx: ToolContext | null = null;
-const modelling = new Modelling(() => engine);
+const search = new URLSearchParams(location.search);
+// The browser tests shorten the model worker's watchdog (`?test&watchdog=MS`).
+const modelling = new Modelling(() => engine, (search.has("test") && Number(search.get("watchdog"))) || undefined);
 
 /** Re-meshes off the page's thread (see `model/client.ts`); a refusal becomes the message line
  * (prefixed), and the work stays. */
@@ -386,11 +388,15 @@ async function main(): Promise<void> {
   files(store, stage, {
     open: async (name, bytes) => {
       if (isPicture(bytes)) {
+        const restarts = modelling.restarts;
         if (await openPicture(name, bytes)) {
           store.set({ label: name, zoom: 1, pan: [0, 0] });
           camera();
           pick("joint");
           changed();
+          if (modelling.restarts > restarts) {
+            store.set({ message: `The picture worker had stopped answering and was restarted: “${name}” is open.` });
+          }
         }
         return;
       }

@@ -344,3 +344,18 @@ test("reloading while tracking brings back the work as last saved", async ({ pag
   await expect(page.locator("#message")).toBeHidden();
   await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
 });
+
+test("a tracking worker that dies mid-run is noticed: the page says so, keeps the rectangles and tracks again", async ({ page }) => {
+  await openPage(page, "&watchdog=3000");
+  await markedLongClip(page, 240);
+  const [worker] = await Promise.all([page.waitForEvent("worker"), page.locator("#capture-track").click()]);
+  await expect.poll(() => page.locator("#capture-progress").evaluate((p: HTMLProgressElement) => p.value)).toBeGreaterThan(0);
+  // The worker ends itself, as one the browser stopped would: it says nothing more.
+  await worker.evaluate(() => self.close()).catch(() => undefined);
+  await expect(page.locator("#capture-hint")).toContainText("stopped answering", { timeout: 10_000 });
+  await expect(layer(page)).toHaveAttribute("data-busy", "0");
+  await expect(layer(page)).toHaveAttribute("data-rects", "15");
+  await page.locator("#capture-mode").selectOption("robust");
+  await page.locator("#capture-track").click();
+  await expect(layer(page)).toHaveAttribute("data-tracked", "240", { timeout: 60_000 });
+});

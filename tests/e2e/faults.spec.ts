@@ -1,8 +1,9 @@
 // Faults as a user meets them (issue 30): a cancelled export writes nothing and keeps the work;
 // closing or reloading the tab in the middle of a drag or of an export brings back the work as
-// last saved, whole, and never the half-done gesture.
+// last saved, whole, and never the half-done gesture; a picture worker that died is replaced and
+// the picture still opens.
 import { expect, test, type Page } from "@playwright/test";
-import { difference, drag, imageOnPage, jointOnPage, openPage, pixels, revision, revisionAbove } from "./helpers";
+import { difference, drag, imageOnPage, jointOnPage, look, magentaStar, openPage, pixels, revision, revisionAbove } from "./helpers";
 
 const RIGHT_HAND = 8;
 
@@ -91,4 +92,15 @@ test("reloading in the middle of an export brings back the work as last saved", 
   await reloaded(page);
   await expect.poll(async () => difference(saved, await pixels(page))).toBeLessThan(0.002);
   await expect(page.locator("#frames .frame")).toHaveCount(240);
+});
+
+test("a picture worker that died is noticed and replaced: the picture opens and the page says so", async ({ page }) => {
+  await openPage(page, "&watchdog=3000");
+  await expect.poll(() => page.workers().length).toBeGreaterThan(0);
+  // The model worker (started with the page) ends itself, as one the browser stopped would.
+  for (const w of page.workers()) await w.evaluate(() => self.close()).catch(() => undefined);
+  await page.locator("#open-file").setInputFiles({ name: "star.png", mimeType: "image/png", buffer: magentaStar() });
+  await expect(page.locator("#status")).toContainText("star.png:", { timeout: 15_000 });
+  await expect(page.locator("#message")).toContainText("restarted");
+  await expect.poll(async () => (await look(page)).magenta).toBeGreaterThan(0.05);
 });

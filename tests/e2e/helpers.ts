@@ -58,11 +58,12 @@ export async function look(page: Page): Promise<CanvasLook> {
   return { drawn: drawn / n, magenta: magenta / n, skin: skin / n };
 }
 
-/** Loads the page (with its test hook) and waits until the renderer has drawn the sample. */
-export async function openPage(page: Page): Promise<void> {
+/** Loads the page (with its test hook, and `query` such as "&watchdog=3000") and waits until
+ * the renderer has drawn the sample. */
+export async function openPage(page: Page, query = ""): Promise<void> {
   const errors: string[] = [];
   page.on("pageerror", (e) => errors.push(e.message));
-  await page.goto("/?test");
+  await page.goto(`/?test${query}`);
   await expect(page.locator("body")).toHaveAttribute("data-ready", "1", { timeout: 60_000 });
   expect(errors).toEqual([]);
   await expect.poll(async () => (await look(page)).drawn).toBeGreaterThan(0.05);

@@ -1,6 +1,7 @@
-// §4.1 Tracking off the page's thread: decodes the sequence, tracks it a few frames at a time with
-// the wasm TrackJob and posts the share done after each step, then the track. The page cancels by
-// ending the worker; a failure (or a panic in the wasm) comes back as a message.
+// §4.1 Tracking off the page's thread: decodes the sequence, tracks it a slice of time at a time
+// with the wasm TrackJob and posts the share done after each slice (the page's watchdog takes a
+// worker silent for long for dead), then the track. The page cancels by ending the worker; a
+// failure (or a panic in the wasm) comes back as a message.
 import init, { TrackJob } from "../../pkg/skelanim.js";
 
 export interface TrackRequest {
@@ -18,6 +19,9 @@ export type TrackReply = { progress: number } | { done: string } | { error: stri
 
 const reply = (m: TrackReply) => postMessage(m);
 
+/** How long the worker tracks between two progress messages. */
+const SLICE_MS = 150;
+
 self.onmessage = async (ev: MessageEvent<TrackRequest>) => {
   const r = ev.data;
   try {
@@ -25,8 +29,12 @@ self.onmessage = async (ev: MessageEvent<TrackRequest>) => {
     const job = new TrackJob(r.files, r.init, r.mode, r.radius, r.from, new Float32Array(r.joints), r.track);
     let done = 0;
     while (done < 1) {
-      done = job.step(4);
+      const slice = performance.now();
+      do done = job.step(1);
+      while (done < 1 && performance.now() - slice < SLICE_MS);
       reply({ progress: done });
+      // The worker's own turn between slices: it stays answerable.
+      await new Promise((r) => setTimeout(r, 0));
     }
     reply({ done: job.result() });
     job.free();

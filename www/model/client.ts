@@ -6,6 +6,8 @@
 //   strokes queue, so none is lost. A result is entered only if the document is still as it was
 //   when the build started; otherwise (an undo meanwhile) it is built again on the newer state.
 // - Without workers (or after a worker fails to start) every job runs on the page's thread.
+// - A worker that stops answering (it was ended by the browser, or died) is noticed by a
+//   watchdog: it is replaced and the job asked once more of the new one, or the caller told.
 import type { Engine, ModelParams } from "../engine";
 import type { ModelReply, ModelRequest } from "./worker";
 
@@ -52,7 +54,17 @@ export class Modelling {
   /** Workers cannot be made here: every job runs on the page's thread. */
   private inline = typeof Worker === "undefined";
 
-  constructor(private readonly engine: () => Engine | null) {}
+  /** Jobs whose worker stopped answering and were asked again of a new one. */
+  restarts = 0;
+
+  /**
+   * @param silentMs how long a job may go unanswered before its worker is taken for dead (far
+   *   longer than decoding and modelling the largest picture accepted takes)
+   */
+  constructor(
+    private readonly engine: () => Engine | null,
+    private readonly silentMs = 60_000,
+  ) {}
 
   /** Starts the worker (and its wasm) ahead of the first picture. */
   warm(): void {
@@ -101,11 +113,31 @@ export class Modelling {
     r?.resolve({ error: "", fatal: true });
   }
 
-  private ask(req: ModelRequest, transfer: Transferable[] = []): Promise<ModelReply> | null {
+  private ask(req: ModelRequest, transfer: Transferable[] = [], again = true): Promise<ModelReply> | null {
     const w = this.start();
     if (!w) return null;
     return new Promise((resolve) => {
-      this.running = { resolve };
+      const watchdog = window.setTimeout(() => {
+        if (this.running !== job || this.worker !== w) return;
+        // Taken for dead: a new worker, and a picture to open asked again of it (a build needs
+        // the pixels the old worker held: its caller is told).
+        this.running = null;
+        this.stop();
+        const retry = again && req.kind === "open" ? this.ask(req, [], false) : null;
+        if (retry) {
+          this.restarts++;
+          void retry.then(resolve);
+        } else {
+          resolve({ error: "the model worker stopped answering and was restarted; try again" });
+        }
+      }, this.silentMs);
+      const job: Running = {
+        resolve: (r) => {
+          window.clearTimeout(watchdog);
+          resolve(r);
+        },
+      };
+      this.running = job;
       w.postMessage(req, transfer);
     });
   }

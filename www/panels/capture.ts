@@ -32,6 +32,11 @@ export interface CaptureActions {
 }
 
 const MAX_FILE_BYTES = 64 * 1024 * 1024;
+/** A tracking worker silent this long (ms) is taken for dead: it posts every 150 ms of work, and
+ * decoding the largest sequence accepted and reading its backdrop take some seconds. The browser
+ * tests shorten it (`?test&watchdog=MS`). */
+const search = new URLSearchParams(location.search);
+const SILENT_MS = (search.has("test") && Number(search.get("watchdog"))) || 60_000;
 
 /** What the character's bones take from a motion: its turns (formula 7) or its directions. */
 function follow(): Follow {
@@ -259,6 +264,13 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
   };
 
   // ---- tracking in the worker ----
+  /** When the worker was last heard from; one silent for `SILENT_MS` is taken for dead. */
+  let heard = 0;
+  window.setInterval(() => {
+    if (!worker || performance.now() - heard < SILENT_MS) return;
+    finish();
+    say("The tracker stopped answering and was stopped. The rectangles are kept: press Track to try again.", true);
+  }, 1000);
   const finish = () => {
     worker?.terminate();
     worker = null;
@@ -293,7 +305,9 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     progress.value = from / Math.max(1, count());
     say(from === 0 ? "Tracking…" : `Tracking again from frame ${from + 1}…`);
     const t0 = performance.now();
+    heard = t0;
     worker.onmessage = (ev: MessageEvent<TrackReply>) => {
+      heard = performance.now();
       const m = ev.data;
       if ("progress" in m) {
         progress.value = m.progress;
