@@ -1,7 +1,8 @@
 //! §4.1 The input sequence: every frame of an animated GIF composed onto the full canvas (the
 //! decoder applies offsets and every disposal method), with its delay, or a list of still images
-//! of one size. Limits on the frame count and the total pixels are checked while decoding, so a
-//! huge file stops early with a message instead of exhausting memory.
+//! of one size. The frame count, the total pixels and each frame's own size are read from the
+//! GIF's frame descriptors before any frame is decoded, so a huge or forged file is refused with
+//! a message instead of exhausting memory.
 
 use super::CaptureError;
 use crate::template::mask::{check_size, decode_image};
@@ -50,20 +51,18 @@ pub fn decode_within(bytes: &[u8], max_pixels: u64) -> Result<Frames, CaptureErr
             delays_ms: vec![SHORT_DELAY_MS],
         });
     }
-    let decoder = image::codecs::gif::GifDecoder::new(Cursor::new(bytes)).map_err(err)?;
+    let mut decoder = image::codecs::gif::GifDecoder::new(Cursor::new(bytes)).map_err(err)?;
     let (w, h) = image::ImageDecoder::dimensions(&decoder);
     check_size(w, h).map_err(err)?;
-    let per_frame = u64::from(w) * u64::from(h);
+    scan_gif(bytes, w, h, max_pixels)?;
+    // And what the decoder may allocate for one frame, whatever the descriptors said.
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(u64::from(w) * u64::from(h) * 16);
+    image::ImageDecoder::set_limits(&mut decoder, limits).map_err(err)?;
     let mut images = Vec::new();
     let mut delays_ms = Vec::new();
     for frame in decoder.into_frames() {
         let frame = frame.map_err(err)?;
-        if images.len() >= MAX_FRAMES || (images.len() as u64 + 1) * per_frame > max_pixels {
-            return Err(CaptureError::Frames(format!(
-                "the sequence is too long: at most {MAX_FRAMES} frames and {} megapixels in all",
-                max_pixels / 1_000_000
-            )));
-        }
         let (n, d) = frame.delay().numer_denom_ms();
         let ms = n.checked_div(d).unwrap_or(0);
         delays_ms.push(if ms < MIN_DELAY_MS {
@@ -77,6 +76,34 @@ pub fn decode_within(bytes: &[u8], max_pixels: u64) -> Result<Frames, CaptureErr
         return Err(CaptureError::Frames("the GIF has no frames".into()));
     }
     Ok(Frames { images, delays_ms })
+}
+
+/// Reads every frame descriptor of a `w`×`h` GIF without decoding a pixel: refuses more than
+/// [`MAX_FRAMES`] frames or `max_pixels` in all, and a frame larger than the canvas (which no
+/// encoder writes, and whose buffer the decoder would allocate at its claimed size).
+fn scan_gif(bytes: &[u8], w: u32, h: u32, max_pixels: u64) -> Result<(), CaptureError> {
+    let mut options = gif::DecodeOptions::new();
+    options.skip_frame_decoding(true);
+    let mut decoder = options.read_info(Cursor::new(bytes)).map_err(err)?;
+    let per_frame = u64::from(w) * u64::from(h);
+    let mut count = 0u64;
+    // Each descriptor as it comes, before its data is read (skipped, not decoded).
+    while let Some(frame) = decoder.next_frame_info().map_err(err)? {
+        count += 1;
+        if count > MAX_FRAMES as u64 || count * per_frame > max_pixels {
+            return Err(CaptureError::Frames(format!(
+                "the sequence is too long: at most {MAX_FRAMES} frames and {} megapixels in all",
+                max_pixels / 1_000_000
+            )));
+        }
+        if u32::from(frame.width) > w || u32::from(frame.height) > h {
+            return Err(CaptureError::Frames(format!(
+                "frame {count} claims {}×{} pixels, more than the GIF's {w}×{h}",
+                frame.width, frame.height
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// A sequence from still images (in the order given), all of one size.
@@ -223,5 +250,16 @@ mod tests {
         };
         assert!(e.to_string().contains("megapixels"), "{e}");
         assert!(from_images(&[]).is_err());
+    }
+
+    #[test]
+    fn a_frame_claiming_more_pixels_than_its_canvas_is_refused_before_decoding() {
+        // Found by fuzz/ (gif): a 24×24 GIF whose second frame claims 65,512×65,511 pixels; the
+        // decoder took 20 s and 4 GB on it.
+        let bytes = include_bytes!("../../tests/fuzz-regressions/gif-frame-larger-than-canvas.gif");
+        let Err(e) = decode(bytes) else {
+            panic!("a forged frame size was decoded")
+        };
+        assert!(e.to_string().contains("more than the GIF's 24×24"), "{e}");
     }
 }
