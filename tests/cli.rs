@@ -926,6 +926,8 @@ fn bending_gif() -> (Vec<u8>, Vec<(f32, f32)>) {
 }
 
 #[test]
+// One user story from end to end, step by step: split, it would read less plainly.
+#[allow(clippy::too_many_lines)]
 fn track_follows_marked_joints_and_retarget_puts_the_motion_on_another_character() {
     let d = dir();
     let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
@@ -1387,6 +1389,8 @@ fn pencil_drawing_photo(dir: &Path) -> PathBuf {
 }
 
 #[test]
+// One user story from end to end, step by step: split, it would read less plainly.
+#[allow(clippy::too_many_lines)]
 fn drawing_goes_from_a_photo_to_a_walking_gif_in_one_command() {
     use image::AnimationDecoder;
     let d = dir();

@@ -1,5 +1,7 @@
 //! The command-line tool over the same core as the page (§3.1–3.3): batch jobs, tests and
 //! benchmarks. Bad input exits with status 2 and one line on stderr.
+// The CLI runs natively and times its own work: the clock the core may not call is its to read.
+#![allow(clippy::disallowed_methods)]
 
 use clap::{Parser, Subcommand};
 use serde::Serialize;
@@ -67,175 +69,196 @@ impl Meshing {
 #[derive(Subcommand)]
 enum Command {
     /// Build the template model: silhouette, triangle mesh and curve skeleton.
-    Model {
-        /// PNG, JPEG, BMP or GIF (first frame).
-        image: PathBuf,
-        #[command(flatten)]
-        meshing: Meshing,
-        /// Background colour tolerance for pictures without transparency (0–442).
-        #[arg(long, default_value_t = ModelParams::default().tolerance)]
-        tolerance: f32,
-        /// Write the model as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Draw the mesh and skeleton over the picture into this PNG.
-        #[arg(long)]
-        png: Option<PathBuf>,
-    },
+    Model(ModelArgs),
     /// Deform the character to a pose: Stage 1 (needle model) then Stage 2 (joint areas).
-    Deform {
-        image: PathBuf,
-        /// rig.json: {"joints": [[x,y],...], "bones": [[a,b],...]} on the template image.
-        #[arg(long)]
-        rig: PathBuf,
-        /// pose.json: {"joints": [[x,y],...]}, same joints, new positions.
-        #[arg(long)]
-        pose: PathBuf,
-        /// Skip Stage 2 (the joint-area solve).
-        #[arg(long)]
-        stage1_only: bool,
-        /// Needles keep their length when a bone stretches, so the area changes (paper Fig. 3, right).
-        #[arg(long)]
-        no_area_preservation: bool,
-        /// Weights of the silhouette-shape and edge-length terms of Stage 2 (normalised to sum to 1).
-        #[arg(long, value_parser = parse_weights)]
-        weights: Option<(f64, f64)>,
-        #[command(flatten)]
-        meshing: Meshing,
-        /// Write the deformed mesh as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Draw the deformed, textured character into this PNG.
-        #[arg(long)]
-        png: Option<PathBuf>,
-    },
+    Deform(DeformArgs),
     /// Write the built-in sample character (the rig in assets/ fits it at 512 px).
-    Sample {
-        out: PathBuf,
-        #[arg(long, default_value_t = 512)]
-        size: u32,
-    },
+    Sample(SampleArgs),
     /// Animate through key poses (with in-betweens) into a looping GIF, a sprite sheet with its
     /// atlas, or PNG frames. INPUT is a picture (with --rig and --keys) or a project file saved
     /// by the page (its picture, rig, keys and timeline inside).
-    Animate {
-        input: PathBuf,
-        #[arg(long)]
-        rig: Option<PathBuf>,
-        /// keys.json: {"keys": [{"frame": 0, "joints": [[x,y],...]}, ...]}
-        #[arg(long)]
-        keys: Option<PathBuf>,
-        /// Frames between consecutive keys (default: one frame per frame number).
-        #[arg(long)]
-        inbetweens: Option<usize>,
-        /// Frames per second (default: the project's, else 12).
-        #[arg(long)]
-        fps: Option<f32>,
-        #[command(flatten)]
-        meshing: Meshing,
-        /// Background: "transparent" (default) or a colour as RRGGBB.
-        #[arg(long, default_value = "transparent")]
-        background: String,
-        /// Write a looping GIF (one palette for the whole animation).
-        #[arg(long)]
-        gif: Option<PathBuf>,
-        /// Write a sprite sheet PNG and its atlas (the same name with .json).
-        #[arg(long)]
-        sheet: Option<PathBuf>,
-        /// Write every frame as frame_0000.png, … into this directory.
-        #[arg(long)]
-        frames: Option<PathBuf>,
-        /// Write the skeleton's pose in every frame as keys.json, one key per frame (the
-        /// animation baked; with a picture, not a project).
-        #[arg(long)]
-        json: Option<PathBuf>,
-    },
+    Animate(AnimateArgs),
     /// Track the joints marked in init.json through an animated GIF or a folder of images.
-    Track {
-        frames: PathBuf,
-        /// init.json: {"rects": [{"x":cx,"y":cy,"w":w,"h":h}, ...], "bones": [[a,b],...]}
-        #[arg(long)]
-        init: PathBuf,
-        /// Search radius in pixels.
-        #[arg(long, default_value_t = skelanim::capture::tracker::DEFAULT_RADIUS)]
-        radius: u32,
-        /// "robust" (default), "paper" (the paper's method exactly) or "figure" (the whole figure
-        /// at once, as layers).
-        #[arg(long, default_value = "robust")]
-        mode: String,
-        /// Where to write track.json.
-        #[arg(long)]
-        json: PathBuf,
-        /// A correction (§4.1): {"frame": F, "joints": [[x,y],...]} moves frame F's joints of
-        /// --track; the frames before it stay and tracking resumes from it.
-        #[arg(long, requires = "track")]
-        correct: Option<PathBuf>,
-        /// The track.json a correction applies to.
-        #[arg(long, requires = "correct")]
-        track: Option<PathBuf>,
-        /// A setting of the robust or the figure mode, NAME=VALUE (repeatable), e.g. `--set pull=0.2`
-        /// (the names are the fields of `capture::tracker::Params` and `capture::figure::Params`).
-        #[arg(long = "set")]
-        settings: Vec<String>,
-    },
+    Track(TrackArgs),
     /// A drawing, walking: picture → mask → mesh → automatic rig → a built-in motion → GIF.
-    Drawing {
-        /// A photo or scan of a drawing (PNG, JPEG, BMP or GIF), or any character picture.
-        image: PathBuf,
-        /// The built-in motion: walk, run, jump, wave, dance, jacks, zombie, hop or animal_walk.
-        #[arg(long)]
-        motion: String,
-        /// Use this rig.json instead of the automatic rig.
-        #[arg(long)]
-        rig: Option<PathBuf>,
-        /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
-        /// angle increments from the drawing's own rest pose) or "directions" (the motion's
-        /// bone directions, whatever the rest pose).
-        #[arg(long, default_value = "turns", value_parser = parse_follow)]
-        follow: Follow,
-        #[command(flatten)]
-        meshing: Meshing,
-        /// Background: "transparent" (default) or a colour as RRGGBB.
-        #[arg(long, default_value = "transparent")]
-        background: String,
-        /// Write the animation as a GIF.
-        #[arg(long)]
-        gif: Option<PathBuf>,
-        /// Write a sprite sheet PNG (and its atlas as JSON beside it).
-        #[arg(long)]
-        sheet: Option<PathBuf>,
-        /// Write the poses as keys.json (one key per frame), and the rig used beside it.
-        #[arg(long)]
-        json: Option<PathBuf>,
-    },
+    Drawing(DrawingCommand),
     /// Put a tracked motion onto another character's rig.
-    Retarget {
-        #[arg(long)]
-        track: PathBuf,
-        #[arg(long)]
-        init: PathBuf,
-        /// The target character's picture.
-        #[arg(long)]
-        target: PathBuf,
-        /// The target's rig.json (same joints and bones as init.json).
-        #[arg(long)]
-        rig: PathBuf,
-        /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
-        /// angle increments from the drawing's own rest pose) or "directions" (the motion's
-        /// bone directions, whatever the rest pose).
-        #[arg(long, default_value = "turns", value_parser = parse_follow)]
-        follow: Follow,
-        #[arg(long, default_value_t = 12.0)]
-        fps: f32,
-        #[command(flatten)]
-        meshing: Meshing,
-        /// Write the animation as a GIF.
-        #[arg(long)]
-        gif: PathBuf,
-        /// Write the target's poses as keys.json (one key per frame).
-        #[arg(long)]
-        json: Option<PathBuf>,
-    },
+    Retarget(RetargetArgs),
+}
+
+#[derive(clap::Args)]
+struct ModelArgs {
+    /// PNG, JPEG, BMP or GIF (first frame).
+    image: PathBuf,
+    #[command(flatten)]
+    meshing: Meshing,
+    /// Background colour tolerance for pictures without transparency (0–442).
+    #[arg(long, default_value_t = ModelParams::default().tolerance)]
+    tolerance: f32,
+    /// Write the model as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Draw the mesh and skeleton over the picture into this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct DeformArgs {
+    image: PathBuf,
+    /// rig.json: {"joints": [[x,y],...], "bones": [[a,b],...]} on the template image.
+    #[arg(long)]
+    rig: PathBuf,
+    /// pose.json: {"joints": [[x,y],...]}, same joints, new positions.
+    #[arg(long)]
+    pose: PathBuf,
+    /// Skip Stage 2 (the joint-area solve).
+    #[arg(long)]
+    stage1_only: bool,
+    /// Needles keep their length when a bone stretches, so the area changes (paper Fig. 3, right).
+    #[arg(long)]
+    no_area_preservation: bool,
+    /// Weights of the silhouette-shape and edge-length terms of Stage 2 (normalised to sum to 1).
+    #[arg(long, value_parser = parse_weights)]
+    weights: Option<(f64, f64)>,
+    #[command(flatten)]
+    meshing: Meshing,
+    /// Write the deformed mesh as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Draw the deformed, textured character into this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct SampleArgs {
+    out: PathBuf,
+    #[arg(long, default_value_t = 512)]
+    size: u32,
+}
+
+#[derive(clap::Args)]
+struct AnimateArgs {
+    input: PathBuf,
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// keys.json: {"keys": [{"frame": 0, "joints": [[x,y],...]}, ...]}
+    #[arg(long)]
+    keys: Option<PathBuf>,
+    /// Frames between consecutive keys (default: one frame per frame number).
+    #[arg(long)]
+    inbetweens: Option<usize>,
+    /// Frames per second (default: the project's, else 12).
+    #[arg(long)]
+    fps: Option<f32>,
+    #[command(flatten)]
+    meshing: Meshing,
+    /// Background: "transparent" (default) or a colour as RRGGBB.
+    #[arg(long, default_value = "transparent")]
+    background: String,
+    /// Write a looping GIF (one palette for the whole animation).
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Write a sprite sheet PNG and its atlas (the same name with .json).
+    #[arg(long)]
+    sheet: Option<PathBuf>,
+    /// Write every frame as frame_0000.png, … into this directory.
+    #[arg(long)]
+    frames: Option<PathBuf>,
+    /// Write the skeleton's pose in every frame as keys.json, one key per frame (the
+    /// animation baked; with a picture, not a project).
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct TrackArgs {
+    frames: PathBuf,
+    /// init.json: {"rects": [{"x":cx,"y":cy,"w":w,"h":h}, ...], "bones": [[a,b],...]}
+    #[arg(long)]
+    init: PathBuf,
+    /// Search radius in pixels.
+    #[arg(long, default_value_t = skelanim::capture::tracker::DEFAULT_RADIUS)]
+    radius: u32,
+    /// "robust" (default), "paper" (the paper's method exactly) or "figure" (the whole figure
+    /// at once, as layers).
+    #[arg(long, default_value = "robust")]
+    mode: String,
+    /// Where to write track.json.
+    #[arg(long)]
+    json: PathBuf,
+    /// A correction (§4.1): {"frame": F, "joints": [[x,y],...]} moves frame F's joints of
+    /// --track; the frames before it stay and tracking resumes from it.
+    #[arg(long, requires = "track")]
+    correct: Option<PathBuf>,
+    /// The track.json a correction applies to.
+    #[arg(long, requires = "correct")]
+    track: Option<PathBuf>,
+    /// A setting of the robust or the figure mode, NAME=VALUE (repeatable), e.g. `--set pull=0.2`
+    /// (the names are the fields of `capture::tracker::Params` and `capture::figure::Params`).
+    #[arg(long = "set")]
+    settings: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct DrawingCommand {
+    /// A photo or scan of a drawing (PNG, JPEG, BMP or GIF), or any character picture.
+    image: PathBuf,
+    /// The built-in motion: walk, run, jump, wave, dance, jacks, zombie, hop or animal_walk.
+    #[arg(long)]
+    motion: String,
+    /// Use this rig.json instead of the automatic rig.
+    #[arg(long)]
+    rig: Option<PathBuf>,
+    /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
+    /// angle increments from the drawing's own rest pose) or "directions" (the motion's
+    /// bone directions, whatever the rest pose).
+    #[arg(long, default_value = "turns", value_parser = parse_follow)]
+    follow: Follow,
+    #[command(flatten)]
+    meshing: Meshing,
+    /// Background: "transparent" (default) or a colour as RRGGBB.
+    #[arg(long, default_value = "transparent")]
+    background: String,
+    /// Write the animation as a GIF.
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Write a sprite sheet PNG (and its atlas as JSON beside it).
+    #[arg(long)]
+    sheet: Option<PathBuf>,
+    /// Write the poses as keys.json (one key per frame), and the rig used beside it.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RetargetArgs {
+    #[arg(long)]
+    track: PathBuf,
+    #[arg(long)]
+    init: PathBuf,
+    /// The target character's picture.
+    #[arg(long)]
+    target: PathBuf,
+    /// The target's rig.json (same joints and bones as init.json).
+    #[arg(long)]
+    rig: PathBuf,
+    /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
+    /// angle increments from the drawing's own rest pose) or "directions" (the motion's
+    /// bone directions, whatever the rest pose).
+    #[arg(long, default_value = "turns", value_parser = parse_follow)]
+    follow: Follow,
+    #[arg(long, default_value_t = 12.0)]
+    fps: f32,
+    #[command(flatten)]
+    meshing: Meshing,
+    /// Write the animation as a GIF.
+    #[arg(long)]
+    gif: PathBuf,
+    /// Write the target's poses as keys.json (one key per frame).
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -501,243 +524,11 @@ struct DeformOutput<'a> {
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Model {
-            image,
-            meshing,
-            tolerance,
-            json,
-            png,
-        } => {
-            let picture = decode_image(&read_input(&image)?)?;
-            let start = Instant::now();
-            let mut model = meshing.model(&picture, tolerance)?;
-            model.stats.build_ms = start.elapsed().as_secs_f64() * 1e3;
-            if let Some(path) = &json {
-                let text =
-                    serde_json::to_vec(&model).map_err(|e| CliError::Other(e.to_string()))?;
-                write_output(path, &text)?;
-            }
-            if let Some(path) = &png {
-                let view = ViewOptions {
-                    backdrop: true,
-                    ..ViewOptions::default()
-                };
-                write_png(path, &model, &model.vertices, &picture, &view)?;
-            }
-            let s = &model.stats;
-            println!(
-                "{} vertices, {} triangles, {} boundary loop(s), {} endpoints, {} branch points, {:.1} ms",
-                s.vertices,
-                s.triangles,
-                s.boundary_loops,
-                model.skeleton.endpoints.len(),
-                model.skeleton.branches.len(),
-                s.build_ms
-            );
-            Ok(())
-        }
-        Command::Deform {
-            image,
-            rig,
-            pose,
-            stage1_only,
-            no_area_preservation,
-            weights,
-            meshing,
-            json,
-            png,
-        } => {
-            let pose: Pose = read_json(&pose)?;
-            let (picture, rig, model) = load_rigged(&image, &rig, &meshing, |r, [w, h]| {
-                r.check_pose_within(&pose.joints, w, h)
-                    .and_then(|()| pose.edits.validate(r))
-            })?;
-            let defaults = DeformParams::default();
-            let (w_laplacian, w_edge) = weights.unwrap_or((defaults.w_laplacian, defaults.w_edge));
-            let params = DeformParams {
-                preserve_area: !no_area_preservation,
-                w_laplacian,
-                w_edge,
-                ..defaults
-            };
-            let t = Instant::now();
-            let deformer = Deformer::new(&model, &rig, params)?;
-            let frames = deformer.pose_frames(&pose)?;
-            if !stage1_only {
-                // This pose's joint areas and their factorisation: precompute, as in Table 1.
-                deformer.prepare(&frames)?;
-            }
-            let precompute_ms = ms(t);
-            let t = Instant::now();
-            let stage1 = deformer.stage1(&frames);
-            let stage1_ms = ms(t);
-            let t = Instant::now();
-            let result = (!stage1_only).then(|| deformer.stage2(&frames, &stage1, None));
-            let stage2_ms = if stage1_only { 0.0 } else { ms(t) };
-            let mut positions = result
-                .as_ref()
-                .map(|r| r.positions.clone())
-                .unwrap_or_else(|| stage1.clone());
-            let t = Instant::now();
-            deformer.tune(&frames, &mut positions, &pose.edits.tune);
-            let tune_ms = ms(t);
-            let depth = deformer.depth_for(&pose.edits);
-            let region = &deformer.decomposition().region;
-            let overlaps = depth::overlaps(&positions, deformer.triangles(), region);
-            let positions = positions.as_slice();
-            let energy_stage1 = result.as_ref().map(|r| r.energy_stage1).unwrap_or(f64::NAN);
-            let stats = DeformStats {
-                rest_area: deformer.area(deformer.rest()),
-                area: deformer.area(positions),
-                inverted_triangles: deformer.inverted_triangles(positions),
-                stage1_inverted_triangles: deformer.inverted_triangles(&stage1),
-                stage2_iterations: result.as_ref().map(|r| r.iterations).unwrap_or(0),
-                stage2_converged: result.as_ref().is_none_or(|r| r.converged),
-                joint_vertices: result.as_ref().map_or(0, |r| r.joint_vertices),
-                unknowns: result.as_ref().map_or(0, |r| r.unknowns),
-                unknown_share: result.as_ref().map_or(0.0, |r| r.unknowns as f64)
-                    / model.vertices.len().max(1) as f64,
-                energy_stage1,
-                energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
-                overlapping_regions: overlaps.iter().map(|(pair, _)| [pair.0, pair.1]).collect(),
-                precompute_ms,
-                stage1_ms,
-                stage2_ms,
-                tune_ms,
-            };
-            let vertices: Vec<[f32; 2]> =
-                positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
-            println!(
-                "area {:.1} of {:.1} ({:+.2}%), {} inverted triangles (Stage 1: {}), {} Stage 2 iterations, {:.2} ms + {:.2} ms",
-                stats.area,
-                stats.rest_area,
-                100.0 * (stats.area / stats.rest_area - 1.0),
-                stats.inverted_triangles,
-                stats.stage1_inverted_triangles,
-                stats.stage2_iterations,
-                stats.stage1_ms,
-                stats.stage2_ms
-            );
-            if let Some(path) = &png {
-                let mut posed = model.clone();
-                posed.vertices.clone_from(&vertices);
-                // The sketched skeleton in place of the curve skeleton.
-                posed.skeleton.polylines = rig
-                    .bones
-                    .iter()
-                    .map(|&[a, b]| vec![pose.joints[a], pose.joints[b]])
-                    .collect();
-                posed.skeleton.endpoints.clone_from(&pose.joints);
-                posed.skeleton.branches.clear();
-                posed.triangles = depth::draw_order(&model.triangles, region, &depth);
-                let view = ViewOptions {
-                    wireframe: false,
-                    ..ViewOptions::default()
-                };
-                write_png(path, &posed, &model.vertices, &picture, &view)?;
-            }
-            if let Some(path) = &json {
-                let d = deformer.decomposition();
-                let out = DeformOutput {
-                    width: model.width,
-                    height: model.height,
-                    vertices,
-                    rest_vertices: &model.vertices,
-                    triangles: &model.triangles,
-                    region: &d.region,
-                    class: &d.vertex_class,
-                    depth: &depth,
-                    stats,
-                };
-                let text = serde_json::to_vec(&out).map_err(|e| CliError::Other(e.to_string()))?;
-                write_output(path, &text)?;
-            }
-            Ok(())
-        }
-        Command::Sample { out, size } => {
-            if !(16..=4096).contains(&size) {
-                return Err(CliError::Input(format!(
-                    "--size must be between 16 and 4096, got {size}"
-                )));
-            }
-            skelanim::sample::character(size)
-                .save(&out)
-                .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
-        }
-        Command::Track {
-            frames,
-            init,
-            radius,
-            mode,
-            json,
-            correct,
-            track: previous,
-            settings,
-        } => {
-            use skelanim::capture::tracker::{track, track_from, Mode, TrackParams};
-            let mode = match mode.as_str() {
-                "robust" => Mode::Robust,
-                "paper" => Mode::Paper,
-                "figure" => Mode::Figure,
-                other => {
-                    return Err(CliError::Input(format!(
-                        "--mode must be robust, paper or figure, got {other:?}"
-                    )))
-                }
-            };
-            let init: skelanim::capture::Init = read_json(&init)?;
-            let seq = read_frames(&frames)?;
-            let t = Instant::now();
-            let mut params = TrackParams {
-                radius,
-                mode,
-                ..TrackParams::default()
-            };
-            for s in &settings {
-                match mode {
-                    Mode::Robust => params.robust.set(s),
-                    Mode::Figure => params.figure.set(s),
-                    Mode::Paper => {
-                        return Err(CliError::Input(
-                            "--mode paper is the paper's tracker as written: it takes no --set"
-                                .into(),
-                        ))
-                    }
-                }
-                .map_err(|e| CliError::Input(e.to_string()))?;
-            }
-            let result = match (correct, previous) {
-                (Some(correct), Some(previous)) => {
-                    let c: Correction = read_json(&correct)?;
-                    let before: skelanim::capture::Track = read_json(&previous)?;
-                    track_from(&seq.images, &init, &before, c.frame, &c.joints, params)
-                }
-                _ => track(&seq.images, &init, params),
-            }
-            .map_err(|e| CliError::Input(e.to_string()))?;
-            let elapsed = ms(t);
-            let text =
-                serde_json::to_vec_pretty(&result).map_err(|e| CliError::Other(e.to_string()))?;
-            write_output(&json, &text)?;
-            let low = result
-                .frames
-                .iter()
-                .filter(|f| f.confidence.iter().any(|c| *c < 0.2))
-                .count();
-            println!(
-                "{} joints through {} frames in {:.1} ms ({:.0} frames a second); {} frames with a joint of low confidence{}",
-                init.rects.len(),
-                result.frames.len(),
-                elapsed,
-                result.frames.len() as f64 / (elapsed / 1e3).max(1e-9),
-                low,
-                result
-                    .backdrop
-                    .map_or(String::new(), |b| format!("; {}", b.describe()))
-            );
-            Ok(())
-        }
-        Command::Drawing {
+        Command::Model(a) => model(a),
+        Command::Deform(a) => deform(a),
+        Command::Sample(a) => sample(a),
+        Command::Track(a) => track(a),
+        Command::Drawing(DrawingCommand {
             image,
             motion,
             rig,
@@ -747,7 +538,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             gif,
             sheet,
             json,
-        } => drawing(DrawingArgs {
+        }) => drawing(DrawingArgs {
             image,
             motion,
             rig,
@@ -761,187 +552,433 @@ fn run(cli: Cli) -> Result<(), CliError> {
             },
             json,
         }),
-        Command::Retarget {
-            track,
-            init,
-            target,
-            rig,
-            follow,
-            fps,
-            meshing,
-            gif,
-            json,
-        } => {
-            if !(fps.is_finite() && fps > 0.0) {
-                return Err(CliError::Input(format!(
-                    "--fps must be a positive number, got {fps}"
-                )));
-            }
-            let tracked: skelanim::capture::Track = read_json(&track)?;
-            let init: skelanim::capture::Init = read_json(&init)?;
-            let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
-            let exits = exits_of(&model, &rig);
-            let keys =
-                skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig, &exits, follow)
-                    .map_err(|e| CliError::Input(e.to_string()))?;
-            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
-            let animation = deformer.animate(&keys, None)?;
-            if let Some(path) = &json {
-                let text =
-                    serde_json::to_vec_pretty(&keys).map_err(|e| CliError::Other(e.to_string()))?;
-                write_output(path, &text)?;
-            }
-            let region = &deformer.decomposition().region;
-            let list: Vec<PosedFrame> = animation
-                .iter()
-                .map(|f| PosedFrame {
-                    positions: to_f32(&f.positions),
-                    order: depth::draw_order(&model.triangles, region, &f.depth),
-                })
-                .collect();
-            let out = Outputs {
-                gif: Some(gif),
-                sheet: None,
-                frames: None,
-            };
-            write_animation(&out, &model, &picture, &list, fps, None)?;
-            println!(
-                "{} frames retargeted onto {} joints",
-                animation.len(),
-                rig.joints.len()
-            );
-            Ok(())
-        }
-        Command::Animate {
-            input,
-            rig,
-            keys,
-            inbetweens,
-            fps,
-            meshing,
-            background,
-            gif,
-            sheet,
-            frames,
-            json,
-        } => {
-            if let Some(f) = fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
-                return Err(CliError::Input(format!(
-                    "--fps must be a positive number, got {f}"
-                )));
-            }
-            if let Some(n) = inbetweens.filter(|&n| n >= skelanim::rig::MAX_FRAMES) {
-                return Err(CliError::Input(format!(
-                    "--inbetweens must be below {}, got {n}",
-                    skelanim::rig::MAX_FRAMES
-                )));
-            }
-            let background = parse_background(&background)?;
-            let out = Outputs { gif, sheet, frames };
-            if !out.any() && json.is_none() {
-                return Err(CliError::Input(
-                    "say what to write: --gif OUT.gif, --sheet OUT.png, --frames DIR or --json OUT.json".into(),
-                ));
-            }
-            let bytes = read_input(&input)?;
-            let t = Instant::now();
-            if bytes.first() == Some(&b'{') {
-                // A project: its own picture, rig, keys and timeline, every timeline frame.
-                if rig.is_some() || keys.is_some() || inbetweens.is_some() || json.is_some() {
-                    return Err(CliError::Input(
-                        "a project has its own rig and keys: leave out --rig, --keys, --inbetweens and --json".into(),
-                    ));
-                }
-                let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
-                let doc =
-                    Document::restore(project, None).map_err(|e| CliError::Input(e.to_string()))?;
-                let d = doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
-                if doc.key_count() == 0 {
-                    return Err(CliError::Input("the project has no keys to animate".into()));
-                }
-                let region = &d.decomposition().region;
-                let timeline = doc.timeline();
-                let mut list = Vec::new();
-                for f in 0..i64::from(timeline.length) {
-                    let shape = doc.shape_at(f);
-                    let depth = doc.depth_at(f).unwrap_or_default();
-                    list.push(PosedFrame {
-                        positions: to_f32(&shape.positions),
-                        order: depth::draw_order(&doc.model().triangles, region, &depth),
-                    });
-                }
-                let solve_ms = ms(t);
-                let fps = fps.unwrap_or(timeline.fps);
-                write_animation(&out, doc.model(), doc.picture(), &list, fps, background)?;
-                println!(
-                    "{} frames from {} keys, {:.1} ms to deform",
-                    list.len(),
-                    doc.key_count(),
-                    solve_ms
-                );
-                return Ok(());
-            }
-            let (Some(rig), Some(keys)) = (rig, keys) else {
-                return Err(CliError::Input(
-                    "a picture needs --rig RIG and --keys KEYS (or give a project file)".into(),
-                ));
-            };
-            let keys: Keys = read_json(&keys)?;
-            let (picture, rig, model) =
-                load_rigged(&input, &rig, &meshing, |r, _| keys.validate(r))?;
-            let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
-            let animation = deformer.animate(&keys, inbetweens)?;
-            let solve_ms = ms(t);
-            if let Some(path) = &json {
-                let baked = Keys {
-                    keys: animation
-                        .iter()
-                        .enumerate()
-                        .map(|(k, f)| skelanim::rig::Key {
-                            frame: k as i64,
-                            joints: f.joints.clone(),
-                            ..Default::default()
-                        })
-                        .collect(),
-                };
-                let text = serde_json::to_vec_pretty(&baked)
-                    .map_err(|e| CliError::Other(e.to_string()))?;
-                write_output(path, &text)?;
-            }
-            let inverted = animation
-                .iter()
-                .map(|f| deformer.inverted_triangles(&f.positions))
-                .max()
-                .unwrap_or(0);
-            if out.any() {
-                // Only drawn when asked for: --json alone needs no draw order.
-                let region = &deformer.decomposition().region;
-                let list: Vec<_> = animation
-                    .iter()
-                    .map(|f: &Frame| PosedFrame {
-                        positions: to_f32(&f.positions),
-                        order: depth::draw_order(&model.triangles, region, &f.depth),
-                    })
-                    .collect();
-                write_animation(
-                    &out,
-                    &model,
-                    &picture,
-                    &list,
-                    fps.unwrap_or(12.0),
-                    background,
-                )?;
-            }
-            println!(
-                "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
-                animation.len(),
-                keys.keys.len(),
-                solve_ms,
-                inverted
-            );
-            Ok(())
-        }
+        Command::Retarget(a) => retarget(a),
+        Command::Animate(a) => animate(a),
     }
+}
+
+fn model(
+    ModelArgs {
+        image,
+        meshing,
+        tolerance,
+        json,
+        png,
+    }: ModelArgs,
+) -> Result<(), CliError> {
+    let picture = decode_image(&read_input(&image)?)?;
+    let start = Instant::now();
+    let mut model = meshing.model(&picture, tolerance)?;
+    model.stats.build_ms = start.elapsed().as_secs_f64() * 1e3;
+    if let Some(path) = &json {
+        let text = serde_json::to_vec(&model).map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(path, &text)?;
+    }
+    if let Some(path) = &png {
+        let view = ViewOptions {
+            backdrop: true,
+            ..ViewOptions::default()
+        };
+        write_png(path, &model, &model.vertices, &picture, &view)?;
+    }
+    let s = &model.stats;
+    println!(
+        "{} vertices, {} triangles, {} boundary loop(s), {} endpoints, {} branch points, {:.1} ms",
+        s.vertices,
+        s.triangles,
+        s.boundary_loops,
+        model.skeleton.endpoints.len(),
+        model.skeleton.branches.len(),
+        s.build_ms
+    );
+    Ok(())
+}
+
+fn deform(
+    DeformArgs {
+        image,
+        rig,
+        pose,
+        stage1_only,
+        no_area_preservation,
+        weights,
+        meshing,
+        json,
+        png,
+    }: DeformArgs,
+) -> Result<(), CliError> {
+    let pose: Pose = read_json(&pose)?;
+    let (picture, rig, model) = load_rigged(&image, &rig, &meshing, |r, [w, h]| {
+        r.check_pose_within(&pose.joints, w, h)
+            .and_then(|()| pose.edits.validate(r))
+    })?;
+    let defaults = DeformParams::default();
+    let (w_laplacian, w_edge) = weights.unwrap_or((defaults.w_laplacian, defaults.w_edge));
+    let params = DeformParams {
+        preserve_area: !no_area_preservation,
+        w_laplacian,
+        w_edge,
+        ..defaults
+    };
+    let t = Instant::now();
+    let deformer = Deformer::new(&model, &rig, params)?;
+    let frames = deformer.pose_frames(&pose)?;
+    if !stage1_only {
+        // This pose's joint areas and their factorisation: precompute, as in Table 1.
+        deformer.prepare(&frames)?;
+    }
+    let precompute_ms = ms(t);
+    let t = Instant::now();
+    let stage1 = deformer.stage1(&frames);
+    let stage1_ms = ms(t);
+    let t = Instant::now();
+    let result = (!stage1_only).then(|| deformer.stage2(&frames, &stage1, None));
+    let stage2_ms = if stage1_only { 0.0 } else { ms(t) };
+    let mut positions = result
+        .as_ref()
+        .map(|r| r.positions.clone())
+        .unwrap_or_else(|| stage1.clone());
+    let t = Instant::now();
+    deformer.tune(&frames, &mut positions, &pose.edits.tune);
+    let tune_ms = ms(t);
+    let depth = deformer.depth_for(&pose.edits);
+    let region = &deformer.decomposition().region;
+    let overlaps = depth::overlaps(&positions, deformer.triangles(), region);
+    let positions = positions.as_slice();
+    let energy_stage1 = result.as_ref().map(|r| r.energy_stage1).unwrap_or(f64::NAN);
+    let stats = DeformStats {
+        rest_area: deformer.area(deformer.rest()),
+        area: deformer.area(positions),
+        inverted_triangles: deformer.inverted_triangles(positions),
+        stage1_inverted_triangles: deformer.inverted_triangles(&stage1),
+        stage2_iterations: result.as_ref().map(|r| r.iterations).unwrap_or(0),
+        stage2_converged: result.as_ref().is_none_or(|r| r.converged),
+        joint_vertices: result.as_ref().map_or(0, |r| r.joint_vertices),
+        unknowns: result.as_ref().map_or(0, |r| r.unknowns),
+        unknown_share: result.as_ref().map_or(0.0, |r| r.unknowns as f64)
+            / model.vertices.len().max(1) as f64,
+        energy_stage1,
+        energy: result.as_ref().map(|r| r.energy).unwrap_or(energy_stage1),
+        overlapping_regions: overlaps.iter().map(|(pair, _)| [pair.0, pair.1]).collect(),
+        precompute_ms,
+        stage1_ms,
+        stage2_ms,
+        tune_ms,
+    };
+    let vertices: Vec<[f32; 2]> = positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+    println!(
+        "area {:.1} of {:.1} ({:+.2}%), {} inverted triangles (Stage 1: {}), {} Stage 2 iterations, {:.2} ms + {:.2} ms",
+        stats.area,
+        stats.rest_area,
+        100.0 * (stats.area / stats.rest_area - 1.0),
+        stats.inverted_triangles,
+        stats.stage1_inverted_triangles,
+        stats.stage2_iterations,
+        stats.stage1_ms,
+        stats.stage2_ms
+    );
+    if let Some(path) = &png {
+        let mut posed = model.clone();
+        posed.vertices.clone_from(&vertices);
+        // The sketched skeleton in place of the curve skeleton.
+        posed.skeleton.polylines = rig
+            .bones
+            .iter()
+            .map(|&[a, b]| vec![pose.joints[a], pose.joints[b]])
+            .collect();
+        posed.skeleton.endpoints.clone_from(&pose.joints);
+        posed.skeleton.branches.clear();
+        posed.triangles = depth::draw_order(&model.triangles, region, &depth);
+        let view = ViewOptions {
+            wireframe: false,
+            ..ViewOptions::default()
+        };
+        write_png(path, &posed, &model.vertices, &picture, &view)?;
+    }
+    if let Some(path) = &json {
+        let d = deformer.decomposition();
+        let out = DeformOutput {
+            width: model.width,
+            height: model.height,
+            vertices,
+            rest_vertices: &model.vertices,
+            triangles: &model.triangles,
+            region: &d.region,
+            class: &d.vertex_class,
+            depth: &depth,
+            stats,
+        };
+        let text = serde_json::to_vec(&out).map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(path, &text)?;
+    }
+    Ok(())
+}
+
+fn sample(SampleArgs { out, size }: SampleArgs) -> Result<(), CliError> {
+    if !(16..=4096).contains(&size) {
+        return Err(CliError::Input(format!(
+            "--size must be between 16 and 4096, got {size}"
+        )));
+    }
+    skelanim::sample::character(size)
+        .save(&out)
+        .map_err(|e| CliError::Other(format!("cannot write {}: {e}", out.display())))
+}
+
+fn track(
+    TrackArgs {
+        frames,
+        init,
+        radius,
+        mode,
+        json,
+        correct,
+        track: previous,
+        settings,
+    }: TrackArgs,
+) -> Result<(), CliError> {
+    use skelanim::capture::tracker::{track, track_from, Mode, TrackParams};
+    let mode = match mode.as_str() {
+        "robust" => Mode::Robust,
+        "paper" => Mode::Paper,
+        "figure" => Mode::Figure,
+        other => {
+            return Err(CliError::Input(format!(
+                "--mode must be robust, paper or figure, got {other:?}"
+            )))
+        }
+    };
+    let init: skelanim::capture::Init = read_json(&init)?;
+    let seq = read_frames(&frames)?;
+    let t = Instant::now();
+    let mut params = TrackParams {
+        radius,
+        mode,
+        ..TrackParams::default()
+    };
+    for s in &settings {
+        match mode {
+            Mode::Robust => params.robust.set(s),
+            Mode::Figure => params.figure.set(s),
+            Mode::Paper => {
+                return Err(CliError::Input(
+                    "--mode paper is the paper's tracker as written: it takes no --set".into(),
+                ))
+            }
+        }
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    }
+    let result = match (correct, previous) {
+        (Some(correct), Some(previous)) => {
+            let c: Correction = read_json(&correct)?;
+            let before: skelanim::capture::Track = read_json(&previous)?;
+            track_from(&seq.images, &init, &before, c.frame, &c.joints, params)
+        }
+        _ => track(&seq.images, &init, params),
+    }
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    let elapsed = ms(t);
+    let text = serde_json::to_vec_pretty(&result).map_err(|e| CliError::Other(e.to_string()))?;
+    write_output(&json, &text)?;
+    let low = result
+        .frames
+        .iter()
+        .filter(|f| f.confidence.iter().any(|c| *c < 0.2))
+        .count();
+    println!(
+        "{} joints through {} frames in {:.1} ms ({:.0} frames a second); {} frames with a joint of low confidence{}",
+        init.rects.len(),
+        result.frames.len(),
+        elapsed,
+        result.frames.len() as f64 / (elapsed / 1e3).max(1e-9),
+        low,
+        result
+            .backdrop
+            .map_or(String::new(), |b| format!("; {}", b.describe()))
+    );
+    Ok(())
+}
+
+fn retarget(
+    RetargetArgs {
+        track,
+        init,
+        target,
+        rig,
+        follow,
+        fps,
+        meshing,
+        gif,
+        json,
+    }: RetargetArgs,
+) -> Result<(), CliError> {
+    if !(fps.is_finite() && fps > 0.0) {
+        return Err(CliError::Input(format!(
+            "--fps must be a positive number, got {fps}"
+        )));
+    }
+    let tracked: skelanim::capture::Track = read_json(&track)?;
+    let init: skelanim::capture::Init = read_json(&init)?;
+    let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
+    let exits = exits_of(&model, &rig);
+    let keys = skelanim::capture::retarget::retarget(&tracked, &init.bones, &rig, &exits, follow)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+    let animation = deformer.animate(&keys, None)?;
+    if let Some(path) = &json {
+        let text = serde_json::to_vec_pretty(&keys).map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(path, &text)?;
+    }
+    let region = &deformer.decomposition().region;
+    let list: Vec<PosedFrame> = animation
+        .iter()
+        .map(|f| PosedFrame {
+            positions: to_f32(&f.positions),
+            order: depth::draw_order(&model.triangles, region, &f.depth),
+        })
+        .collect();
+    let out = Outputs {
+        gif: Some(gif),
+        sheet: None,
+        frames: None,
+    };
+    write_animation(&out, &model, &picture, &list, fps, None)?;
+    println!(
+        "{} frames retargeted onto {} joints",
+        animation.len(),
+        rig.joints.len()
+    );
+    Ok(())
+}
+
+fn animate(
+    AnimateArgs {
+        input,
+        rig,
+        keys,
+        inbetweens,
+        fps,
+        meshing,
+        background,
+        gif,
+        sheet,
+        frames,
+        json,
+    }: AnimateArgs,
+) -> Result<(), CliError> {
+    if let Some(f) = fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err(CliError::Input(format!(
+            "--fps must be a positive number, got {f}"
+        )));
+    }
+    if let Some(n) = inbetweens.filter(|&n| n >= skelanim::rig::MAX_FRAMES) {
+        return Err(CliError::Input(format!(
+            "--inbetweens must be below {}, got {n}",
+            skelanim::rig::MAX_FRAMES
+        )));
+    }
+    let background = parse_background(&background)?;
+    let out = Outputs { gif, sheet, frames };
+    if !out.any() && json.is_none() {
+        return Err(CliError::Input(
+            "say what to write: --gif OUT.gif, --sheet OUT.png, --frames DIR or --json OUT.json"
+                .into(),
+        ));
+    }
+    let bytes = read_input(&input)?;
+    let t = Instant::now();
+    if bytes.first() == Some(&b'{') {
+        // A project: its own picture, rig, keys and timeline, every timeline frame.
+        if rig.is_some() || keys.is_some() || inbetweens.is_some() || json.is_some() {
+            return Err(CliError::Input(
+                "a project has its own rig and keys: leave out --rig, --keys, --inbetweens and --json".into(),
+            ));
+        }
+        let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
+        let doc = Document::restore(project, None).map_err(|e| CliError::Input(e.to_string()))?;
+        let d = doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
+        if doc.key_count() == 0 {
+            return Err(CliError::Input("the project has no keys to animate".into()));
+        }
+        let region = &d.decomposition().region;
+        let timeline = doc.timeline();
+        let mut list = Vec::new();
+        for f in 0..i64::from(timeline.length) {
+            let shape = doc.shape_at(f);
+            let depth = doc.depth_at(f).unwrap_or_default();
+            list.push(PosedFrame {
+                positions: to_f32(&shape.positions),
+                order: depth::draw_order(&doc.model().triangles, region, &depth),
+            });
+        }
+        let solve_ms = ms(t);
+        let fps = fps.unwrap_or(timeline.fps);
+        write_animation(&out, doc.model(), doc.picture(), &list, fps, background)?;
+        println!(
+            "{} frames from {} keys, {:.1} ms to deform",
+            list.len(),
+            doc.key_count(),
+            solve_ms
+        );
+        return Ok(());
+    }
+    let (Some(rig), Some(keys)) = (rig, keys) else {
+        return Err(CliError::Input(
+            "a picture needs --rig RIG and --keys KEYS (or give a project file)".into(),
+        ));
+    };
+    let keys: Keys = read_json(&keys)?;
+    let (picture, rig, model) = load_rigged(&input, &rig, &meshing, |r, _| keys.validate(r))?;
+    let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
+    let animation = deformer.animate(&keys, inbetweens)?;
+    let solve_ms = ms(t);
+    if let Some(path) = &json {
+        let baked = Keys {
+            keys: animation
+                .iter()
+                .enumerate()
+                .map(|(k, f)| skelanim::rig::Key {
+                    frame: k as i64,
+                    joints: f.joints.clone(),
+                    ..Default::default()
+                })
+                .collect(),
+        };
+        let text = serde_json::to_vec_pretty(&baked).map_err(|e| CliError::Other(e.to_string()))?;
+        write_output(path, &text)?;
+    }
+    let inverted = animation
+        .iter()
+        .map(|f| deformer.inverted_triangles(&f.positions))
+        .max()
+        .unwrap_or(0);
+    if out.any() {
+        // Only drawn when asked for: --json alone needs no draw order.
+        let region = &deformer.decomposition().region;
+        let list: Vec<_> = animation
+            .iter()
+            .map(|f: &Frame| PosedFrame {
+                positions: to_f32(&f.positions),
+                order: depth::draw_order(&model.triangles, region, &f.depth),
+            })
+            .collect();
+        write_animation(
+            &out,
+            &model,
+            &picture,
+            &list,
+            fps.unwrap_or(12.0),
+            background,
+        )?;
+    }
+    println!(
+        "{} frames from {} keys, {:.1} ms to deform, at most {} inverted triangles in a frame",
+        animation.len(),
+        keys.keys.len(),
+        solve_ms,
+        inverted
+    );
+    Ok(())
 }
 
 struct DrawingArgs {

@@ -382,7 +382,12 @@ pub fn curve_skeleton(mask: &Mask) -> CurveSkeleton {
     }
 
     prune(&mut nodes, &mut edges);
+    assemble(&nodes, &edges, rings)
+}
 
+/// The pruned graph as polylines meeting exactly at their nodes, and its endpoints and branch
+/// points.
+fn assemble(nodes: &[Node], edges: &[Edge], rings: Vec<Vec<DVec2>>) -> CurveSkeleton {
     let mut out = CurveSkeleton::default();
     let mut degree = vec![0usize; nodes.len()];
     for e in edges.iter().filter(|e| e.alive) {

@@ -106,6 +106,33 @@ impl FigureTracker {
         (now.min(pred).min(was) - span, now.max(pred).max(was) + span)
     }
 
+    /// The layers the bone ending at `j` is judged by, `next` the bone beyond sought with it
+    /// and `moving` every layer the turn carries.
+    fn scored_layers(&self, j: usize, next: Option<usize>, moving: &[usize]) -> Vec<usize> {
+        let own = self.figure.layer_of[j].map_or(0, |k| self.figure.layers[k].samples.len());
+        // A bone that shows is judged by itself (and the next bone, sought with it): the bones
+        // further on, carried along at their old angles, would outweigh it. One that shows
+        // nothing (a hip inside the body) by everything beyond it.
+        // Past a joint whose bones show nothing (the pelvis's hips), the bones beyond them
+        // (the thighs) are what place it: they count too.
+        let shows = |c: usize| {
+            self.figure.layer_of[c].filter(|&k| !self.figure.layers[k].samples.is_empty())
+        };
+        let beyond = self.figure.children[j]
+            .iter()
+            .filter(|&&c| shows(c).is_none())
+            .flat_map(|&c| self.figure.children[c].iter().filter_map(|&d| shows(d)));
+        if own >= self.params.shows {
+            self.figure.layer_of[j]
+                .into_iter()
+                .chain(next.and_then(|c| self.figure.layer_of[c]))
+                .chain(beyond)
+                .collect()
+        } else {
+            moving.to_vec()
+        }
+    }
+
     /// Turns and stretches the bone from `p` to `j` about `p`, the joints beyond it carried
     /// along, to where the figure fits best. In the first sweep a bone with one bone beyond it
     /// (a thigh and its shin) is first sought together with it, every pair of angles on a
@@ -150,28 +177,7 @@ impl FigureTracker {
             });
         let region = self.region(&moving, pose, reach + 2.0);
         self.draw_others(frame, pose, &moving, region);
-        let own = self.figure.layer_of[j].map_or(0, |k| self.figure.layers[k].samples.len());
-        // A bone that shows is judged by itself (and the next bone, sought with it): the bones
-        // further on, carried along at their old angles, would outweigh it. One that shows
-        // nothing (a hip inside the body) by everything beyond it.
-        // Past a joint whose bones show nothing (the pelvis's hips), the bones beyond them
-        // (the thighs) are what place it: they count too.
-        let shows = |c: usize| {
-            self.figure.layer_of[c].filter(|&k| !self.figure.layers[k].samples.is_empty())
-        };
-        let beyond = self.figure.children[j]
-            .iter()
-            .filter(|&&c| shows(c).is_none())
-            .flat_map(|&c| self.figure.children[c].iter().filter_map(|&d| shows(d)));
-        let scored: Vec<usize> = if own >= self.params.shows {
-            self.figure.layer_of[j]
-                .into_iter()
-                .chain(next.and_then(|c| self.figure.layer_of[c]))
-                .chain(beyond)
-                .collect()
-        } else {
-            moving.clone()
-        };
+        let scored = self.scored_layers(j, next, &moving);
         // The priors weigh as much as the evidence they hold against: a chain that counts for
         // little (unseen in the reference) is held as lightly as its samples pull.
         let weight: f32 = self.figure.layer_of[j].map_or(0.0, |k| {

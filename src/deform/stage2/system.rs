@@ -82,39 +82,11 @@ impl JointSolver {
                 Some([side(t[0], t[1])?, side(t[1], t[2])?, side(t[2], t[0])?])
             })
             .collect();
-        let var = |v: u32, c: u8| match unknown_of[v as usize] {
-            u32::MAX => u32::MAX,
-            u => 2 * u + u32::from(c),
+        let (lap_start, lap_entries) = if w_lap > 0.0 {
+            laplacian_rows(loops, rest, unknown, &unknown_of)
+        } else {
+            (vec![0], Vec::new())
         };
-        let mut lap_start = vec![0u32];
-        let mut lap_entries = Vec::new();
-        if w_lap > 0.0 {
-            for l in loops {
-                let n = l.len();
-                for k in 0..n {
-                    let (p, v, q) = (l[(k + n - 1) % n], l[k], l[(k + 1) % n]);
-                    if !unknown[v as usize] {
-                        continue;
-                    }
-                    let (a, b) =
-                        rsi_coefficients(rest[p as usize], rest[v as usize], rest[q as usize]);
-                    // x: x_v − ½x_p − ½x_q − a(x_q − x_p) + b(y_q − y_p)
-                    // y: y_v − ½y_p − ½y_q − a(y_q − y_p) − b(x_q − x_p)
-                    for (c, o, sign) in [(0u8, 1u8, 1.0), (1, 0, -1.0)] {
-                        for (vertex, coord, coeff) in [
-                            (v, c, 1.0),
-                            (p, c, a - 0.5),
-                            (q, c, -0.5 - a),
-                            (q, o, sign * b),
-                            (p, o, -sign * b),
-                        ] {
-                            lap_entries.push((vertex, coord, coeff, var(vertex, coord)));
-                        }
-                        lap_start.push(lap_entries.len() as u32);
-                    }
-                }
-            }
-        }
         let edge_unknowns = edges
             .iter()
             .map(|&(i, j)| (unknown_of[i as usize], unknown_of[j as usize]))
@@ -387,4 +359,47 @@ impl JointSolver {
             u => self.nbr.row(u as usize),
         }
     }
+}
+
+/// The rows of the silhouette's rotation-invariant Laplacian (§3.3.3), two per moving
+/// contour vertex: each a run of (vertex, coordinate, coefficient, unknown or `u32::MAX` when
+/// fixed) in `entries`, from `start[r]` to `start[r + 1]`.
+#[allow(clippy::type_complexity)]
+fn laplacian_rows(
+    loops: &[Vec<u32>],
+    rest: &[DVec2],
+    unknown: &[bool],
+    unknown_of: &[u32],
+) -> (Vec<u32>, Vec<(u32, u8, f64, u32)>) {
+    let var = |v: u32, c: u8| match unknown_of[v as usize] {
+        u32::MAX => u32::MAX,
+        u => 2 * u + u32::from(c),
+    };
+    let mut lap_start = vec![0u32];
+    let mut lap_entries = Vec::new();
+    for l in loops {
+        let n = l.len();
+        for k in 0..n {
+            let (p, v, q) = (l[(k + n - 1) % n], l[k], l[(k + 1) % n]);
+            if !unknown[v as usize] {
+                continue;
+            }
+            let (a, b) = rsi_coefficients(rest[p as usize], rest[v as usize], rest[q as usize]);
+            // x: x_v − ½x_p − ½x_q − a(x_q − x_p) + b(y_q − y_p)
+            // y: y_v − ½y_p − ½y_q − a(y_q − y_p) − b(x_q − x_p)
+            for (c, o, sign) in [(0u8, 1u8, 1.0), (1, 0, -1.0)] {
+                for (vertex, coord, coeff) in [
+                    (v, c, 1.0),
+                    (p, c, a - 0.5),
+                    (q, c, -0.5 - a),
+                    (q, o, sign * b),
+                    (p, o, -sign * b),
+                ] {
+                    lap_entries.push((vertex, coord, coeff, var(vertex, coord)));
+                }
+                lap_start.push(lap_entries.len() as u32);
+            }
+        }
+    }
+    (lap_start, lap_entries)
 }
