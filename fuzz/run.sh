@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Runs every fuzz target for a while (default 600 s each), one after another, each from its seeds
 # and the corpus it has grown; prints executions and crashes per target.
-#   bash fuzz/run.sh [SECONDS]
+#   bash fuzz/run.sh [SECONDS [TARGET...]]
 set -uo pipefail
 cd "$(dirname "$0")"
 secs=${1:-600}
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(picture gif files deform track)
 export RUSTC_BOOTSTRAP=1
 cargo fuzz build -O -a -s none || exit 1
-for t in picture gif files deform track; do
+for t in "${targets[@]}"; do
   mkdir -p corpus/$t
   seeds=()
   [ -d seeds/$t ] && seeds=(seeds/$t)

@@ -214,6 +214,19 @@ fn check_start(
             "a frame to track from needs {n} joints inside its {w}×{h} picture"
         )));
     }
+    // The rectangles' sizes set the templates (their centres are the first frame's joints):
+    // each as Init::validate has it, within the picture.
+    let side = w.max(h) as f32;
+    if let Some(k) = init.rects.iter().position(|r| {
+        !(r.w.is_finite()
+            && r.h.is_finite()
+            && (3.0..=side).contains(&r.w)
+            && (3.0..=side).contains(&r.h))
+    }) {
+        return Err(CaptureError::Init(format!(
+            "rectangle {k} must have sides of 3 to {side} pixels"
+        )));
+    }
     if let Some(k) = init
         .bones
         .iter()

@@ -680,4 +680,19 @@ fn bad_rectangles_radii_and_frames_are_refused() {
     init.rects[1] = init.rects[0];
     assert!(track(&frames, &init, TrackParams::default()).is_err());
     assert!(track(&[], &arm_init(&truth[0]), TrackParams::default()).is_err());
+    // Found by fuzz/ (track): resuming from a correction with a rectangle 7e12 pixels tall grew
+    // its template past i32 in every mode; it is refused like a bad first rectangle.
+    let mut init = arm_init(&truth[0]);
+    init.rects[0].h = 7.0e12;
+    let joints: Vec<[f32; 2]> = truth[1].iter().map(|p| [p.x, p.y]).collect();
+    for mode in [Mode::Paper, Mode::Robust, Mode::Figure] {
+        let params = TrackParams {
+            mode,
+            ..TrackParams::default()
+        };
+        let Err(e) = Tracker::resume(&frames, 1, &init, &joints, params) else {
+            panic!("a 7e12-pixel rectangle was taken ({mode:?})")
+        };
+        assert!(e.to_string().contains("sides of 3 to"), "{e}");
+    }
 }
