@@ -249,13 +249,7 @@ test("the whole-figure mode tracks a walk whose legs look alike without merging 
   await openPage(page);
   await page.locator("#capture-file").setInputFiles({ name: "walker.gif", mimeType: "image/gif", buffer: walkerGif() });
   await expect(layer(page)).toBeVisible();
-  await page.locator("#capture-from-rig").click();
-  await expect(layer(page)).toHaveAttribute("data-rects", "15");
-  const truth = walker(0);
-  for (let j = 0; j < truth.length; j++) {
-    const at = await rectCentre(page, j);
-    await drag(page, await onCapture(page, at[0], at[1]), await onCapture(page, truth[j][0], truth[j][1]), 4);
-  }
+  await jointsFromRigOnto(page, walker(0));
   await page.locator("#capture-mode").selectOption("figure");
   await page.locator("#capture-track").click();
   await expect(layer(page)).toHaveAttribute("data-tracked", String(FRAMES), { timeout: 60_000 });
@@ -294,17 +288,21 @@ async function rectCentre(page: Page, j: number): Promise<[number, number]> {
   return [r.x, r.y];
 }
 
-/** Opens a long clip of the figure with its joints marked from the rig: ready to track. */
-async function markedLongClip(page: Page, frames: number): Promise<void> {
-  await page.locator("#capture-file").setInputFiles({ name: "long.gif", mimeType: "image/gif", buffer: gif(frames) });
-  await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 1 / ${frames}`);
+/** Joints from rig, then each rectangle dragged from where it was put onto `truth`'s joint. */
+async function jointsFromRigOnto(page: Page, truth: [number, number][]): Promise<void> {
   await page.locator("#capture-from-rig").click();
   await expect(layer(page)).toHaveAttribute("data-rects", "15");
-  const truth = joints(0);
   for (let j = 0; j < truth.length; j++) {
     const at = await rectCentre(page, j);
     await drag(page, await onCapture(page, at[0], at[1]), await onCapture(page, truth[j][0], truth[j][1]), 4);
   }
+}
+
+/** Opens a long clip of the figure with its joints marked from the rig: ready to track. */
+async function markedLongClip(page: Page, frames: number): Promise<void> {
+  await page.locator("#capture-file").setInputFiles({ name: "long.gif", mimeType: "image/gif", buffer: gif(frames) });
+  await expect(page.locator("#capture-frame-label")).toHaveText(`Frame 1 / ${frames}`);
+  await jointsFromRigOnto(page, joints(0));
   // The slowest mode, so the run is still going when it is cancelled.
   await page.locator("#capture-mode").selectOption("figure");
 }

@@ -4,6 +4,7 @@
 // that can be fixed, bad files, and a page that survives a lost GPU device and a panic.
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
+import type { PNG } from "pngjs";
 import {
   areaPercent,
   difference,
@@ -227,6 +228,15 @@ test("an opaque picture with stray translucent pixels is keyed, and the user can
   await expect(page.locator("#key-swatch")).toHaveAttribute("title", /rgb\(255, 255, 255\)/);
 });
 
+/** Raises the sample's right hand and gives the canvas as it then looks. */
+async function raisedHand(page: Page): Promise<PNG> {
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 60, hand[1] - 120]);
+  await revisionAbove(page, rev);
+  return pixels(page);
+}
+
 test("a destroyed GPU device is replaced and the character is drawn again, work intact", async ({ page }, info) => {
   test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
   // Keep every WebGPU device the page asks for, so the test can destroy it as a driver would.
@@ -241,11 +251,7 @@ test("a destroyed GPU device is replaced and the character is drawn again, work 
       };`,
   });
   await openPage(page);
-  const hand = await jointOnPage(page, RIGHT_HAND);
-  const rev = await revision(page);
-  await drag(page, hand, [hand[0] + 60, hand[1] - 120]);
-  await revisionAbove(page, rev);
-  const posed = await pixels(page);
+  const posed = await raisedHand(page);
   const destroyed = await page.evaluate(() => {
     const devices = (window as unknown as { __devices: { destroy(): void }[] }).__devices;
     devices.forEach((d) => d.destroy());
@@ -263,11 +269,7 @@ test("a destroyed GPU device is replaced and the character is drawn again, work 
 test("a lost WebGL2 context is recovered like a lost device: drawn again, work intact", async ({ page }, info) => {
   test.skip(info.project.name !== "webgl", "the WebGL2 renderer's context");
   await openPage(page);
-  const hand = await jointOnPage(page, RIGHT_HAND);
-  const rev = await revision(page);
-  await drag(page, hand, [hand[0] + 60, hand[1] - 120]);
-  await revisionAbove(page, rev);
-  const posed = await pixels(page);
+  const posed = await raisedHand(page);
   // As a GPU reset would: the context the renderer draws with is taken away.
   const lost = await page.evaluate(() => {
     const canvas = document.getElementById("view") as HTMLCanvasElement;
