@@ -2,8 +2,8 @@
 // keys, a 48-frame timeline, 512×512 frames over transparency, Export GIF and Export sprite sheet
 // clicked and timed from the click to the download (the page's own figure, data-export-ms), and
 // the longest gap between animation frames while each runs (how long the page froze at most).
-// Also playback at 24 fps (the frames a second really shown), and the autosave of a 1024² picture
-// (the longest frame gap while it saves).
+// Also playback at 24 fps (the frames a second really shown), and the autosave of a 1024² and a
+// 12 MP picture (the longest frame gap while it saves).
 // Usage: node scripts/export-bench.mjs [URL] (the page served by `vite preview`).
 import { chromium } from "playwright-core";
 import { execSync } from "node:child_process";
@@ -74,28 +74,31 @@ try {
     const r = await exportOnce(page, button);
     console.log(`${backend}: ${button}, 48 frames at 512×512: ${r.ms} ms, longest frame gap ${r.gap.toFixed(0)} ms`);
   }
-  // Autosave of a 1024² picture: open it, then watch the frames while the save runs.
-  const big = new PNG({ width: 1024, height: 1024 });
-  for (let i = 0; i < big.data.length; i += 4) {
-    const x = (i / 4) % 1024, y = Math.floor(i / 4 / 1024);
-    const inside = Math.hypot(x - 512, y - 512) < 380;
-    big.data[i] = inside ? (x * 7) & 255 : 255;
-    big.data[i + 1] = inside ? (y * 5) & 255 : 255;
-    big.data[i + 2] = inside ? 90 : 255;
-    big.data[i + 3] = 255;
+  // Autosave of a 1024² and a 12 MP picture: open it, then watch the frames while the save runs.
+  for (const [w, h] of [[1024, 1024], [4000, 3000]]) {
+    const big = new PNG({ width: w, height: h });
+    for (let i = 0; i < big.data.length; i += 4) {
+      const x = (i / 4) % w, y = Math.floor(i / 4 / w);
+      const inside = Math.hypot(x - w / 2, y - h / 2) < 0.37 * Math.min(w, h);
+      big.data[i] = inside ? (x * 7) & 255 : 255;
+      big.data[i + 1] = inside ? (y * 5) & 255 : 255;
+      big.data[i + 2] = inside ? 90 : 255;
+      big.data[i + 3] = 255;
+    }
+    const name = `big-${w}x${h}.png`;
+    await page.locator("#open-file").setInputFiles({ name, mimeType: "image/png", buffer: PNG.sync.write(big) });
+    await page.waitForFunction((n) => document.body.dataset.saved !== undefined && window.skelanim.store.state.label === n, name, { timeout: 120_000 });
+    // Now a save that writes the picture's bytes again (as after opening one), timed on its own:
+    // the next change is saved with the picture, and the frame gaps are watched meanwhile.
+    await page.waitForTimeout(500);
+    await page.evaluate(() => { window.skelanim.autosave.savedPicture = -1; window.__gap = 0; });
+    await page.locator('#frames [data-frame="3"]').click();
+    const rev = await page.evaluate(() => window.skelanim.store.state.summary.revision);
+    await page.waitForFunction((r) => document.body.dataset.saved === `${r}:3`, rev, { timeout: 60_000 });
+    const gap = await page.evaluate(() => window.__gap);
+    const saveMs = await page.evaluate(() => window.skelanim.autosave.lastSaveMs);
+    console.log(`${backend}: autosave of a ${w}×${h} picture: ${saveMs.toFixed(1)} ms to prepare, longest frame gap ${gap.toFixed(0)} ms`);
   }
-  await page.locator("#open-file").setInputFiles({ name: "big.png", mimeType: "image/png", buffer: PNG.sync.write(big) });
-  await page.waitForFunction(() => document.body.dataset.saved !== undefined && window.skelanim.store.state.label === "big.png", null, { timeout: 60_000 });
-  // Now a save that writes the picture's bytes again (as after opening one), timed on its own:
-  // the next change is saved with the picture, and the frame gaps are watched meanwhile.
-  await page.waitForTimeout(500);
-  await page.evaluate(() => { window.skelanim.autosave.savedPicture = -1; window.__gap = 0; });
-  await page.locator('#frames [data-frame="3"]').click();
-  const rev = await page.evaluate(() => window.skelanim.store.state.summary.revision);
-  await page.waitForFunction((r) => document.body.dataset.saved === `${r}:3`, rev, { timeout: 30_000 });
-  const gap = await page.evaluate(() => window.__gap);
-  const saveMs = await page.evaluate(() => window.skelanim.autosave.lastSaveMs);
-  console.log(`${backend}: autosave of a 1024² picture: ${saveMs.toFixed(1)} ms to prepare, longest frame gap ${gap.toFixed(0)} ms`);
 } finally {
   await browser.close();
 }
