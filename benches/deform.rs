@@ -6,32 +6,10 @@
 //! held-out arm, two bones of 330 px, 44 px thick, the elbow bent 90° (the mesh
 //! `scripts/arap-compare.py` gives libigl's ARAP). Run with `cargo bench --bench deform`.
 //!
-//! At about 5k vertices, Stage 2 to convergence over the joint areas against the whole mesh
-//! pinned, side by side in one run (`-- --warm-up-time 1 --measurement-time 3
-//! "converged/(arm/5514|slender/5739|sample/4666)"`, 2026-12-21, a machine about 2× slower than
-//! the runs below): the sample 1.11 against 18.2 ms (16.4×), the arm 0.83 against 12.2 ms
-//! (14.7×, 356 of 5514 vertices unknowns, 6 iterations each), the slender limb 1.54 against
-//! 11.1 ms (7.2×).
-//!
-//! The four-bone limb is the hard case: three joints on 880 px of limb, one bent 120°, and a band
-//! must reach about bend/2 half-widths into each bone for the turning start to be fold-free (see
-//! `blend`), so 15.7% of the mesh is unknown. Earlier runs (`-- --warm-up-time 0.5
-//! --measurement-time 1.5`): the sample 0.42 against 8.29 ms (19.8×), the slender limb 0.77
-//! against 6.07 ms (7.9×). On the slender limb both take 7
-//! iterations and one iteration costs less per unknown over the joint areas (0.13 against
-//! 0.15 µs), so the ratio is about the share of unknowns (900 of 5739, against 5241): bands
-//! narrower than the bend asks for cost more iterations than they save unknowns (728 unknowns, 9
-//! iterations, no faster), and what speeds the iterations (over-relaxing the global step) speeds
-//! the whole mesh more. Counted per joint area (209, 419 and 272 unknowns, 5, 5 and 7 iterations)
-//! the joint areas do 5044 unknown-iterations against the whole mesh's 36 687 (7.3×); a band rule
-//! a hair narrower (`BAND_PER_RADIAN` 0.59: the 120° joint at 1.25 half-widths, 351 unknowns)
-//! takes 6 iterations there and does 5055. Under `perf` the two triangular solves are 39% of the
-//! joint areas' time and 50% of the whole mesh's, so even if every other part of an iteration
-//! took no time the ratio would reach only about 10× (7.8 × 0.50 / 0.39).
-//!
-//! The ratio compares time on one energy function, not one result: the whole mesh spreads a bend
-//! along the whole limb and settles lower (2026-12-21: the four-bone limb 530 against the joint
-//! areas' 883, the sample at 4.7k 220 against 391, the arm 165 against 284).
+//! The joint areas are compared with the whole mesh (pinned at the skeleton, and free) on the
+//! same energy because that is the paper's claim against [13]; the four-bone limb is the hard
+//! case, its bands reaching about bend/2 half-widths into each bone (see `blend`). The measured
+//! ratios and what they come from are in BENCHMARKS.md ("Stage 2 against the whole mesh").
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion};
 use skelanim::deform::{DeformParams, Deformer};

@@ -77,8 +77,8 @@ pub fn thickness(vertices: &[DVec2], adjacency: &Rows, boundary: &[bool]) -> Vec
         let r = depth[c];
         let (radius, from) = inside[c];
         // Only discs on the shape's ridge (no neighbour deeper) are spread: a disc off it lies
-        // almost wholly in a deeper neighbour's, and spreading every one made a 16k-vertex
-        // mesh's precompute 158 ms instead of 49.
+        // almost wholly in a deeper neighbour's, and spreading every one triples the
+        // precompute (BENCHMARKS.md, "Numbers moved out of the code").
         let ridge = adjacency.row(c).iter().all(|&u| depth[u as usize] <= r);
         if r <= 0.0 || !ridge || from + r <= radius {
             continue;

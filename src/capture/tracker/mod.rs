@@ -105,8 +105,8 @@ impl Default for TrackParams {
 }
 
 /// The search radius used unless another is asked for: on the sample's clips the robust mode's
-/// error falls from r = 16 to r = 24 (kicks, mean / p95: 3.3 / 10.8 → 1.8 / 5.3 px) and hardly
-/// beyond, at 8–21% more time on three of four clips (the fourth, jacks, was faster).
+/// error falls from r = 16 to r = 24 and hardly beyond, for a little more time (BENCHMARKS.md,
+/// "Numbers moved out of the code").
 pub const DEFAULT_RADIUS: u32 = 24;
 /// Largest search radius accepted.
 pub const MAX_RADIUS: u32 = 200;
