@@ -5,7 +5,7 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh --test
 cargo bench --bench model
 cargo bench --bench deform
-bash scripts/build.sh
+bash scripts/build.sh bench
 npx vite preview --host 127.0.0.1 --port 4173 --strictPort > /dev/null 2>&1 &
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT

@@ -4,11 +4,12 @@
 # in package.json: Debian's is too old for the reference types rustc now emits).
 #   scripts/build-wasm.sh          the page users get
 #   scripts/build-wasm.sh faults   the browser tests' build: adds a call that panics on purpose
+#   scripts/build-wasm.sh bench    adds the timing page's functions (bench.html)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 features=()
-if [ "${1:-}" = "faults" ]; then
-  features=(-- --features faults)
+if [ $# -gt 0 ]; then
+  features=(-- --features "$*")
 fi
 # wasm-pack's own wasm-opt would be fetched from GitHub: the pinned one is run below.
 wasm-pack build --profile wasm --no-opt --target web --out-dir pkg --no-pack "${features[@]}"

@@ -8,7 +8,8 @@
 //   marked broken, no call reaches it (or a capture sharing its instance) again, and the page is
 //   told once so it can show its banner. A trap that is not a panic (a stack overflow) is taken
 //   the same way.
-import init, { App, Capture, Viewport, on_panic, time_deform, time_model_build, time_track } from "../pkg/skelanim.js";
+import * as wasm from "../pkg/skelanim.js";
+import init, { App, Capture, Viewport, on_panic } from "../pkg/skelanim.js";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -26,14 +27,21 @@ export type { Ease, Follow, MaskMode, ModelParams, ModelStats, Part, Role, Summa
 export type Backend = "webgpu" | "webgl";
 export type OpenedKind = "picture" | "rig" | "pose" | "keys" | "project";
 
+/** The wasm timing page's functions, in the build `npm run bench` makes (the `bench` feature). */
+export interface Timing {
+  time_deform(size: number, density: number, runs: number, slender: boolean): unknown;
+  time_model_build(size: number, density: number, runs: number): unknown;
+  time_track(frames: number, mode: string, runs: number): unknown;
+}
+
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
-export async function timing(): Promise<{
-  time_deform: typeof time_deform;
-  time_model_build: typeof time_model_build;
-  time_track: typeof time_track;
-}> {
+export async function timing(): Promise<Timing> {
   await init();
-  return { time_deform, time_model_build, time_track };
+  const t = wasm as unknown as Partial<Timing>;
+  if (!t.time_deform || !t.time_model_build || !t.time_track) {
+    throw new Error("this build has no timing functions: make it with `bash scripts/build.sh bench`");
+  }
+  return t as Timing;
 }
 
 /** Thrown by every call once the handle has been given up after a panic. */

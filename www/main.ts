@@ -2,7 +2,7 @@
 // in step with the document: every edit ends in `changed()`, which reads the document's summary
 // into the store and asks for a frame. Keyboard shortcuts for every tool and for undo live here.
 import { Autosave } from "./autosave";
-import { Engine, EngineBroken } from "./engine";
+import { Engine, EngineBroken, type EngineEvents } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
 import { SavesPanel } from "./panels/saves";
 import { capturePanel } from "./panels/capture";
@@ -326,10 +326,9 @@ function resetPose(): void {
   changed();
 }
 
-async function main(): Promise<void> {
-  bannerPanel();
-  const [w, h, dpr] = sizeCanvases();
-  engine = await Engine.start(byId<HTMLCanvasElement>("view"), {
+/** What the page does when the engine stops after a panic, or has replaced its renderer. */
+function engineEvents(): EngineEvents {
+  return {
     broken: (reason) => {
       console.error(`skelanim stopped: ${reason}`);
       showBanner(
@@ -346,7 +345,90 @@ async function main(): Promise<void> {
       engine?.resize(w2, h2, d2);
       redraw();
     },
+  };
+}
+
+/** Opens a file chosen or dropped: a picture in the model worker, anything else by its kind. */
+async function openDropped(e: Engine, name: string, bytes: Uint8Array): Promise<void> {
+  if (isPicture(bytes)) {
+    const restarts = modelling.restarts;
+    if (await openPicture(name, bytes)) {
+      store.set({ label: name, zoom: 1, pan: [0, 0] });
+      camera();
+      pick("joint");
+      changed();
+      if (modelling.restarts > restarts) {
+        store.set({ message: `The picture worker had stopped answering and was restarted: “${name}” is open.` });
+      }
+    }
+    return;
+  }
+  let kind = "";
+  if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
+    store.set({ message: null });
+    if (kind === "project") {
+      store.set({ label: name, zoom: 1, pan: [0, 0] });
+      camera();
+      pick("pose");
+      changed();
+      store.set({ hint: `Opened the project ${name}: the picture, its rig and its keys.` });
+    } else if (kind === "picture") {
+      store.set({ label: name, zoom: 1, pan: [0, 0] });
+      camera();
+      pick("joint");
+      changed();
+    } else {
+      pick("pose");
+      changed();
+      store.set({
+        hint:
+          kind === "rig"
+            ? `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`
+            : kind === "keys"
+              ? `Opened the keys from ${name}: press Play (Space) to see them move.`
+              : `Opened the pose from ${name}.`,
+      });
+    }
+  } else {
+    store.set({ message: `${store.state.message ?? ""}. Your work is kept.` });
+    changed();
+  }
+}
+
+/** Brings the last session back as it was. A save that cannot be restored is kept aside (never
+ * written over) and said so apart from the message line; the next older one is tried. */
+async function restoreSession(e: Engine): Promise<void> {
+  const saves = new SavesPanel({ forget: (key) => autosave?.forget(key) ?? Promise.resolve() });
+  autosave = new Autosave(e, () => store.state.label, {
+    fail: (m) => saves.problem(m),
+    saved: (at, recovered) => saves.saved(at, recovered),
   });
+  try {
+    const restored = await autosave.restore((s) => {
+      try {
+        e.restore(s.state, s.picture);
+        return null;
+      } catch (err) {
+        return errorText(err);
+      }
+    });
+    if (restored.open) {
+      store.set({ label: restored.open.label || "Restored work", message: null });
+      document.body.dataset.restored = "1";
+    }
+    saves.show(restored.aside, restored.open);
+  } catch (err) {
+    saves.problem(`Your work cannot be saved in this browser (${errorText(err)}). Save project downloads it instead.`);
+  }
+  // What is on screen now is what is stored (or the sample): nothing to write until it changes.
+  autosave.markSaved();
+  void navigator.storage?.persist?.().catch(() => false);
+}
+
+async function main(): Promise<void> {
+  bannerPanel();
+  const [w, h, dpr] = sizeCanvases();
+  engine = await Engine.start(byId<HTMLCanvasElement>("view"), engineEvents());
   const e = engine;
   e.resize(w, h, dpr);
   ctx = {
@@ -386,51 +468,7 @@ async function main(): Promise<void> {
     resetPose,
   });
   files(store, stage, {
-    open: async (name, bytes) => {
-      if (isPicture(bytes)) {
-        const restarts = modelling.restarts;
-        if (await openPicture(name, bytes)) {
-          store.set({ label: name, zoom: 1, pan: [0, 0] });
-          camera();
-          pick("joint");
-          changed();
-          if (modelling.restarts > restarts) {
-            store.set({ message: `The picture worker had stopped answering and was restarted: “${name}” is open.` });
-          }
-        }
-        return;
-      }
-      let kind = "";
-      if (attempt(() => (kind = e.openFile(bytes)), `Could not open “${name}”: `)) {
-        store.set({ message: null });
-        if (kind === "project") {
-          store.set({ label: name, zoom: 1, pan: [0, 0] });
-          camera();
-          pick("pose");
-          changed();
-          store.set({ hint: `Opened the project ${name}: the picture, its rig and its keys.` });
-        } else if (kind === "picture") {
-          store.set({ label: name, zoom: 1, pan: [0, 0] });
-          camera();
-          pick("joint");
-          changed();
-        } else {
-          pick("pose");
-          changed();
-          store.set({
-            hint:
-              kind === "rig"
-                ? `Opened the rig from ${name}: drag a joint or sketch a limb to pose.`
-                : kind === "keys"
-                  ? `Opened the keys from ${name}: press Play (Space) to see them move.`
-                  : `Opened the pose from ${name}.`,
-          });
-        }
-      } else {
-        store.set({ message: `${store.state.message ?? ""}. Your work is kept.` });
-        changed();
-      }
-    },
+    open: (name, bytes) => openDropped(e, name, bytes),
     rigJson: () => e.rigJson(),
     poseJson: () => e.poseJson(),
     keysJson: () => e.keysJson(),
@@ -496,33 +534,7 @@ async function main(): Promise<void> {
     changed();
   });
   attempt(() => e.setView(store.state.view));
-  // The last session comes back as it was. A save that cannot be restored is kept aside (never
-  // written over) and said so apart from the message line; the next older one is tried.
-  const saves = new SavesPanel({ forget: (key) => autosave?.forget(key) ?? Promise.resolve() });
-  autosave = new Autosave(e, () => store.state.label, {
-    fail: (m) => saves.problem(m),
-    saved: (at, recovered) => saves.saved(at, recovered),
-  });
-  try {
-    const restored = await autosave.restore((s) => {
-      try {
-        e.restore(s.state, s.picture);
-        return null;
-      } catch (err) {
-        return errorText(err);
-      }
-    });
-    if (restored.open) {
-      store.set({ label: restored.open.label || "Restored work", message: null });
-      document.body.dataset.restored = "1";
-    }
-    saves.show(restored.aside, restored.open);
-  } catch (err) {
-    saves.problem(`Your work cannot be saved in this browser (${errorText(err)}). Save project downloads it instead.`);
-  }
-  // What is on screen now is what is stored (or the sample): nothing to write until it changes.
-  autosave.markSaved();
-  void navigator.storage?.persist?.().catch(() => false);
+  await restoreSession(e);
   input = new Input(stage, store, () => engine, () => ctx, camera);
   keyboard();
   new ResizeObserver(() => {

@@ -8,12 +8,14 @@ mod capture;
 mod export;
 mod modeller;
 mod panic;
+#[cfg(feature = "bench")]
 mod timing;
 mod viewport;
 
 pub use capture::{Capture, TrackJob};
 pub use modeller::Modeller;
 pub use panic::{on_panic, panicked};
+#[cfg(feature = "bench")]
 pub use timing::{time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
