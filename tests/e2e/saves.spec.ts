@@ -184,3 +184,27 @@ test("a save in the one-slot layout of earlier versions still comes back", async
   await expect(page.locator("#frames .frame")).toHaveCount(40);
   expect((await slots(page)).map((s) => s.label)).toEqual(["Work from before"]);
 });
+
+test("a browser whose storage cannot be opened says so, and the page still works and downloads the project", async ({ page }) => {
+  // As a browser with storage switched off, or one whose database another version holds: every
+  // open of it fails.
+  await page.addInitScript(() => {
+    const failing = () => {
+      const r = {} as IDBOpenDBRequest & { error: DOMException };
+      Object.defineProperty(r, "error", { value: new DOMException("storage is switched off", "UnknownError") });
+      setTimeout(() => r.onerror?.call(r, new Event("error")), 0);
+      return r;
+    };
+    Object.defineProperty(IDBFactory.prototype, "open", { value: failing });
+  });
+  await openPage(page);
+  await expect(page.locator("#save-problem")).toBeVisible();
+  await expect(page.locator("#save-problem")).toContainText("cannot be saved in this browser");
+  await expect(page.locator("#saved-at")).toHaveText("Not saved");
+  // Still an editor, and the work can leave as a file.
+  const rev = await revision(page);
+  await drag(page, await jointOnPage(page, 8), await imageOnPage(page, 470, 140), 8);
+  await revisionAbove(page, rev);
+  const [file] = await Promise.all([page.waitForEvent("download"), page.getByRole("button", { name: "Save project" }).click()]);
+  expect(JSON.parse(readFileSync(await file.path(), "utf8")).format).toBe("skelanim-project");
+});
