@@ -34,7 +34,7 @@ self.onmessage = async (ev: MessageEvent<TrackRequest>) => {
       while (done < 1 && performance.now() - slice < SLICE_MS);
       reply({ progress: done });
       // The worker's own turn between slices: it stays answerable.
-      await new Promise((r) => setTimeout(r, 0));
+      await new Promise((go) => setTimeout(go, 0));
     }
     reply({ done: job.result() });
     job.free();
