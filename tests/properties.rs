@@ -57,9 +57,10 @@ proptest! {
         collapse in any::<bool>(),
     ) {
         let m = model();
+        // Invalid rigs (too-short bones) are refused with an error, which is fine; such a case
+        // is rejected, not counted, so each of the cases checks a deformation.
         let Ok(d) = Deformer::new(m, &rig, DeformParams::default()) else {
-            // Invalid rigs (too-short bones) are refused with an error, which is fine.
-            return Ok(());
+            return Err(TestCaseError::reject("a refused rig"));
         };
         let mut joints: Vec<[f32; 2]> =
             rig.joints.iter().zip(&moves).map(|(j, (dx, dy))| [j[0] + dx, j[1] + dy]).collect();
@@ -69,8 +70,11 @@ proptest! {
             joints[b] = joints[a];
         }
         let out = match d.deform(&Pose::new(joints)) {
-            // A joint flung further than two picture sides off the picture is refused.
-            Err(DeformError::Rig(RigError::OutsidePicture { .. })) => return Ok(()),
+            // A joint flung further than two picture sides off the picture is refused (rejected,
+            // not counted).
+            Err(DeformError::Rig(RigError::OutsidePicture { .. })) => {
+                return Err(TestCaseError::reject("a joint off the picture"))
+            }
             r => r.unwrap(),
         };
         prop_assert!(out.stage1.iter().all(|p| p.is_finite()));
