@@ -6,7 +6,7 @@ import { Engine, EngineBroken, type EngineEvents } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
 import { SavesPanel } from "./panels/saves";
 import { capturePanel } from "./panels/capture";
-import { byId, errorText } from "./panels/dom";
+import { byId, errorText, watchdogMs } from "./panels/dom";
 import { exportPanel } from "./panels/export";
 import { files } from "./panels/files";
 import { meshPanel } from "./panels/mesh";
@@ -120,9 +120,7 @@ function changed(): void {
 }
 
 let ctx: ToolContext | null = null;
-const search = new URLSearchParams(location.search);
-// The browser tests shorten the model worker's watchdog (`?test&watchdog=MS`).
-const modelling = new Modelling(() => engine, (search.has("test") && Number(search.get("watchdog"))) || undefined);
+const modelling = new Modelling(() => engine, watchdogMs(60_000));
 
 /** Re-meshes off the page's thread (see `model/client.ts`); a refusal becomes the message line
  * (prefixed), and the work stays. */

@@ -63,7 +63,7 @@ export class Modelling {
    */
   constructor(
     private readonly engine: () => Engine | null,
-    private readonly silentMs = 60_000,
+    private readonly silentMs: number,
   ) {}
 
   /** Starts the worker (and its wasm) ahead of the first picture. */

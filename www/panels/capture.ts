@@ -14,7 +14,7 @@ import { CaptureTool, type CaptureContext, type CaptureDoc, type CapturePointer 
 import type { TrackReply, TrackRequest } from "../capture/worker";
 import type { CaptureHandle, Engine, Follow } from "../engine";
 import type { Store } from "../store";
-import { byId, errorText } from "./dom";
+import { byId, errorText, watchdogMs } from "./dom";
 import type { BackdropSeen } from "../api/BackdropSeen";
 import type { Track } from "../api/Track";
 
@@ -33,10 +33,8 @@ export interface CaptureActions {
 
 const MAX_FILE_BYTES = 64 * 1024 * 1024;
 /** A tracking worker silent this long (ms) is taken for dead: it posts every 150 ms of work, and
- * decoding the largest sequence accepted and reading its backdrop take some seconds. The browser
- * tests shorten it (`?test&watchdog=MS`). */
-const search = new URLSearchParams(location.search);
-const SILENT_MS = (search.has("test") && Number(search.get("watchdog"))) || 60_000;
+ * decoding the largest sequence accepted and reading its backdrop take some seconds. */
+const SILENT_MS = watchdogMs(60_000);
 
 /** What the character's bones take from a motion: its turns (formula 7) or its directions. */
 function follow(): Follow {

@@ -5,6 +5,13 @@ export function byId<T extends HTMLElement>(id: string): T {
   return el as T;
 }
 
+/** How long (ms) a worker may stay silent before it is taken for dead: `fallback`, or what the
+ * browser tests ask for with `?test&watchdog=MS`. */
+export function watchdogMs(fallback: number): number {
+  const search = new URLSearchParams(location.search);
+  return (search.has("test") && Number(search.get("watchdog"))) || fallback;
+}
+
 export function errorText(e: unknown): string {
   return e instanceof Error ? e.message : String(e);
 }
