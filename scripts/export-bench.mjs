@@ -1,12 +1,14 @@
 // Times the page's exports in headless Chromium as a user runs them: the built-in sample with two
-// keys, a 48-frame timeline, 512×512 frames over transparency, Export GIF and Export sprite sheet
-// clicked and timed from the click to the download (the page's own figure, data-export-ms), and
-// the longest gap between animation frames while each runs (how long the page froze at most).
+// keys, a 48-frame timeline, 512×512 frames over transparency, Export GIF, APNG, sprite sheet and
+// video clicked and timed from the click to the download (the page's own figure,
+// data-export-ms), the file's size, and the longest gap between animation frames while each runs
+// (how long the page froze at most); the GIF again without its changed-area option.
 // Also playback at 24 fps (the frames a second really shown), and the autosave of a 1024² and a
 // 12 MP picture (the longest frame gap while it saves).
 // Usage: node scripts/export-bench.mjs [URL] (the page served by `vite preview`).
 import { chromium } from "playwright-core";
 import { execSync } from "node:child_process";
+import { statSync } from "node:fs";
 import { PNG } from "pngjs";
 import { watchFrames } from "./page-frames.mjs";
 
@@ -34,9 +36,13 @@ async function key(page, frame, to) {
 
 async function exportOnce(page, button) {
   await page.evaluate(() => { window.__gap = 0; delete document.body.dataset.exportMs; });
+  const download = page.waitForEvent("download", { timeout: 120_000 });
   await page.getByRole("button", { name: button }).click();
   await page.waitForFunction(() => document.body.dataset.exportMs !== undefined, null, { timeout: 120_000 });
-  return page.evaluate(() => ({ ms: Number(document.body.dataset.exportMs), gap: window.__gap }));
+  const d = await download;
+  const bytes = statSync(await d.path()).size;
+  const r = await page.evaluate(() => ({ ms: Number(document.body.dataset.exportMs), gap: window.__gap }));
+  return { ...r, bytes, name: d.suggestedFilename() };
 }
 
 const browser = await chromium.launch({ executablePath, headless: true, args: backends[process.env.BACKEND ?? "webgpu"] });
@@ -70,10 +76,28 @@ try {
   });
   await page.locator("#play").click();
   console.log(`${backend}: playback at 24 fps on the sample shows ${shown.toFixed(1)} frames a second`);
-  for (const button of ["Export GIF", "Export sprite sheet"]) {
+  // BUTTONS="Export GIF,Export sprite sheet" times only those (an older build has no others).
+  const buttons = process.env.BUTTONS?.split(",") ?? ["Export GIF", "Export APNG", "Export sprite sheet", "Export video"];
+  for (const button of buttons) {
     const r = await exportOnce(page, button);
-    console.log(`${backend}: ${button}, 48 frames at 512×512: ${r.ms} ms, longest frame gap ${r.gap.toFixed(0)} ms`);
+    console.log(`${backend}: ${button}, 48 frames at 512×512: ${r.ms} ms, ${r.name} ${r.bytes} bytes, longest frame gap ${r.gap.toFixed(0)} ms`);
   }
+  // The GIF again without its changed-area option (an older build has none).
+  if ((await page.locator("#export-options").count()) > 0) {
+    await page.locator("#export-options summary").click();
+    await page.locator('[data-setting="gif.changed"]').uncheck();
+    const whole = await exportOnce(page, "Export GIF");
+    console.log(`${backend}: Export GIF without the changed-area option: ${whole.ms} ms, ${whole.bytes} bytes`);
+    // Over a colour each frame need only hold what changed from the last.
+    await page.locator("#export-transparent").uncheck();
+    const opaque = await exportOnce(page, "Export GIF");
+    await page.locator('[data-setting="gif.changed"]').check();
+    const cut = await exportOnce(page, "Export GIF");
+    console.log(`${backend}: Export GIF over white: ${opaque.bytes} bytes whole frames, ${cut.bytes} bytes changed areas (${opaque.ms} / ${cut.ms} ms)`);
+    await page.locator("#export-transparent").check();
+  }
+  // SAVES=0 leaves out the autosave timings.
+  if (process.env.SAVES === "0") throw new Error("done");
   // Autosave of a 1024² and a 12 MP picture: open it, then watch the frames while the save runs.
   for (const [w, h] of [[1024, 1024], [4000, 3000]]) {
     const big = new PNG({ width: w, height: h });
@@ -99,6 +123,8 @@ try {
     const saveMs = await page.evaluate(() => window.skelanim.autosave.lastSaveMs);
     console.log(`${backend}: autosave of a ${w}×${h} picture: ${saveMs.toFixed(1)} ms to prepare, longest frame gap ${gap.toFixed(0)} ms`);
   }
+} catch (e) {
+  if (e.message !== "done") throw e;
 } finally {
   await browser.close();
 }

@@ -776,24 +776,31 @@ fn animate_writes_a_looping_gif_with_one_frame_per_frame_number() {
     assert_bad_input(&colour, "--background");
 }
 
-#[test]
-fn animate_reads_a_project_and_writes_a_sheet_with_its_atlas_and_png_frames() {
-    use skelanim::doc::Document;
+/// The sample keyed at rest on frame 0 and with its right hand raised at frame 4, on a 6-frame
+/// timeline at 10 fps played as `playback`.
+fn hand_raised(playback: skelanim::doc::Playback) -> skelanim::doc::Document {
     use skelanim::rig::posing;
-    let d = dir();
-    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
-    // The page's project: the sample with its right hand raised at frame 4, on a 6-frame timeline.
-    let mut doc = Document::sample(skelanim::ModelParams::default()).unwrap();
+    let mut doc = skelanim::doc::Document::sample(skelanim::ModelParams::default()).unwrap();
     let rig = doc.rig().cloned().unwrap();
     doc.set_key().unwrap();
     doc.set_timeline(skelanim::doc::Timeline {
         fps: 10.0,
         length: 6,
+        playback,
     })
     .unwrap();
     doc.go_to(4).unwrap();
     let raised = posing::drag_joint(&rig, &rig.joints, 8, [470.0, 140.0], false).unwrap();
     doc.set_joints(raised, "Move a joint").unwrap();
+    doc
+}
+
+#[test]
+fn animate_reads_a_project_and_writes_a_sheet_with_its_atlas_and_png_frames() {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    // The page's project: the sample with its right hand raised at frame 4, on a 6-frame timeline.
+    let doc = hand_raised(skelanim::doc::Playback::Loop);
     std::fs::write(
         p("walk.skelanim.json"),
         serde_json::to_vec(&doc.project(true)).unwrap(),
@@ -817,7 +824,7 @@ fn animate_reads_a_project_and_writes_a_sheet_with_its_atlas_and_png_frames() {
     assert_eq!(atlas["meta"]["size"]["h"], sheet.height());
     assert_eq!(atlas["meta"]["image"], "sheet.png");
     assert_eq!(atlas["frames"].as_object().unwrap().len(), 6);
-    assert_eq!(atlas["frames"]["frame_0000.png"]["duration"], 100);
+    assert_eq!(atlas["frames"]["0"]["duration"], 100);
     let first = image::open(p("frames/frame_0000.png")).unwrap().to_rgba8();
     let raised = image::open(p("frames/frame_0004.png")).unwrap().to_rgba8();
     // Transparent around the character, and the arm has moved by frame 4.
@@ -1614,4 +1621,110 @@ fn a_mask_picture_says_where_the_character_is() {
         ],
         "no character found",
     );
+}
+
+#[test]
+fn animate_plays_as_the_project_says_writes_an_apng_and_takes_the_page_s_export_options() {
+    let d = dir();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    // The sample, its hand raised at frame 4 of 6, to play once, its sheet padded by 3.
+    let mut doc = hand_raised(skelanim::doc::Playback::Once);
+    let mut settings = doc.export_settings().clone();
+    settings.sheet.padding = 3;
+    doc.set_export_settings(settings).unwrap();
+    std::fs::write(
+        p("once.skelanim.json"),
+        serde_json::to_vec(&doc.project(true)).unwrap(),
+    )
+    .unwrap();
+    let project = p("once.skelanim.json");
+    let o = skelanim(&[
+        "animate",
+        &project,
+        "--gif",
+        &p("once.gif"),
+        "--apng",
+        &p("once.png"),
+        "--sheet",
+        &p("sheet.png"),
+        "--size",
+        "200x100",
+        "--option",
+        "sheet.pow2=true",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Once: no looping extension, six frames of 10 cs, at the size asked for.
+    let gif = std::fs::read(p("once.gif")).unwrap();
+    assert!(!gif.windows(11).any(|w| w == b"NETSCAPE2.0"));
+    let decoder = gif::DecodeOptions::new().read_info(&gif[..]).unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (200, 100));
+    let mut decoder = decoder;
+    let mut delays = Vec::new();
+    while let Some(f) = decoder.read_next_frame().unwrap() {
+        delays.push(f.delay);
+    }
+    assert_eq!(delays, [10; 6]);
+    // The APNG: six frames, one play, 1/10 s each.
+    let apng = std::fs::read(p("once.png")).unwrap();
+    let reader = png::Decoder::new(std::io::Cursor::new(&apng))
+        .read_info()
+        .unwrap();
+    let actl = reader.info().animation_control.unwrap();
+    assert_eq!((actl.num_frames, actl.num_plays), (6, 1));
+    let fctl = reader.info().frame_control.unwrap();
+    assert_eq!((fctl.delay_num, fctl.delay_den), (1, 10));
+    // The sheet: the project's padding, the flag's power of two.
+    let atlas: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(p("sheet.json")).unwrap()).unwrap();
+    assert_eq!(atlas["meta"]["grid"]["margin"], 3);
+    assert_eq!(atlas["meta"]["grid"]["frameWidth"], 200);
+    let w = atlas["meta"]["size"]["w"].as_u64().unwrap();
+    assert!(w.is_power_of_two());
+    assert_eq!(atlas["frames"]["5"]["duration"], 100);
+    // --playback overrides the project: there and back is 10 frames.
+    let o = skelanim(&[
+        "animate",
+        &project,
+        "--gif",
+        &p("pp.gif"),
+        "--playback",
+        "pingpong",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let gif = std::fs::read(p("pp.gif")).unwrap();
+    let mut decoder = gif::DecodeOptions::new().read_info(&gif[..]).unwrap();
+    let mut n = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    assert_eq!(n, 10);
+    // Bad settings: one line and exit status 2, nothing written.
+    let out = p("bad.gif");
+    for (flag, value, needle) in [
+        ("--fps", "0", "--fps must be between 1 and 60"),
+        ("--fps", "1000", "--fps must be between 1 and 60"),
+        ("--size", "0x5", "1 to 4096"),
+        ("--size", "wide", "--size is WIDTHxHEIGHT"),
+        (
+            "--playback",
+            "sideways",
+            "--playback is loop, pingpong or once",
+        ),
+        ("--option", "gif.dither=1", "no export option"),
+        ("--option", "sheet.padding=500", "padding is 0 to 64"),
+        ("--background", "teal", "--background"),
+    ] {
+        assert_bad_input(&["animate", &project, "--gif", &out, flag, value], needle);
+    }
+    assert!(!std::path::Path::new(&out).exists());
+    // 10,000 frames at 512² would need 10 GB: refused before anything is drawn.
+    doc.set_timeline(skelanim::doc::Timeline {
+        fps: 10.0,
+        length: 10_000,
+        playback: skelanim::doc::Playback::Once,
+    })
+    .unwrap();
+    std::fs::write(&project, serde_json::to_vec(&doc.project(true)).unwrap()).unwrap();
+    assert_bad_input(&["animate", &project, "--gif", &out], "would need 10.5 GB");
+    assert!(!std::path::Path::new(&out).exists());
 }

@@ -20,8 +20,22 @@ import type { Ease } from "./api/Ease";
 import type { Summary } from "./api/Summary";
 import type { Timings } from "./api/Timings";
 import type { ViewOptions } from "./api/ViewOptions";
+import type { Playback } from "./api/Playback";
 
-export type { Ease, Follow, MaskMode, ModelParams, ModelStats, Part, Role, Summary, Timings, ViewOptions };
+export type { Ease, Follow, MaskMode, ModelParams, ModelStats, Part, Playback, Role, Summary, Timings, ViewOptions };
+
+/** What an export makes. */
+export type ExportKind = "gif" | "apng" | "sheet" | "frames" | "pixels";
+/** The document's export settings (`export::settings::ExportSettings`). The Export panel reads
+ * and writes every field by its name (its inputs' `data-setting`), so only the fields the panel
+ * treats apart are spelled out here. */
+export type ExportSettings = { [field: string]: unknown } & {
+  width: number;
+  height: number;
+  transparent: boolean;
+  colour: string;
+  video: { format: "webm" | "mp4" };
+};
 
 
 export type Backend = "webgpu" | "webgl";
@@ -454,8 +468,8 @@ export class Engine {
   setEase(frame: number, ease: Ease): void {
     this.guard((app) => app.set_ease(frame, ease));
   }
-  setTimeline(fps: number, length: number): void {
-    this.guard((app) => app.set_timeline(fps, length));
+  setTimeline(fps: number, length: number, playback: Playback): void {
+    this.guard((app) => app.set_timeline(fps, length, playback));
   }
   setOnion(count: number): void {
     this.guard((app) => app.set_onion(count));
@@ -482,8 +496,23 @@ export class Engine {
   }
 
   // export
-  exportBegin(kind: "gif" | "sheet" | "frames" | "pixels", width: number, height: number, background: [number, number, number] | null): void {
-    this.guard((app) => app.export_begin(kind, width, height, background ? new Uint8Array(background) : undefined));
+  /** Starts an export with `settings` (`ExportSettings`, as the Export panel holds them). */
+  exportBegin(kind: ExportKind, settings: ExportSettings): void {
+    this.guard((app) => app.export_begin(kind, settings));
+  }
+  /** What to tell the user about the project just opened (one from a newer skelanim). */
+  projectNote(): string | undefined {
+    return this.guard((app) => app.project_note());
+  }
+  exportSettings(): ExportSettings {
+    return this.guard((app) => app.export_settings()) as ExportSettings;
+  }
+  setExportSettings(settings: ExportSettings): void {
+    this.guard((app) => app.set_export_settings(settings));
+  }
+  /** The timeline's frames in playback order (a ping-pong there and back). */
+  playOrder(): number[] {
+    return Array.from(this.guard((app) => app.play_order()));
   }
   exportStep(): number {
     return this.guard((app) => app.export_step());

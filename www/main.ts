@@ -369,7 +369,8 @@ async function openDropped(e: Engine, name: string, bytes: Uint8Array): Promise<
       camera();
       pick("pose");
       changed();
-      store.set({ hint: `Opened the project ${name}: the picture, its rig and its keys.` });
+      const note = e.projectNote();
+      store.set({ hint: `Opened the project ${name}: the picture, its rig and its keys.${note ? ` ${note}` : ""}` });
     } else if (kind === "picture") {
       store.set({ label: name, zoom: 1, pan: [0, 0] });
       camera();
@@ -508,13 +509,13 @@ async function main(): Promise<void> {
     deleteKey: (f) => timelineCall(() => e.deleteKey(f)),
     moveKey: (a, b, copy) => timelineCall(() => e.moveKey(a, b, copy)),
     setEase: (f, ease) => timelineCall(() => e.setEase(f, ease)),
-    setTimeline: (fps, n) => timelineCall(() => e.setTimeline(fps, n)),
+    setTimeline: (fps, n, playback) => timelineCall(() => e.setTimeline(fps, n, playback)),
     setOnion: (n) => {
       attempt(() => e.setOnion(n));
       redraw();
     },
   });
-  exportPanel(store, () => engine);
+  exportPanel(store, () => engine, changed);
   capture = capturePanel(store, {
     engine: () => engine,
     applied: (hint) => {

@@ -7,9 +7,15 @@ use clap::{Parser, Subcommand};
 use serde::Serialize;
 use skelanim::capture::retarget::Follow;
 use skelanim::deform::inbetween::Frame;
+use skelanim::deform::posed::{FrameSource, PosedFrame};
 use skelanim::deform::{depth, DeformError, DeformParams, Deformer};
 use skelanim::doc::{Document, Project};
-use skelanim::render::offscreen::{native_renderer, render_model, PosedFrame};
+use skelanim::doc::{Playback, FPS_RANGE};
+use skelanim::export::encode::{encode, Kind, Plan};
+use skelanim::export::frames_zip::frame_name;
+use skelanim::export::job::{ExportJob, Failure};
+use skelanim::export::settings::{parse_colour, with_options, ExportSettings};
+use skelanim::render::offscreen::{native_device, native_renderer, render_model};
 use skelanim::render::{RenderError, ViewOptions};
 use skelanim::rig::body::exits_of;
 use skelanim::rig::{Keys, Pose, Rig, RigError};
@@ -138,6 +144,38 @@ struct SampleArgs {
     size: u32,
 }
 
+/// What to write and how: the page's Export panel, as flags.
+#[derive(clap::Args)]
+struct ExportFlags {
+    /// Background: "transparent" or a colour as RRGGBB (default: the project's, else
+    /// transparent).
+    #[arg(long)]
+    background: Option<String>,
+    /// Frame size as WIDTHxHEIGHT (default: the project's, else the picture's, at most 800
+    /// pixels a side).
+    #[arg(long)]
+    size: Option<String>,
+    /// How the animation plays: loop, pingpong or once (default: the project's, else loop).
+    #[arg(long)]
+    playback: Option<String>,
+    /// An export setting as the page's Export panel names it, KEY=VALUE (repeatable), e.g.
+    /// `--option sheet.padding=4 --option sheet.pow2=true --option gif.changed=false`.
+    #[arg(long = "option")]
+    options: Vec<String>,
+    /// Write a GIF (one palette for the whole animation).
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Write an animated PNG (full alpha, exact delays).
+    #[arg(long)]
+    apng: Option<PathBuf>,
+    /// Write a sprite sheet PNG and its atlas (the same name with .json).
+    #[arg(long)]
+    sheet: Option<PathBuf>,
+    /// Write every frame as frame_0000.png, … into this directory.
+    #[arg(long)]
+    frames: Option<PathBuf>,
+}
+
 #[derive(clap::Args)]
 struct AnimateArgs {
     input: PathBuf,
@@ -154,18 +192,8 @@ struct AnimateArgs {
     fps: Option<f32>,
     #[command(flatten)]
     meshing: Meshing,
-    /// Background: "transparent" (default) or a colour as RRGGBB.
-    #[arg(long, default_value = "transparent")]
-    background: String,
-    /// Write a looping GIF (one palette for the whole animation).
-    #[arg(long)]
-    gif: Option<PathBuf>,
-    /// Write a sprite sheet PNG and its atlas (the same name with .json).
-    #[arg(long)]
-    sheet: Option<PathBuf>,
-    /// Write every frame as frame_0000.png, … into this directory.
-    #[arg(long)]
-    frames: Option<PathBuf>,
+    #[command(flatten)]
+    export: ExportFlags,
     /// Write the skeleton's pose in every frame as keys.json, one key per frame (the
     /// animation baked; with a picture, not a project).
     #[arg(long)]
@@ -218,15 +246,8 @@ struct DrawingCommand {
     follow: Follow,
     #[command(flatten)]
     meshing: Meshing,
-    /// Background: "transparent" (default) or a colour as RRGGBB.
-    #[arg(long, default_value = "transparent")]
-    background: String,
-    /// Write the animation as a GIF.
-    #[arg(long)]
-    gif: Option<PathBuf>,
-    /// Write a sprite sheet PNG (and its atlas as JSON beside it).
-    #[arg(long)]
-    sheet: Option<PathBuf>,
+    #[command(flatten)]
+    export: ExportFlags,
     /// Write the poses as keys.json (one key per frame), and the rig used beside it.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -383,81 +404,130 @@ fn write_png(
 /// Largest side of an animation frame.
 const GIF_MAX_SIDE: u32 = 800;
 
-fn parse_background(s: &str) -> Result<Option<[u8; 3]>, CliError> {
-    if s == "transparent" {
-        return Ok(None);
-    }
-    let hex = s.trim_start_matches('#');
-    let bad = || {
-        CliError::Input(format!(
-            "--background must be \"transparent\" or RRGGBB, got {s:?}"
-        ))
-    };
-    if hex.len() != 6 || !hex.is_ascii() {
-        return Err(bad());
-    }
-    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
-    Ok(Some([byte(0)?, byte(2)?, byte(4)?]))
-}
-
-/// Renders the frames and writes each output asked for.
-struct Outputs {
-    gif: Option<PathBuf>,
-    sheet: Option<PathBuf>,
-    frames: Option<PathBuf>,
-}
-
-impl Outputs {
+impl ExportFlags {
     /// Whether any picture output is asked for.
     fn any(&self) -> bool {
-        self.gif.is_some() || self.sheet.is_some() || self.frames.is_some()
+        self.gif.is_some() || self.apng.is_some() || self.sheet.is_some() || self.frames.is_some()
+    }
+
+    /// The export settings and playback: `base` (a project's, or the defaults) with the flags
+    /// laid over it. Without a project or `--size`, frames are the picture's size, at most
+    /// `GIF_MAX_SIDE` a side.
+    fn settings(
+        &self,
+        base: Option<(ExportSettings, Playback)>,
+        model: &Model,
+    ) -> Result<(ExportSettings, Playback), CliError> {
+        let from_project = base.is_some();
+        let (mut s, mut playback) = base.unwrap_or_default();
+        if !from_project {
+            let scale = (GIF_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
+            s.width = ((model.width as f32 * scale).round() as u32).max(1);
+            s.height = ((model.height as f32 * scale).round() as u32).max(1);
+        }
+        if let Some(b) = &self.background {
+            s.transparent = b == "transparent";
+            if !s.transparent {
+                let hex = b.trim_start_matches('#');
+                parse_colour(hex).map_err(|_| {
+                    CliError::Input(format!(
+                        "--background must be \"transparent\" or RRGGBB, got {b:?}"
+                    ))
+                })?;
+                s.colour = format!("#{hex}");
+            }
+        }
+        if let Some(size) = &self.size {
+            let bad = || CliError::Input(format!("--size is WIDTHxHEIGHT, got {size:?}"));
+            let (w, h) = size.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+            s.width = w.trim().parse().map_err(|_| bad())?;
+            s.height = h.trim().parse().map_err(|_| bad())?;
+        }
+        if let Some(p) = &self.playback {
+            playback =
+                serde_json::from_value(serde_json::Value::String(p.clone())).map_err(|_| {
+                    CliError::Input(format!("--playback is loop, pingpong or once, got {p:?}"))
+                })?;
+        }
+        let s = with_options(&s, &self.options)
+            .map_err(|e| CliError::Input(format!("--option: {e}")))?;
+        Ok((s, playback))
     }
 }
 
+/// A frame rate from `--fps`, within the timeline's range.
+fn check_fps(fps: f32) -> Result<f32, CliError> {
+    let (lo, hi) = FPS_RANGE;
+    if fps.is_finite() && (lo..=hi).contains(&fps) {
+        Ok(fps)
+    } else {
+        Err(CliError::Input(format!(
+            "--fps must be between {lo} and {hi} frames a second, got {fps}"
+        )))
+    }
+}
+
+fn export_error(e: Failure) -> CliError {
+    match e {
+        Failure::Export(e) => CliError::Input(e.to_string()),
+        Failure::Render(e) => CliError::from(e),
+    }
+}
+
+/// Renders `source`'s frames once, as the page's export does, and writes each output asked for.
 fn write_animation(
-    out: &Outputs,
+    flags: &ExportFlags,
     model: &Model,
     picture: &image::RgbaImage,
-    frames: &[PosedFrame],
+    source: &dyn FrameSource,
     fps: f32,
-    background: Option<[u8; 3]>,
+    (settings, playback): (ExportSettings, Playback),
 ) -> Result<(), CliError> {
-    use skelanim::export::{frame_ms, gif, sheet};
-    let scale = (GIF_MAX_SIDE as f32 / model.width.max(model.height) as f32).min(1.0);
-    let size = [
-        ((model.width as f32 * scale).round() as u32).max(1),
-        ((model.height as f32 * scale).round() as u32).max(1),
-    ];
-    let mut renderer = native_renderer()?;
-    let images = skelanim::render::offscreen::render_frames(
-        &mut renderer,
+    let mut plan = Plan {
+        count: source.frame_count(),
+        fps,
+        playback,
+        settings,
+        sheet_name: "sheet.png".into(),
+    };
+    // Refused before a device is opened (its driver may have things to say on stderr).
+    skelanim::export::job::check(&plan).map_err(|e| export_error(Failure::Export(e)))?;
+    let (device, queue) = native_device()?;
+    let job = ExportJob::new(
+        device,
+        queue,
         model,
-        picture,
-        frames,
-        size,
-        background,
-    )?;
-    let encode = |e: skelanim::export::ExportError| CliError::Other(e.to_string());
-    let ms = frame_ms(fps);
-    if let Some(path) = &out.gif {
+        std::sync::Arc::new(picture.clone()),
+        Kind::Pixels,
+        &plan,
+    )
+    .map_err(export_error)?;
+    let (_, images) = job.run(source).map_err(export_error)?;
+    let make = |kind: Kind, plan: &Plan| {
+        encode(kind, plan, &images).map_err(|e| export_error(Failure::Export(e)))
+    };
+    if let Some(path) = &flags.gif {
+        write_output(path, &make(Kind::Gif, &plan)?.file)?;
+    }
+    if let Some(path) = &flags.apng {
+        write_output(path, &make(Kind::Apng, &plan)?.file)?;
+    }
+    if let Some(path) = &flags.sheet {
+        if let Some(name) = path.file_name() {
+            plan.sheet_name = name.to_string_lossy().into_owned();
+        }
+        let out = make(Kind::Sheet, &plan)?;
+        write_output(path, &out.file)?;
         write_output(
-            path,
-            &gif::encode(&images, ms, background.is_none()).map_err(encode)?,
+            &path.with_extension("json"),
+            out.atlas.unwrap_or_default().as_bytes(),
         )?;
     }
-    if let Some(path) = &out.sheet {
-        let name = path
-            .file_name()
-            .map_or("sheet.png".into(), |n| n.to_string_lossy().into_owned());
-        let (img, atlas) = sheet::sprite_sheet(&images, &name, ms).map_err(encode)?;
-        save_png(path, &img)?;
-        write_output(&path.with_extension("json"), atlas.as_bytes())?;
-    }
-    if let Some(dir) = &out.frames {
+    if let Some(dir) = &flags.frames {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Other(format!("cannot make {}: {e}", dir.display())))?;
         for (k, img) in images.iter().enumerate() {
-            save_png(&dir.join(sheet::frame_name(k as u32)), img)?;
+            save_png(&dir.join(frame_name(k as u32)), img)?;
         }
     }
     Ok(())
@@ -468,9 +538,12 @@ fn save_png(path: &Path, img: &image::RgbaImage) -> Result<(), CliError> {
         .map_err(|e| CliError::Other(format!("cannot write {}: {e}", path.display())))
 }
 
-/// Vertex positions as the renderer takes them.
-fn to_f32(positions: &[glam::DVec2]) -> Vec<[f32; 2]> {
-    positions.iter().map(|p| [p.x as f32, p.y as f32]).collect()
+/// Solved frames ready to draw.
+fn posed_frames(deformer: &Deformer, animation: &[Frame]) -> Vec<PosedFrame> {
+    animation
+        .iter()
+        .map(|f| deformer.posed(&f.positions, &f.depth))
+        .collect()
 }
 
 fn ms(t: Instant) -> f64 {
@@ -528,30 +601,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Deform(a) => deform(a),
         Command::Sample(a) => sample(a),
         Command::Track(a) => track(a),
-        Command::Drawing(DrawingCommand {
-            image,
-            motion,
-            rig,
-            follow,
-            meshing,
-            background,
-            gif,
-            sheet,
-            json,
-        }) => drawing(DrawingArgs {
-            image,
-            motion,
-            rig,
-            follow,
-            meshing,
-            background,
-            out: Outputs {
-                gif,
-                sheet,
-                frames: None,
-            },
-            json,
-        }),
+        Command::Drawing(a) => drawing(a),
         Command::Retarget(a) => retarget(a),
         Command::Animate(a) => animate(a),
     }
@@ -812,11 +862,7 @@ fn retarget(
         json,
     }: RetargetArgs,
 ) -> Result<(), CliError> {
-    if !(fps.is_finite() && fps > 0.0) {
-        return Err(CliError::Input(format!(
-            "--fps must be a positive number, got {fps}"
-        )));
-    }
+    let fps = check_fps(fps)?;
     let tracked: skelanim::capture::Track = read_json(&track)?;
     let init: skelanim::capture::Init = read_json(&init)?;
     let (picture, rig, model) = load_rigged(&target, &rig, &meshing, |_, _| Ok(()))?;
@@ -829,20 +875,19 @@ fn retarget(
         let text = serde_json::to_vec_pretty(&keys).map_err(|e| CliError::Other(e.to_string()))?;
         write_output(path, &text)?;
     }
-    let region = &deformer.decomposition().region;
-    let list: Vec<PosedFrame> = animation
-        .iter()
-        .map(|f| PosedFrame {
-            positions: to_f32(&f.positions),
-            order: depth::draw_order(&model.triangles, region, &f.depth),
-        })
-        .collect();
-    let out = Outputs {
+    let list = posed_frames(&deformer, &animation);
+    let flags = ExportFlags {
+        background: None,
+        size: None,
+        playback: None,
+        options: Vec::new(),
         gif: Some(gif),
+        apng: None,
         sheet: None,
         frames: None,
     };
-    write_animation(&out, &model, &picture, &list, fps, None)?;
+    let settings = flags.settings(None, &model)?;
+    write_animation(&flags, &model, &picture, &list, fps, settings)?;
     println!(
         "{} frames retargeted onto {} joints",
         animation.len(),
@@ -859,66 +904,54 @@ fn animate(
         inbetweens,
         fps,
         meshing,
-        background,
-        gif,
-        sheet,
-        frames,
+        export,
         json,
     }: AnimateArgs,
 ) -> Result<(), CliError> {
-    if let Some(f) = fps.filter(|f| !(f.is_finite() && *f > 0.0)) {
-        return Err(CliError::Input(format!(
-            "--fps must be a positive number, got {f}"
-        )));
-    }
+    let fps = fps.map(check_fps).transpose()?;
     if let Some(n) = inbetweens.filter(|&n| n >= skelanim::rig::MAX_FRAMES) {
         return Err(CliError::Input(format!(
             "--inbetweens must be below {}, got {n}",
             skelanim::rig::MAX_FRAMES
         )));
     }
-    let background = parse_background(&background)?;
-    let out = Outputs { gif, sheet, frames };
-    if !out.any() && json.is_none() {
+    if !export.any() && json.is_none() {
         return Err(CliError::Input(
-            "say what to write: --gif OUT.gif, --sheet OUT.png, --frames DIR or --json OUT.json"
+            "say what to write: --gif OUT.gif, --apng OUT.png, --sheet OUT.png, --frames DIR or --json OUT.json"
                 .into(),
         ));
     }
     let bytes = read_input(&input)?;
     let t = Instant::now();
     if bytes.first() == Some(&b'{') {
-        // A project: its own picture, rig, keys and timeline, every timeline frame.
+        // A project: its own picture, rig, keys, timeline and export settings, every timeline
+        // frame drawn as the page's export draws it.
         if rig.is_some() || keys.is_some() || inbetweens.is_some() || json.is_some() {
             return Err(CliError::Input(
                 "a project has its own rig and keys: leave out --rig, --keys, --inbetweens and --json".into(),
             ));
         }
         let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
+        if let Some(note) = project.note() {
+            eprintln!("{note}");
+        }
         let doc = Document::restore(project, None).map_err(|e| CliError::Input(e.to_string()))?;
-        let d = doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
+        doc.deformer().map_err(|e| CliError::Input(e.to_string()))?;
         if doc.key_count() == 0 {
             return Err(CliError::Input("the project has no keys to animate".into()));
         }
-        let region = &d.decomposition().region;
         let timeline = doc.timeline();
-        let mut list = Vec::new();
-        for f in 0..i64::from(timeline.length) {
-            let shape = doc.shape_at(f);
-            let depth = doc.depth_at(f).unwrap_or_default();
-            list.push(PosedFrame {
-                positions: to_f32(&shape.positions),
-                order: depth::draw_order(&doc.model().triangles, region, &depth),
-            });
-        }
-        let solve_ms = ms(t);
+        let settings = export.settings(
+            Some((doc.export_settings().clone(), timeline.playback)),
+            doc.model(),
+        )?;
         let fps = fps.unwrap_or(timeline.fps);
-        write_animation(&out, doc.model(), doc.picture(), &list, fps, background)?;
+        write_animation(&export, doc.model(), doc.picture(), &doc, fps, settings)?;
         println!(
-            "{} frames from {} keys, {:.1} ms to deform",
-            list.len(),
+            "{} frames from {} keys, {:.1} ms to deform and draw",
+            timeline.length,
             doc.key_count(),
-            solve_ms
+            ms(t)
         );
         return Ok(());
     }
@@ -952,23 +985,16 @@ fn animate(
         .map(|f| deformer.inverted_triangles(&f.positions))
         .max()
         .unwrap_or(0);
-    if out.any() {
-        // Only drawn when asked for: --json alone needs no draw order.
-        let region = &deformer.decomposition().region;
-        let list: Vec<_> = animation
-            .iter()
-            .map(|f: &Frame| PosedFrame {
-                positions: to_f32(&f.positions),
-                order: depth::draw_order(&model.triangles, region, &f.depth),
-            })
-            .collect();
+    if export.any() {
+        let settings = export.settings(None, &model)?;
+        let list = posed_frames(&deformer, &animation);
         write_animation(
-            &out,
+            &export,
             &model,
             &picture,
             &list,
             fps.unwrap_or(12.0),
-            background,
+            settings,
         )?;
     }
     println!(
@@ -981,25 +1007,13 @@ fn animate(
     Ok(())
 }
 
-struct DrawingArgs {
-    image: PathBuf,
-    motion: String,
-    rig: Option<PathBuf>,
-    follow: Follow,
-    meshing: Meshing,
-    background: String,
-    out: Outputs,
-    json: Option<PathBuf>,
-}
-
 fn parse_follow(name: &str) -> Result<Follow, String> {
     Follow::from_name(name).ok_or_else(|| format!("must be turns or directions, got {name:?}"))
 }
 
 /// `skelanim drawing`: the page's flow from Open… to an exported GIF, in one command.
-fn drawing(a: DrawingArgs) -> Result<(), CliError> {
-    let background = parse_background(&a.background)?;
-    if !a.out.any() && a.json.is_none() {
+fn drawing(a: DrawingCommand) -> Result<(), CliError> {
+    if !a.export.any() && a.json.is_none() {
         return Err(CliError::Input(
             "say what to write: --gif OUT.gif, --sheet OUT.png or --json KEYS.json".into(),
         ));
@@ -1052,22 +1066,16 @@ fn drawing(a: DrawingArgs) -> Result<(), CliError> {
         .map(|f| deformer.inverted_triangles(&f.positions))
         .max()
         .unwrap_or(0);
-    if a.out.any() {
-        let region = &deformer.decomposition().region;
-        let list: Vec<PosedFrame> = animation
-            .iter()
-            .map(|f| PosedFrame {
-                positions: to_f32(&f.positions),
-                order: depth::draw_order(&model.triangles, region, &f.depth),
-            })
-            .collect();
+    if a.export.any() {
+        let settings = a.export.settings(None, &model)?;
+        let list = posed_frames(&deformer, &animation);
         write_animation(
-            &a.out,
+            &a.export,
             &model,
             &picture,
             &list,
             motion.fps as f32,
-            background,
+            settings,
         )?;
     }
     let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();

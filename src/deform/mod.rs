@@ -5,6 +5,7 @@
 pub mod blend;
 pub mod depth;
 pub mod inbetween;
+pub mod posed;
 pub mod stage1;
 pub mod stage2;
 pub mod tune;
@@ -514,6 +515,16 @@ impl Deformer {
 
     pub fn decomposition(&self) -> &Decomposition {
         &self.decomposition
+    }
+
+    /// A shape at region depths `depth`, ready to draw (§3.4's back-to-front order).
+    pub fn posed(&self, positions: &[DVec2], depth: &[f32]) -> posed::PosedFrame {
+        posed::PosedFrame::new(
+            positions,
+            &self.triangles,
+            &self.decomposition.region,
+            depth,
+        )
     }
 
     pub fn rest(&self) -> &[DVec2] {

@@ -9,10 +9,11 @@ mod project;
 mod timeline;
 
 pub use project::{Project, FORMAT as PROJECT_FORMAT, VERSION as PROJECT_VERSION};
-pub use timeline::Timeline;
 use timeline::{Around, SolvedKey};
+pub use timeline::{Playback, Timeline, FPS_RANGE};
 
 use crate::deform::{depth, DeformError, DeformParams, Deformer};
+use crate::export::settings::ExportSettings;
 use crate::rig::{posing, Key, Pose, Rig, RigError, Tune};
 use crate::sample;
 use crate::template::mask::decode_image;
@@ -97,6 +98,14 @@ pub struct Document {
     /// Models of recent states and models built elsewhere (the page's worker), so undo and a
     /// model offered ahead of its command need no build.
     models: Vec<(ModelKey, Model)>,
+    /// How the animation is exported: saved with the project, not an undo step.
+    export: ExportSettings,
+    /// Fields of the opened project this version does not know, written back as they were.
+    unknown: serde_json::Map<String, serde_json::Value>,
+    /// The minor version of the opened project (`project::MINOR` or newer).
+    minor: u32,
+    /// What the user should be told about the project last opened.
+    note: Option<String>,
 }
 
 /// What a model is built from: the picture (by identity), its settings and the brush strokes.
@@ -206,6 +215,10 @@ impl Document {
             picture_serial: 0,
             solved: RefCell::new(Vec::new()),
             models: Vec::new(),
+            export: ExportSettings::default(),
+            unknown: serde_json::Map::new(),
+            minor: 0,
+            note: None,
         })
     }
 
@@ -629,6 +642,23 @@ impl Document {
 
     pub fn revision(&self) -> u64 {
         self.revision
+    }
+
+    pub fn export_settings(&self) -> &ExportSettings {
+        &self.export
+    }
+
+    /// New export settings, checked first; saved with the project (a change the autosave sees),
+    /// but not an undo step: undo is for the animation.
+    pub fn set_export_settings(&mut self, settings: ExportSettings) -> Result<(), DocError> {
+        settings
+            .validate()
+            .map_err(|e| DocError::Json(format!("export settings: {e}")))?;
+        if settings != self.export {
+            self.export = settings;
+            self.revision += 1;
+        }
+        Ok(())
     }
 
     /// Changes whenever another picture comes in (opened, or brought back by undo).

@@ -6,6 +6,7 @@
 
 use super::{DocError, Document, State, Timeline};
 use crate::deform::DeformParams;
+use crate::export::settings::ExportSettings;
 use crate::rig::{Key, Rig};
 use crate::sample;
 use crate::template::mask::decode_image;
@@ -16,8 +17,13 @@ use std::sync::Arc;
 
 /// What a project file says it is.
 pub const FORMAT: &str = "skelanim-project";
-/// The newest version this build writes and reads.
+/// The newest version this build writes and reads; a newer one may have changed any field's
+/// meaning, so it is refused.
 pub const VERSION: u32 = 1;
+/// Additions within a version: a project of a newer minor version only has fields this build
+/// does not know, which it opens and keeps as they were. 1 added the timeline's playback and
+/// the export settings.
+pub const MINOR: u32 = 1;
 
 /// A saved document. `picture` is absent for the built-in sample (and in the page's autosave,
 /// which stores the picture's bytes apart).
@@ -25,6 +31,8 @@ pub const VERSION: u32 = 1;
 pub struct Project {
     pub format: String,
     pub version: u32,
+    #[serde(default)]
+    pub minor: u32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub picture: Option<String>,
     /// The picture is the built-in sample (drawn again on opening rather than stored).
@@ -45,6 +53,11 @@ pub struct Project {
     pub timeline: Timeline,
     #[serde(default)]
     pub frame: i64,
+    #[serde(default)]
+    pub export: ExportSettings,
+    /// Whatever else the file holds (written by a newer skelanim), kept to be written back.
+    #[serde(flatten)]
+    pub unknown: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Project {
@@ -67,6 +80,14 @@ impl Project {
         }
         serde_json::from_value(value)
             .map_err(|e| DocError::Json(format!("the project file is broken: {e}")))
+    }
+
+    /// What the user should be told on opening it, if anything: a project from a newer minor
+    /// version opens, and keeps what this version does not know.
+    pub fn note(&self) -> Option<String> {
+        (self.version == VERSION && self.minor > MINOR || !self.unknown.is_empty()).then(|| {
+            "This project was saved by a newer skelanim: it opens here, and what this version does not know is kept as it was.".to_string()
+        })
     }
 
     pub fn is_project(value: &serde_json::Value) -> bool {
@@ -95,7 +116,15 @@ impl Document {
             deform: s.deform,
             timeline: s.timeline,
             frame: self.frame,
+            minor: MINOR.max(self.minor),
+            export: self.export.clone(),
+            unknown: self.unknown.clone(),
         }
+    }
+
+    /// What to tell the user about the project last opened (see `Project::note`).
+    pub fn project_note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// The bytes the picture was opened from (`None` for the built-in sample).
@@ -111,6 +140,7 @@ impl Document {
         project: Project,
         picture: Option<&[u8]>,
     ) -> Result<(), DocError> {
+        let note = project.note();
         let bytes: Option<Arc<[u8]>> = match (&project.picture, picture) {
             (Some(b64), _) => Some(
                 base64::engine::general_purpose::STANDARD
@@ -172,11 +202,21 @@ impl Document {
                 )));
             }
         }
+        project
+            .export
+            .validate()
+            .map_err(|e| DocError::Json(format!("the project's export settings: {e}")))?;
         let frame = self.frame;
         self.frame = project.frame.clamp(0, i64::from(state.timeline.length) - 1);
         let r = self.command("Open a project", state);
-        if r.is_err() {
-            self.frame = frame;
+        match r {
+            Ok(()) => {
+                self.note = note;
+                self.export = project.export;
+                self.unknown = project.unknown;
+                self.minor = project.minor;
+            }
+            Err(_) => self.frame = frame,
         }
         r
     }
@@ -229,6 +269,47 @@ mod tests {
         let s = Document::sample(ModelParams::default()).unwrap();
         let text = serde_json::to_vec(&s.project(true)).unwrap();
         assert!(Document::restore(Project::parse(&text).unwrap(), None).is_ok());
+    }
+
+    #[test]
+    fn a_newer_minor_version_opens_with_a_note_and_keeps_what_it_does_not_know() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        d.set_timeline(Timeline {
+            playback: crate::export::timing::Playback::Pingpong,
+            ..Timeline::default()
+        })
+        .unwrap();
+        let mut settings = d.export_settings().clone();
+        settings.sheet.padding = 7;
+        d.set_export_settings(settings).unwrap();
+        let mut value = serde_json::to_value(d.project(true)).unwrap();
+        value["minor"] = serde_json::json!(MINOR + 3);
+        value["layers"] = serde_json::json!([{"name": "hat", "opacity": 0.5}]);
+        let text = serde_json::to_vec(&value).unwrap();
+        let project = Project::parse(&text).unwrap();
+        assert!(project.note().unwrap().contains("newer skelanim"));
+        let back = Document::restore(project, None).unwrap();
+        assert!(back.project_note().is_some());
+        assert_eq!(
+            back.timeline().playback,
+            crate::export::timing::Playback::Pingpong
+        );
+        assert_eq!(back.export_settings().sheet.padding, 7);
+        // Saved again, the unknown field and the newer minor version are still there.
+        let again = serde_json::to_value(back.project(true)).unwrap();
+        assert_eq!(again["layers"], value["layers"]);
+        assert_eq!(again["minor"], MINOR + 3);
+        // This version's own files carry no note.
+        let own = Project::parse(&serde_json::to_vec(&d.project(true)).unwrap()).unwrap();
+        assert!(own.note().is_none());
+        // Bad export settings in a project are refused like any other broken field.
+        value["export"]["width"] = serde_json::json!(0);
+        let bad = Project::parse(&serde_json::to_vec(&value).unwrap()).unwrap();
+        assert!(d
+            .open_project(bad, None)
+            .unwrap_err()
+            .to_string()
+            .contains("export settings"));
     }
 
     #[test]

@@ -4,7 +4,9 @@
 //! playback cost one Stage 1 and a blend of displacements per frame.
 
 use super::{rest_shape, DocError, Document, Shape};
+use crate::deform::posed::{FrameSource, PosedFrame};
 use crate::deform::{depth, Deformer, KeyShape};
+pub use crate::export::timing::Playback;
 use crate::rig::{Ease, Key, Keys, Pose, RigError, MAX_FRAMES};
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +19,8 @@ pub struct Timeline {
     pub fps: f32,
     /// Frames on the timeline (at least one past the last key).
     pub length: u32,
+    /// How the animation plays: over and over, there and back, or once. Exports follow it.
+    pub playback: Playback,
 }
 
 impl Default for Timeline {
@@ -24,6 +28,7 @@ impl Default for Timeline {
         Timeline {
             fps: 12.0,
             length: 24,
+            playback: Playback::Loop,
         }
     }
 }
@@ -178,11 +183,14 @@ impl Document {
                 .map_err(|e| RigError::Key(k, Box::new(e)))?;
         }
         let mut s = self.state.clone();
+        // The timeline ends at the last key, as `skelanim animate` renders it.
         if let Some(last) = keys.keys.last() {
-            s.timeline.length = s.timeline.length.max(last.frame as u32 + 1);
+            s.timeline.length = last.frame as u32 + 1;
         }
         s.keys = keys.keys;
-        self.command("Open keys", s)
+        self.command("Open keys", s)?;
+        let frame = self.frame.min(i64::from(self.state.timeline.length) - 1);
+        self.go_to(frame)
     }
 
     /// Puts a motion on the character (§4.2): its poses as keys, one a frame, at its rate, on a
@@ -198,6 +206,7 @@ impl Document {
         let timeline = Timeline {
             fps: fps.clamp(1.0, 60.0),
             length,
+            ..self.state.timeline
         };
         timeline.validate()?;
         let mut s = self.state.clone();
@@ -221,6 +230,21 @@ impl Document {
     /// The shape at the current frame, from the committed keys.
     pub(super) fn committed_shape(&self) -> Shape {
         self.shape_at(self.frame)
+    }
+
+    /// Frame `frame` of the timeline as every renderer draws it: the shape there (as
+    /// `shape_at`) with its triangles back to front by that frame's depths (§3.4).
+    pub fn posed_frame(&self, frame: i64) -> PosedFrame {
+        let shape = self.shape_at(frame);
+        match (&self.deformer, self.depth_at(frame)) {
+            (Some(d), Some(depth)) if shape.positions.len() == self.model.vertices.len() => {
+                d.posed(&shape.positions, &depth)
+            }
+            _ => PosedFrame {
+                positions: self.model.vertices.clone(),
+                order: self.model.triangles.clone(),
+            },
+        }
     }
 
     /// The shape at any frame: a key solved in full (both stages, its fine tuning, the overlap
@@ -313,11 +337,52 @@ pub(super) fn around(keys: &[Key], frame: i64) -> Around {
     }
 }
 
+impl FrameSource for Document {
+    /// Every frame of the timeline.
+    fn frame_count(&self) -> usize {
+        self.state.timeline.length as usize
+    }
+
+    fn posed_frame(&self, k: usize) -> PosedFrame {
+        Document::posed_frame(self, k as i64)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rig::posing;
     use crate::ModelParams;
+
+    #[test]
+    fn opened_keys_end_the_timeline_at_their_last_key_and_every_frame_draws_every_triangle() {
+        let mut d = Document::sample(ModelParams::default()).unwrap();
+        let rig = d.rig().cloned().unwrap();
+        let raised = posing::drag_joint(&rig, &rig.joints, 8, [470.0, 140.0], false).unwrap();
+        let key = |frame: i64, joints: &[[f32; 2]]| Key {
+            frame,
+            joints: joints.to_vec(),
+            ..Default::default()
+        };
+        assert_eq!(d.timeline().length, 24);
+        d.set_keys(Keys {
+            keys: vec![key(0, &rig.joints), key(12, &raised)],
+        })
+        .unwrap();
+        // As `skelanim animate` renders it: 13 frames, not the 24 the timeline had.
+        assert_eq!(d.timeline().length, 13);
+        let mut triangles = d.model().triangles.clone();
+        triangles.sort_unstable();
+        for f in [0, 6, 12] {
+            let posed = d.posed_frame(f);
+            assert_eq!(posed.positions.len(), d.model().vertices.len());
+            let mut order = posed.order.clone();
+            order.sort_unstable();
+            assert_eq!(order, triangles, "frame {f}");
+        }
+        assert_ne!(d.posed_frame(0).positions, d.posed_frame(12).positions);
+        assert_eq!(FrameSource::frame_count(&d), 13);
+    }
 
     fn gap(a: &[glam::DVec2], b: &[glam::DVec2]) -> f64 {
         a.iter()
@@ -393,13 +458,15 @@ mod tests {
         assert!(d
             .set_timeline(Timeline {
                 fps: 12.0,
-                length: 10
+                length: 10,
+                ..Timeline::default()
             })
             .is_err());
         assert!(d
             .set_timeline(Timeline {
                 fps: f32::NAN,
-                length: 30
+                length: 30,
+                ..Timeline::default()
             })
             .is_err());
         let mut wrong = before.clone();

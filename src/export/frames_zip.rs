@@ -1,7 +1,7 @@
 //! PNG frames in one zip: each frame a PNG named as in the sprite sheet's atlas, stored without
 //! compression (the PNGs are compressed already, so deflating them again only costs time).
 
-use super::sheet::frame_name;
+use super::encode::{Encoder, Output};
 use super::ExportError;
 use image::RgbaImage;
 use std::io::{Cursor, Write};
@@ -14,6 +14,8 @@ fn err(e: impl std::fmt::Display) -> ExportError {
 pub struct FramesZip {
     zip: zip::ZipWriter<Cursor<Vec<u8>>>,
     count: u32,
+    /// Frames to add, once the export has told it (`Encoder::step`).
+    total: usize,
 }
 
 impl Default for FramesZip {
@@ -21,6 +23,7 @@ impl Default for FramesZip {
         FramesZip {
             zip: zip::ZipWriter::new(Cursor::new(Vec::new())),
             count: 0,
+            total: 0,
         }
     }
 }
@@ -48,6 +51,29 @@ impl FramesZip {
     pub fn finish(self) -> Result<Vec<u8>, ExportError> {
         Ok(self.zip.finish().map_err(err)?.into_inner())
     }
+}
+
+impl Encoder for FramesZip {
+    fn step(&mut self, frames: &[RgbaImage]) -> Result<bool, ExportError> {
+        self.total = frames.len();
+        if let Some(f) = frames.get(self.count as usize) {
+            self.add(f)?;
+        }
+        Ok(self.count as usize >= frames.len())
+    }
+
+    fn progress(&self) -> f64 {
+        f64::from(self.count) / self.total.max(1) as f64
+    }
+
+    fn finish(self: Box<Self>) -> Result<Output, ExportError> {
+        Ok(Output::file((*self).finish()?))
+    }
+}
+
+/// The name of frame `k` in the zip.
+pub fn frame_name(k: u32) -> String {
+    format!("frame_{k:04}.png")
 }
 
 #[cfg(test)]

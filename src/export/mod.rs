@@ -1,11 +1,17 @@
-//! §3.5 An animation leaving the tool: its frames, rendered by the page's (or the CLI's) renderer,
-//! written as a looping GIF with one palette for the whole animation, or as a sprite sheet with
-//! an atlas that game engines read. Pure pixels in, bytes out: no GPU and no web types here.
+//! §3.5 An animation leaving the tool. `job` renders the document's frames (one frame pipeline
+//! for the page and the CLI) and hands them to an encoder behind one trait (`encode`): a GIF
+//! with one palette, an APNG, a sprite sheet with an atlas engines read, or PNG frames in a zip.
+//! The encoders are pure pixels in, bytes out; no web types anywhere here.
 
+pub mod apng;
+pub mod encode;
 pub mod frames_zip;
 pub mod gif;
+pub mod job;
 pub mod png_rows;
+pub mod settings;
 pub mod sheet;
+pub mod timing;
 
 use image::RgbaImage;
 
@@ -45,11 +51,6 @@ pub fn unpremultiply(img: &mut RgbaImage) {
             }
         }
     }
-}
-
-/// The frame delay in milliseconds at a frame rate.
-pub fn frame_ms(fps: f32) -> u32 {
-    (1000.0 / f64::from(fps.clamp(1.0, 100.0))).round() as u32
 }
 
 fn same_size(frames: &[RgbaImage]) -> Result<(u32, u32), ExportError> {

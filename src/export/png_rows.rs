@@ -13,7 +13,7 @@ const ROWS_PER_STEP: u32 = 256;
 
 /// The growing file, shared with the stream that writes it.
 #[derive(Clone, Default)]
-struct Shared(Rc<RefCell<Vec<u8>>>);
+pub(super) struct Shared(pub(super) Rc<RefCell<Vec<u8>>>);
 
 impl Write for Shared {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {

@@ -8,18 +8,23 @@ use crate::template::Model;
 use image::RgbaImage;
 
 /// Opens the default native adapter and device.
-pub fn native_renderer() -> Result<Renderer, RenderError> {
+pub fn native_device() -> Result<(wgpu::Device, wgpu::Queue), RenderError> {
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter =
         pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
             .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
-    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("skelanim"),
         required_limits: adapter.limits(),
         ..Default::default()
     }))
-    .map_err(|e| RenderError::Device(e.to_string()))?;
+    .map_err(|e| RenderError::Device(e.to_string()))
+}
+
+/// A renderer on the default native device.
+pub fn native_renderer() -> Result<Renderer, RenderError> {
+    let (device, queue) = native_device()?;
     Ok(Renderer::new(device, queue, FORMAT))
 }
 
@@ -55,44 +60,4 @@ pub fn render_to_image(
     let mut target = Readback::new(renderer, fit.target)?;
     target.render(renderer, fit, textured, backdrop);
     target.finish(renderer)
-}
-
-/// One frame to draw: the posed vertex positions and the triangles in draw order (back first).
-pub struct PosedFrame {
-    pub positions: Vec<[f32; 2]>,
-    pub order: Vec<[u32; 3]>,
-}
-
-/// Draws animation frames over
-/// `background` (transparent with `None`) at `size`, as the page's export does, and returns them
-/// with straight alpha.
-pub fn render_frames(
-    renderer: &mut Renderer,
-    model: &Model,
-    picture: &RgbaImage,
-    frames: &[PosedFrame],
-    size: [u32; 2],
-    background: Option<[u8; 3]>,
-) -> Result<Vec<RgbaImage>, RenderError> {
-    let fit = Fit::contain([model.width, model.height], size, 0.0);
-    let image = [model.width, model.height];
-    renderer.set_image(picture);
-    renderer.set_overlay(&[]);
-    renderer.set_background(background);
-    let mut target = Readback::new(renderer, size)?;
-    let mut out = Vec::with_capacity(frames.len());
-    for f in frames {
-        renderer.set_mesh(
-            &textured(&f.positions, &model.vertices, image),
-            &f.order,
-            image,
-        );
-        target.render(renderer, &fit, true, false);
-        let mut img = target.finish(renderer)?;
-        if background.is_none() {
-            crate::export::unpremultiply(&mut img);
-        }
-        out.push(img);
-    }
-    Ok(out)
 }

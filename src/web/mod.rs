@@ -5,7 +5,6 @@
 //! A lost GPU device costs only the viewport: the page makes a new one and attaches it.
 
 mod capture;
-mod export;
 mod modeller;
 mod panic;
 #[cfg(feature = "bench")]
@@ -21,7 +20,10 @@ pub use viewport::Viewport;
 
 use crate::capture::retarget::Follow;
 use crate::deform::depth;
-use crate::doc::{DocError, Document, Project, Timeline, Timings, PROJECT_FORMAT};
+use crate::doc::{DocError, Document, Playback, Project, Timeline, Timings, PROJECT_FORMAT};
+use crate::export::encode::{Kind, Plan};
+use crate::export::job::ExportJob;
+use crate::export::settings::ExportSettings;
 use crate::render::scene::{overlay, textured, underlay, OnionSkin, Scene, TexVertex};
 use crate::render::{Fit, ViewOptions};
 use crate::rig::body::exits_of;
@@ -112,7 +114,7 @@ pub struct App {
     onion_count: u32,
     onion: Option<(u64, i64, Vec<OnionSkin>)>,
     /// An export on its way.
-    export: Option<export::Export>,
+    export: Option<ExportJob>,
 }
 
 #[wasm_bindgen]
@@ -252,6 +254,12 @@ impl App {
 
     // ---- files ----
 
+    /// What to tell the user about the project last opened or restored: one from a newer
+    /// minor version opens, keeping what this version does not know.
+    pub fn project_note(&self) -> Option<String> {
+        self.doc.project_note().map(str::to_string)
+    }
+
     /// Opens a file by its content: a picture, a rig.json or a pose.json. Returns "picture",
     /// "rig" or "pose"; on error nothing changes.
     pub fn open_file(&mut self, bytes: &[u8]) -> Result<String, JsError> {
@@ -390,32 +398,13 @@ impl App {
 
     // ---- §3.5 export ----
 
-    /// Starts exporting every frame of the timeline as `kind` ("gif", "sheet" or "frames") at
-    /// `width`×`height` over `background` (an RGB triple; none for transparency). Then call
-    /// `export_step` until it returns 1 and take `export_file`.
-    pub fn export_begin(
-        &mut self,
-        kind: &str,
-        width: u32,
-        height: u32,
-        background: Option<Vec<u8>>,
-    ) -> Result<(), JsError> {
-        let kind = match kind {
-            "gif" => export::Kind::Gif,
-            "sheet" => export::Kind::Sheet,
-            "frames" => export::Kind::Frames,
-            "pixels" => export::Kind::Pixels,
-            other => return Err(JsError::new(&format!("unknown export {other}"))),
-        };
-        let background = match background.as_deref() {
-            None => None,
-            Some(&[r, g, b]) => Some([r, g, b]),
-            Some(_) => {
-                return Err(JsError::new(
-                    "a background is three bytes: red, green, blue",
-                ))
-            }
-        };
+    /// Starts exporting every frame of the timeline as `kind` ("gif", "apng", "sheet",
+    /// "frames" or "pixels") with `settings` (`ExportSettings`; the page's video asks for
+    /// "pixels" at even sides over a colour). Then call `export_step` until it returns 1 and take
+    /// `export_file`.
+    pub fn export_begin(&mut self, kind: &str, settings: JsValue) -> Result<(), JsError> {
+        let kind = Kind::parse(kind).map_err(js_err)?;
+        let settings: ExportSettings = serde_wasm_bindgen::from_value(settings).map_err(js_err)?;
         let Some(g) = &self.gpu else {
             return Err(JsError::new(
                 "the renderer is restarting; try again in a moment",
@@ -423,12 +412,42 @@ impl App {
         };
         let device = g.renderer.device().clone();
         let queue = g.renderer.queue().clone();
+        let timeline = self.doc.timeline();
+        let plan = Plan {
+            count: timeline.length as usize,
+            fps: timeline.fps,
+            playback: timeline.playback,
+            settings,
+            sheet_name: "sheet.png".into(),
+        };
         self.export = None;
+        let m = self.doc.model();
         self.export = Some(
-            export::Export::new(&self.doc, device, queue, kind, [width, height], background)
+            ExportJob::new(device, queue, m, self.doc.picture_shared(), kind, &plan)
                 .map_err(js_err)?,
         );
         Ok(())
+    }
+
+    /// The document's export settings (`ExportSettings`), as saved with the project.
+    pub fn export_settings(&self) -> Result<JsValue, JsError> {
+        to_js(self.doc.export_settings())
+    }
+
+    /// Keeps the Export panel's settings with the document (checked first).
+    pub fn set_export_settings(&mut self, settings: JsValue) -> Result<(), JsError> {
+        let settings: ExportSettings = serde_wasm_bindgen::from_value(settings).map_err(js_err)?;
+        self.doc.set_export_settings(settings).map_err(js_err)
+    }
+
+    /// The timeline's frames in the order one play shows them (a ping-pong there and back).
+    pub fn play_order(&self) -> Vec<u32> {
+        let t = self.doc.timeline();
+        t.playback
+            .sequence(t.length as usize)
+            .into_iter()
+            .map(|k| k as u32)
+            .collect()
     }
 
     /// One piece of the export's work; how far it is, 0 to 1.
@@ -436,7 +455,7 @@ impl App {
         let Some(e) = &mut self.export else {
             return Err(JsError::new("no export is running"));
         };
-        match e.step(&self.doc) {
+        match e.step(&self.doc, false) {
             Ok(p) => Ok(p),
             Err(err) => {
                 self.export = None;
@@ -450,15 +469,15 @@ impl App {
         self.export
             .as_ref()
             .and_then(|e| e.result())
-            .map(|(b, _)| b.to_vec())
+            .map(|r| r.file.clone())
     }
 
-    /// A sprite sheet's atlas (TexturePacker hash JSON).
+    /// A sprite sheet's atlas (JSON).
     pub fn export_atlas(&self) -> Option<String> {
         self.export
             .as_ref()
             .and_then(|e| e.result())
-            .and_then(|(_, a)| a.map(str::to_string))
+            .and_then(|r| r.atlas.clone())
     }
 
     /// Frame `k` of a finished "pixels" export, as RGBA bytes.
@@ -607,9 +626,20 @@ impl App {
         Ok(())
     }
 
-    pub fn set_timeline(&mut self, fps: f32, length: u32) -> Result<(), JsError> {
+    /// The frame rate, length and playback ("loop", "pingpong" or "once").
+    pub fn set_timeline(
+        &mut self,
+        fps: f32,
+        length: u32,
+        playback: JsValue,
+    ) -> Result<(), JsError> {
+        let playback: Playback = serde_wasm_bindgen::from_value(playback).map_err(js_err)?;
         self.doc
-            .set_timeline(Timeline { fps, length })
+            .set_timeline(Timeline {
+                fps,
+                length,
+                playback,
+            })
             .map_err(js_err)?;
         self.after_edit();
         Ok(())

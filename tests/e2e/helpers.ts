@@ -1,5 +1,6 @@
 // Helpers for the browser tests: pictures made on the fly, and reading what the canvas shows.
 import { expect, type Page } from "@playwright/test";
+import { readFileSync } from "node:fs";
 import { PNG } from "pngjs";
 
 /** A PNG of `w`×`h` pixels coloured by `f` (RGBA). */
@@ -136,4 +137,61 @@ export async function revisionAbove(page: Page, rev: number): Promise<void> {
 
 export async function revision(page: Page): Promise<number> {
   return Number(await page.locator("body").getAttribute("data-revision"));
+}
+
+/** Waits until the autosave has written the document as it is now. */
+export async function savedNow(page: Page): Promise<void> {
+  const now = await revision(page);
+  await expect.poll(async () => (await page.locator("body").getAttribute("data-saved")) ?? "").toMatch(new RegExp(`^${now}:`));
+}
+
+const frameCell = (page: Page, f: number) => page.locator(`#frames [data-frame="${f}"]`);
+
+/** The sample with its right hand keyed up at frame 0 and down at frame 6, on a 7-frame
+ * timeline, to export at 160×160. */
+export async function twoKeys(page: Page): Promise<void> {
+  await openPage(page);
+  for (const [f, y] of [[0, 140], [6, 420]] as const) {
+    await frameCell(page, f).click();
+    const rev = await revision(page);
+    await drag(page, await jointOnPage(page, 8), await imageOnPage(page, 470, y), 8);
+    await revisionAbove(page, rev);
+  }
+  await page.locator("#length").fill("7");
+  await page.locator("#length").press("Enter");
+  await expect(page.locator("#frames .frame")).toHaveCount(7);
+  await page.locator("#export-width").fill("160");
+  await page.locator("#export-height").fill("160");
+}
+
+/** Clicks `button` and collects the `count` files it downloads, by name. */
+export async function downloads(page: Page, button: string, count: number): Promise<Map<string, Buffer>> {
+  const files = new Map<string, Buffer>();
+  const got = new Promise<void>((resolve) => {
+    page.on("download", async (d) => {
+      files.set(d.suggestedFilename(), readFileSync(await d.path()));
+      if (files.size === count) resolve();
+    });
+  });
+  await page.getByRole("button", { name: button }).click();
+  await got;
+  return files;
+}
+
+
+/** The entries of a zip, read from its local file headers: name, compression method, data. */
+export function zipEntries(zip: Buffer): { name: string; method: number; data: Buffer }[] {
+  const out = [];
+  let at = 0;
+  while (zip.readUInt32LE(at) === 0x04034b50) {
+    const method = zip.readUInt16LE(at + 8);
+    const size = zip.readUInt32LE(at + 18);
+    const nameLength = zip.readUInt16LE(at + 26);
+    const extra = zip.readUInt16LE(at + 28);
+    const name = zip.subarray(at + 30, at + 30 + nameLength).toString();
+    const start = at + 30 + nameLength + extra;
+    out.push({ name, method, data: zip.subarray(start, start + size) });
+    at = start + size;
+  }
+  return out;
 }

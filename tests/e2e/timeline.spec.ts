@@ -101,6 +101,8 @@ test("a key dragged along the strip moves, keys.json saves and opens back, and a
   await page.locator("#open-file").setInputFiles({ name: "keys.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(keys)) });
   await expect(page.locator("#hint")).toContainText("Opened the keys");
   await expect(cell(page, 10)).toHaveClass(/key/);
+  // The timeline now ends at the last key, as `skelanim animate` renders the same keys.
+  await expect(page.locator("#frames .frame")).toHaveCount(11);
 
   const wrong = { keys: [{ frame: 0, joints: [[1, 2]] }] };
   await page.locator("#open-file").setInputFiles({ name: "bad.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(wrong)) });

@@ -2,7 +2,7 @@
 // Delete key, each segment's timing, the frame rate and length, playback (loop, ping-pong or
 // once; Space plays and pauses), and onion skins. Keys are dragged along the strip to move
 // them (Alt copies). Frames between keys show the in-betweens the document computes.
-import type { Ease } from "../engine";
+import type { Ease, Playback as LoopMode } from "../engine";
 import type { Store } from "../store";
 import { byId } from "./dom";
 
@@ -12,11 +12,11 @@ export interface TimelineActions {
   deleteKey(frame: number): void;
   moveKey(from: number, to: number, copy: boolean): void;
   setEase(frame: number, ease: Ease): void;
-  setTimeline(fps: number, length: number): void;
+  setTimeline(fps: number, length: number, playback: LoopMode): void;
   setOnion(count: number): void;
 }
 
-export type LoopMode = "loop" | "pingpong" | "once";
+export type { LoopMode };
 
 /** The frame after `frame` in playback, and the direction to go on in (1 or −1); null stops. */
 export function nextFrame(frame: number, dir: number, length: number, mode: LoopMode): [number, number] | null {
@@ -77,7 +77,7 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
     if (due > steps) {
       let f = frame();
       for (; steps < due; steps++) {
-        const next = nextFrame(f, dir, s.timeline.length, loop.value as LoopMode);
+        const next = nextFrame(f, dir, s.timeline.length, s.timeline.playback);
         if (!next) {
           act.goTo(f);
           return stop();
@@ -122,10 +122,12 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
   const settings = () => {
     const f = Number(fps.value);
     const n = Math.round(Number(length.value));
-    act.setTimeline(Number.isFinite(f) ? f : 12, Number.isFinite(n) ? n : 24);
+    act.setTimeline(Number.isFinite(f) ? f : 12, Number.isFinite(n) ? n : 24, loop.value as LoopMode);
   };
   fps.addEventListener("change", settings);
   length.addEventListener("change", settings);
+  // Saved with the project: every export plays as the timeline does.
+  loop.addEventListener("change", settings);
   const onionChanged = () => {
     const n = Math.min(5, Math.max(1, Math.round(Number(onionCount.value)) || 1));
     act.setOnion(onion.checked ? n : 0);
@@ -215,6 +217,7 @@ export function timelinePanel(store: Store, act: TimelineActions): Playback {
     byId<HTMLButtonElement>("delete-key").disabled = !sum.keyed;
     if (document.activeElement !== fps) fps.value = String(sum.timeline.fps);
     if (document.activeElement !== length) length.value = String(n);
+    loop.value = sum.timeline.playback;
   });
   return playback;
 }
