@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-600}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(picture gif files deform track)
+[ ${#targets[@]} -eq 0 ] && targets=(picture gif files deform track bvh)
 export RUSTC_BOOTSTRAP=1
 cargo fuzz build -O -a -s none || exit 1
 for t in "${targets[@]}"; do

@@ -4,6 +4,7 @@
 //! and bones) and track.json (the tracked joints and their confidence per frame).
 
 pub mod background;
+pub mod bvh;
 pub mod chains;
 pub mod figure;
 pub mod frames;
