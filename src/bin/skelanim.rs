@@ -5,6 +5,8 @@
 
 use clap::{Parser, Subcommand};
 use serde::Serialize;
+use skelanim::capture::bvh::{self, View};
+use skelanim::capture::library::Motion;
 use skelanim::capture::retarget::Follow;
 use skelanim::deform::inbetween::Frame;
 use skelanim::deform::posed::{FrameSource, PosedFrame};
@@ -182,8 +184,16 @@ struct AnimateArgs {
     #[arg(long)]
     rig: Option<PathBuf>,
     /// keys.json: {"keys": [{"frame": 0, "joints": [[x,y],...]}, ...]}
-    #[arg(long)]
+    #[arg(long, conflicts_with = "motion")]
     keys: Option<PathBuf>,
+    /// Instead of keys, a motion put on the rig (§4.2): a BVH file or a built-in motion's name.
+    #[arg(long)]
+    motion: Option<String>,
+    #[command(flatten)]
+    bvh: BvhFlags,
+    /// What each bone takes from --motion: "turns" or "directions" (as `drawing`).
+    #[arg(long, default_value = "turns", value_parser = parse_follow)]
+    follow: Follow,
     /// Frames between consecutive keys (default: one frame per frame number).
     #[arg(long)]
     inbetweens: Option<usize>,
@@ -229,13 +239,74 @@ struct TrackArgs {
     settings: Vec<String>,
 }
 
+/// How a BVH motion-capture file becomes a motion.
+#[derive(clap::Args)]
+struct BvhFlags {
+    /// The plane a BVH motion is seen on: front, side, or auto (where it spreads most).
+    #[arg(long, default_value = "auto", value_parser = parse_view)]
+    view: View,
+    /// Keep the performer's travel across the picture (by default the motion stays on the spot).
+    #[arg(long)]
+    travel: bool,
+    /// Where in the take to start, in seconds.
+    #[arg(long, default_value_t = 0.0)]
+    start: f64,
+    /// Where in the take to end, in seconds (default: its end).
+    #[arg(long)]
+    end: Option<f64>,
+    /// The file's joint for an end it cannot tell, END=JOINT (END: head, left_hand, right_hand,
+    /// left_foot, right_foot); repeatable.
+    #[arg(long = "map")]
+    map: Vec<String>,
+}
+
+impl BvhFlags {
+    /// The motion `spec` names: a .bvh file, else a built-in motion; BVH resampled to `fps`.
+    fn motion(&self, spec: &str, fps: u32) -> Result<(Motion, String), CliError> {
+        let path = Path::new(spec);
+        let is_file = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+        if !is_file {
+            let m = skelanim::capture::library::stored(spec)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            return Ok((m, spec.to_string()));
+        }
+        let mut options = bvh::Choices {
+            view: self.view,
+            start: self.start,
+            end: self.end,
+            travel: self.travel,
+            ..bvh::Choices::default()
+        };
+        let bad = |e: skelanim::capture::bvh::BvhError| CliError::Input(format!("{spec}: {e}"));
+        options.map(&self.map).map_err(bad)?;
+        let name = path
+            .file_stem()
+            .map_or_else(|| spec.to_string(), |s| s.to_string_lossy().into_owned());
+        let imported = bvh::open(&read_input(path)?, &name, &options, fps).map_err(bad)?;
+        let summary = format!("{spec} ({})", imported.summary());
+        Ok((imported.motion, summary))
+    }
+}
+
+fn parse_view(name: &str) -> Result<View, String> {
+    View::from_name(name).ok_or_else(|| format!("must be front, side or auto, got {name:?}"))
+}
+
 #[derive(clap::Args)]
 struct DrawingCommand {
     /// A photo or scan of a drawing (PNG, JPEG, BMP or GIF), or any character picture.
     image: PathBuf,
-    /// The built-in motion: walk, run, jump, wave, dance, jacks, zombie, hop or animal_walk.
+    /// The motion: a BVH motion-capture file (FILE.bvh), or a built-in motion: walk, run, jump,
+    /// wave, dance, jacks, zombie, hop or animal_walk.
     #[arg(long)]
     motion: String,
+    #[command(flatten)]
+    bvh: BvhFlags,
+    /// Frames a second a BVH motion is resampled to (and every motion plays at).
+    #[arg(long)]
+    fps: Option<u32>,
     /// Use this rig.json instead of the automatic rig.
     #[arg(long)]
     rig: Option<PathBuf>,
@@ -901,6 +972,9 @@ fn animate(
         input,
         rig,
         keys,
+        motion,
+        bvh,
+        follow,
         inbetweens,
         fps,
         meshing,
@@ -926,9 +1000,14 @@ fn animate(
     if bytes.first() == Some(&b'{') {
         // A project: its own picture, rig, keys, timeline and export settings, every timeline
         // frame drawn as the page's export draws it.
-        if rig.is_some() || keys.is_some() || inbetweens.is_some() || json.is_some() {
+        if rig.is_some()
+            || keys.is_some()
+            || motion.is_some()
+            || inbetweens.is_some()
+            || json.is_some()
+        {
             return Err(CliError::Input(
-                "a project has its own rig and keys: leave out --rig, --keys, --inbetweens and --json".into(),
+                "a project has its own rig and keys: leave out --rig, --keys, --motion, --inbetweens and --json".into(),
             ));
         }
         let project = Project::parse(&bytes).map_err(|e| CliError::Input(e.to_string()))?;
@@ -955,13 +1034,35 @@ fn animate(
         );
         return Ok(());
     }
-    let (Some(rig), Some(keys)) = (rig, keys) else {
+    let Some(rig) = rig.filter(|_| keys.is_some() || motion.is_some()) else {
         return Err(CliError::Input(
-            "a picture needs --rig RIG and --keys KEYS (or give a project file)".into(),
+            "a picture needs --rig RIG and --keys KEYS or --motion MOTION (or give a project file)"
+                .into(),
         ));
     };
-    let keys: Keys = read_json(&keys)?;
-    let (picture, rig, model) = load_rigged(&input, &rig, &meshing, |r, _| keys.validate(r))?;
+    let (picture, rig, model, keys, fps) = match (keys, motion) {
+        (Some(keys), _) => {
+            let keys: Keys = read_json(&keys)?;
+            let (picture, rig, model) =
+                load_rigged(&input, &rig, &meshing, |r, _| keys.validate(r))?;
+            (picture, rig, model, keys, fps)
+        }
+        (None, motion) => {
+            let spec = motion.unwrap_or_default();
+            let (motion, _) = bvh.motion(&spec, fps.map_or(24, |f| f.round() as u32))?;
+            let (picture, rig, model) = load_rigged(&input, &rig, &meshing, |_, _| Ok(()))?;
+            let moved = motion
+                .onto_any(&rig, &exits_of(&model, &rig), follow)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            (
+                picture,
+                rig,
+                model,
+                moved.keys,
+                Some(fps.unwrap_or(motion.fps as f32)),
+            )
+        }
+    };
     let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
     let animation = deformer.animate(&keys, inbetweens)?;
     let solve_ms = ms(t);
@@ -1018,8 +1119,8 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
             "say what to write: --gif OUT.gif, --sheet OUT.png or --json KEYS.json".into(),
         ));
     }
-    let motion = skelanim::capture::library::stored(&a.motion)
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    let fps = a.fps.map(|f| check_fps(f as f32)).transpose()?;
+    let (motion, what) = a.bvh.motion(&a.motion, fps.map_or(24, |f| f as u32))?;
     let t = Instant::now();
     let picture = decode_image(&read_input(&a.image)?)?;
     let model = a
@@ -1074,7 +1175,7 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
             &model,
             &picture,
             &list,
-            motion.fps as f32,
+            fps.unwrap_or(motion.fps as f32),
             settings,
         )?;
     }
@@ -1088,7 +1189,7 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
     println!(
         "{} frames of {} on the {how} rig ({} joints, {} bones; {} vertices, background {}), {:.0} ms, at most {inverted} folded triangles in a frame{turns}{}",
         animation.len(),
-        a.motion,
+        what,
         rig.joints.len(),
         rig.bones.len(),
         model.stats.vertices,

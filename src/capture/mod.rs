@@ -8,6 +8,7 @@ pub mod bvh;
 pub mod chains;
 pub mod figure;
 pub mod frames;
+pub mod ground;
 pub mod library;
 pub mod mapping;
 mod pixels;

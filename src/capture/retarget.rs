@@ -62,19 +62,32 @@ pub fn retarget(
     target_exits: &Exits,
     follow: Follow,
 ) -> Result<Keys, CaptureError> {
-    retarget_any(track, (bones, &Exits::new()), target, target_exits, follow).map(|r| r.keys)
+    retarget_any(
+        track,
+        (bones, &Anatomy::default()),
+        target,
+        target_exits,
+        follow,
+    )
+    .map(|r| r.keys)
 }
 
-/// As [`retarget`], for a source skeleton whose limbs leave its body at `source.1`, and which of
-/// the target's parts the motion had nothing for.
+/// As [`retarget`], for a source skeleton whose parts are `source.1` (its roles told from its
+/// first frame's shape where it names none, and then a target of the same shape taken bone for
+/// bone), and which of the target's parts the motion had nothing for.
 pub fn retarget_any(
     track: &Track,
-    (bones, source_exits): (&[[usize; 2]], &Exits),
+    (bones, parts): (&[[usize; 2]], &Anatomy),
     target: &Rig,
     target_exits: &Exits,
     follow: Follow,
 ) -> Result<ChainRetarget, CaptureError> {
-    match same_shape(track, bones, target, follow)? {
+    let named = !parts.roles.is_empty();
+    match if named {
+        None
+    } else {
+        same_shape(track, bones, target, follow)?
+    } {
         Some(keys) => Ok(ChainRetarget {
             keys,
             unmatched: Vec::new(),
@@ -84,8 +97,12 @@ pub fn retarget_any(
                 return Err(CaptureError::Retarget("the track has no frames".into()));
             };
             let source = Anatomy {
-                roles: assign(&first.joints, bones),
-                exits: source_exits.clone(),
+                roles: if named {
+                    parts.roles.clone()
+                } else {
+                    assign(&first.joints, bones)
+                },
+                exits: parts.exits.clone(),
             };
             let target_parts = Anatomy {
                 roles: target.roles(),

@@ -5,6 +5,7 @@
 //! model, the deformer, the shape) from scratch. A command that fails leaves the document as it
 //! was, so a bad file or gesture never costs the user's work.
 
+mod motions;
 mod project;
 mod timeline;
 
@@ -100,6 +101,8 @@ pub struct Document {
     models: Vec<(ModelKey, Model)>,
     /// How the animation is exported: saved with the project, not an undo step.
     export: ExportSettings,
+    /// Motion-capture files opened into the project (§4.2): saved with it, not an undo step.
+    motions: Vec<crate::capture::bvh::MotionFile>,
     /// Fields of the opened project this version does not know, written back as they were.
     unknown: serde_json::Map<String, serde_json::Value>,
     /// The minor version of the opened project (`project::MINOR` or newer).
@@ -180,6 +183,8 @@ pub struct Summary {
     /// Area of the shape over the rest area (1 is kept).
     pub area_ratio: f64,
     pub inverted_triangles: usize,
+    /// The motion-capture files opened into the project, by name.
+    pub motions: Vec<String>,
     /// Triangles that overlap another part.
     pub overlaps: usize,
     pub stage2_iterations: usize,
@@ -216,6 +221,7 @@ impl Document {
             solved: RefCell::new(Vec::new()),
             models: Vec::new(),
             export: ExportSettings::default(),
+            motions: Vec::new(),
             unknown: serde_json::Map::new(),
             minor: 0,
             note: None,
@@ -692,6 +698,7 @@ impl Document {
             refined: self.shape.refined,
             area_ratio,
             inverted_triangles: inverted,
+            motions: self.motions.iter().map(|m| m.name.clone()).collect(),
             overlaps: self.shape.overlapping.len(),
             stage2_iterations: self.shape.stage2_iterations,
             preserve_area: self.state.deform.preserve_area,

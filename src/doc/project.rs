@@ -55,6 +55,9 @@ pub struct Project {
     pub frame: i64,
     #[serde(default)]
     pub export: ExportSettings,
+    /// Motion-capture files opened into the project, each with the user's choices for it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motions: Vec<crate::capture::bvh::MotionFile>,
     /// Whatever else the file holds (written by a newer skelanim), kept to be written back.
     #[serde(flatten)]
     pub unknown: serde_json::Map<String, serde_json::Value>,
@@ -118,6 +121,7 @@ impl Document {
             frame: self.frame,
             minor: MINOR.max(self.minor),
             export: self.export.clone(),
+            motions: self.motions.clone(),
             unknown: self.unknown.clone(),
         }
     }
@@ -206,6 +210,7 @@ impl Document {
             .export
             .validate()
             .map_err(|e| DocError::Json(format!("the project's export settings: {e}")))?;
+        super::motions::check(&project.motions)?;
         let frame = self.frame;
         self.frame = project.frame.clamp(0, i64::from(state.timeline.length) - 1);
         let r = self.command("Open a project", state);
@@ -213,6 +218,7 @@ impl Document {
             Ok(()) => {
                 self.note = note;
                 self.export = project.export;
+                self.motions = project.motions;
                 self.unknown = project.unknown;
                 self.minor = project.minor;
             }

@@ -6,6 +6,7 @@
 
 mod capture;
 mod modeller;
+mod motions;
 mod panic;
 #[cfg(feature = "bench")]
 mod timing;

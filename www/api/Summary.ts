@@ -24,6 +24,10 @@ frame: number, keyed: boolean, keys: number[], eases: Array<Ease>, timeline: Tim
  */
 area_ratio: number, inverted_triangles: number, 
 /**
+ * The motion-capture files opened into the project, by name.
+ */
+motions: Array<string>, 
+/**
  * Triangles that overlap another part.
  */
 overlaps: number, stage2_iterations: number, preserve_area: boolean, 

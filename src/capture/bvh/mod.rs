@@ -3,12 +3,17 @@
 //! frame by frame by forward kinematics (`pose`), and seen flat from the front or the side the
 //! way a viewer would see the performer (`view`), ready to be retargeted like a tracked motion.
 
+pub mod motion;
 pub mod parse;
+pub mod parts;
 pub mod pose;
+pub mod synthetic;
 pub mod view;
 pub mod write;
 
+pub use motion::{open, Choices, Imported, MotionFile};
 pub use parse::{parse, Bvh, Channel, Joint};
+pub use view::View;
 
 /// Most frames a motion table may have (an hour at 60 fps; CMU's longest takes are ~10,000).
 pub const MAX_FRAMES: usize = 216_000;
@@ -24,4 +29,7 @@ pub enum BvhError {
     Motion(String),
     #[error("{0}")]
     Limit(String),
+    /// The skeleton's parts cannot be told, or a mapping names a joint it has not.
+    #[error("{0}")]
+    Parts(String),
 }

@@ -6,14 +6,18 @@
 //! side, jumping jacks from the front).
 
 use super::parse::Bvh;
+use super::parts::word;
 use super::pose::positions;
 use glam::DVec3;
 
 /// Which plane the motion is seen on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(test, derive(ts_rs::TS), ts(export, rename = "BvhView"))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum View {
     Front,
     Side,
+    #[default]
     Auto,
 }
 
@@ -57,22 +61,12 @@ pub fn side(name: &str) -> Option<bool> {
     }
 }
 
-/// The name with its side taken off, to pair a left joint with its right twin.
-fn unsided(name: &str) -> String {
-    let base = name.rsplit([':', '|']).next().unwrap_or(name);
-    let lower = base.to_ascii_lowercase();
-    for p in ["left", "right"] {
-        if let Some(rest) = lower.strip_prefix(p) {
-            return rest.to_string();
-        }
-    }
-    for s in ["_l", ".l", "_r", ".r"] {
-        if let Some(rest) = lower.strip_suffix(s) {
-            return rest.to_string();
-        }
-    }
-    lower[1..].to_string()
-}
+/// Where the limbs meet the body: the joints whose line across the body gives the performer's
+/// left.
+const SQUARE: [&str; 13] = [
+    "shoulder", "collar", "clavicle", "arm", "uparm", "upperarm", "humerus", "upleg", "thigh",
+    "hip", "hipjoint", "femur", "upperleg",
+];
 
 /// The performer's axes in a pose `p` of `bvh`'s joints.
 pub fn axes(bvh: &Bvh, p: &[DVec3]) -> Axes {
@@ -90,27 +84,38 @@ pub fn axes(bvh: &Bvh, p: &[DVec3]) -> Axes {
         .map(|h| p[h] - p[root])
         .filter(|d| d.length() > 1e-9)
         .map_or(DVec3::Y, |d| d.normalize());
-    // Left: the mean of every left joint less its right twin, across the up axis.
-    let mut across = DVec3::ZERO;
-    for (i, a) in bvh.joints.iter().enumerate() {
-        if side(&a.name) != Some(true) {
-            continue;
+    // Left: from the right shoulder to the left and the right hip to the left (the joints where
+    // the limbs meet the body, which stand square whatever the limbs do), else every left joint
+    // less its right twin.
+    let words: Vec<(Option<bool>, String)> = bvh.joints.iter().map(|j| word(&j.name)).collect();
+    let twins = |keep: &dyn Fn(&str) -> bool| {
+        let mut across = DVec3::ZERO;
+        for (i, (s, w)) in words.iter().enumerate() {
+            if *s != Some(true) || !keep(w) {
+                continue;
+            }
+            if let Some(k) = words.iter().position(|(t, v)| *t == Some(false) && v == w) {
+                across += p[i] - p[k];
+            }
         }
-        let twin = unsided(&a.name);
-        if let Some(k) = bvh
-            .joints
-            .iter()
-            .position(|b| side(&b.name) == Some(false) && unsided(&b.name) == twin)
-        {
-            across += p[i] - p[k];
-        }
+        across
+    };
+    let mut across = twins(&|w| SQUARE.contains(&w));
+    if across.length() < 1e-9 {
+        across = twins(&|_| true);
     }
     across -= up * across.dot(up);
     let left = if across.length() > 1e-9 {
         across.normalize()
     } else {
-        // No sides to go by: any axis across the up axis.
-        up.any_orthonormal_vector()
+        // No sides to go by: the file's +X, as BVH files face +Z with Y up (any axis across
+        // the up axis where X is the up axis).
+        let x = DVec3::X - up * up.x;
+        if x.length() > 1e-6 {
+            x.normalize()
+        } else {
+            up.any_orthonormal_vector()
+        }
     };
     Axes {
         up,
@@ -134,31 +139,41 @@ pub fn flatten(bvh: &Bvh, view: View) -> Flat {
         .map(|k| positions(bvh, k))
         .collect();
     let axes = axes(bvh, &posed[0]);
-    let view = match view {
-        View::Auto => {
-            let spread = |axis: DVec3| {
-                let v: Vec<f64> = posed.iter().flatten().map(|p| p.dot(axis)).collect();
-                let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-                v.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
-            };
-            if spread(axes.facing) > spread(axes.left) {
-                View::Side
-            } else {
-                View::Front
-            }
-        }
-        v => v,
+    let view = seen_from(view, &posed, &axes);
+    let frames = posed
+        .iter()
+        .map(|f| f.iter().map(|p| project(*p, view, &axes)).collect())
+        .collect();
+    Flat { frames, view, axes }
+}
+
+/// The plane a motion is seen on: `Auto` the one across which `posed` spreads most (the side for
+/// a walk, whose joints travel forward and back; the front for jumping jacks).
+pub fn seen_from(view: View, posed: &[Vec<DVec3>], axes: &Axes) -> View {
+    if view != View::Auto {
+        return view;
+    }
+    let spread = |axis: DVec3| {
+        let v: Vec<f64> = posed.iter().flatten().map(|p| p.dot(axis)).collect();
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
     };
+    if spread(axes.facing) > spread(axes.left) {
+        View::Side
+    } else {
+        View::Front
+    }
+}
+
+/// A point seen on `view`'s plane (not `Auto`: the front then), x to the right and y down: from
+/// the front the performer's left is on the viewer's right; from the side they face right.
+pub fn project(p: DVec3, view: View, axes: &Axes) -> [f64; 2] {
     let across = if view == View::Side {
         axes.facing
     } else {
         axes.left
     };
-    let frames = posed
-        .iter()
-        .map(|f| f.iter().map(|p| [p.dot(across), -p.dot(axes.up)]).collect())
-        .collect();
-    Flat { frames, view, axes }
+    [p.dot(across), -p.dot(axes.up)]
 }
 
 #[cfg(test)]

@@ -28,6 +28,16 @@ pub struct Motion {
     /// The figure's rest pose (the sample's rig), which every frame is measured against.
     pub rest: Vec<[f32; 2]>,
     pub frames: Vec<TrackedFrame>,
+    /// The performer's parts where its file names them (a BVH's joints, `bvh::parts`); else
+    /// they are told from the rest pose's shape.
+    #[serde(skip)]
+    #[cfg_attr(test, ts(skip))]
+    pub parts: Option<Anatomy>,
+    /// Where the performer's feet stand on the ground, frame by frame, where the file says
+    /// (`ground`): the retargeted feet are kept there.
+    #[serde(skip)]
+    #[cfg_attr(test, ts(skip))]
+    pub ground: Option<super::ground::Ground>,
 }
 
 impl Motion {
@@ -54,13 +64,18 @@ impl Motion {
             confidence: vec![1.0; self.rest.len()],
         });
         frames.extend(self.frames.iter().cloned());
-        let source = self.anatomy();
+        // Parts the file names go as they are; others are told from the first frame's shape
+        // (and a target of the same shape then takes the motion bone for bone).
+        let source = self.parts.clone().unwrap_or_else(|| Anatomy {
+            roles: Default::default(),
+            exits: self.anatomy().exits,
+        });
         let mut out = retarget_any(
             &Track {
                 frames,
                 backdrop: None,
             },
-            (&self.bones, &source.exits),
+            (&self.bones, &source),
             target,
             exits,
             follow,
@@ -68,6 +83,9 @@ impl Motion {
         out.keys.keys.remove(0);
         for (t, k) in out.keys.keys.iter_mut().enumerate() {
             k.frame = t as i64;
+        }
+        if let Some(ground) = &self.ground {
+            ground.plant(&mut out.keys, target);
         }
         Ok(out)
     }
@@ -93,7 +111,9 @@ impl Motion {
     /// The performer's chains and where its limbs leave its body: the performer is drawn like
     /// the sample, its collar and hip bones inside the body.
     fn anatomy(&self) -> Anatomy {
-        Anatomy::by_shape(&self.rest, &self.bones)
+        self.parts
+            .clone()
+            .unwrap_or_else(|| Anatomy::by_shape(&self.rest, &self.bones))
     }
 }
 
@@ -267,6 +287,8 @@ pub fn capture(name: &str, frames: usize) -> Result<(Motion, Vec<Vec<Vec2>>), Ca
             bones: rig.bones,
             rest: rig.joints.clone(),
             frames,
+            parts: None,
+            ground: None,
         },
         truth,
     ))
