@@ -1728,3 +1728,128 @@ fn animate_plays_as_the_project_says_writes_an_apng_and_takes_the_page_s_export_
     assert_bad_input(&["animate", &project, "--gif", &out], "would need 10.5 GB");
     assert!(!std::path::Path::new(&out).exists());
 }
+
+#[test]
+fn a_bvh_take_goes_onto_a_drawing_from_the_side_and_the_front_and_bad_files_exit_2() {
+    let d = dir();
+    let photo = pencil_drawing_photo(d.path());
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let fixture = |name: &str| {
+        format!(
+            "{}/tests/fixtures/bvh/{name}.bvh",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    };
+    for (take, view) in [("mixamo_walk", "side"), ("cmu_jacks", "front")] {
+        let o = skelanim(&[
+            "drawing",
+            photo.to_str().unwrap(),
+            "--motion",
+            &fixture(take),
+            "--fps",
+            "12",
+            "--json",
+            &p("keys.json"),
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // Two seconds at 12 fps.
+        assert!(out.starts_with("25 frames of"), "{out}");
+        assert!(out.contains(&format!("seen from the {view}")), "{out}");
+        let keys: Value =
+            serde_json::from_str(&std::fs::read_to_string(p("keys.json")).unwrap()).unwrap();
+        assert_eq!(keys["keys"].as_array().unwrap().len(), 25);
+    }
+    // Seen from the front on request, travelling, trimmed, a joint named by hand.
+    let o = skelanim(&[
+        "drawing",
+        photo.to_str().unwrap(),
+        "--motion",
+        &fixture("rokoko_walk"),
+        "--view",
+        "front",
+        "--travel",
+        "--start",
+        "0.5",
+        "--end",
+        "1.5",
+        "--map",
+        "head=Head",
+        "--fps",
+        "10",
+        "--json",
+        &p("keys.json"),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("1.0 s of the 2.0 s take seen from the front, 11 frames"),
+        "{out}"
+    );
+    // Bad input: one line, exit 2, for each.
+    let whole = std::fs::read_to_string(fixture("mixamo_walk")).unwrap();
+    let file = |name: &str, text: &str| {
+        let path = d.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let cut = file("cut.bvh", &whole[..whole.find("MOTION").unwrap() + 40]);
+    let nan = file("nan.bvh", &whole.replacen("\n0 95 0 ", "\n0 NaN 0 ", 1));
+    let spine = file(
+        "spine.bvh",
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nJOINT Chest\n{\nOFFSET 0 10 0\nCHANNELS 1 Zrotation\nEnd Site\n{\nOFFSET 0 10 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0\n",
+    );
+    let walk = fixture("mixamo_walk");
+    for (args, needle) in [
+        (vec![cut.as_str()], "broken"),
+        (vec![nan.as_str()], "expected a number"),
+        (vec![spine.as_str()], "no arm or leg"),
+        (
+            vec![walk.as_str(), "--map", "head=Skull"],
+            "no joint called \"Skull\"",
+        ),
+        (vec![walk.as_str(), "--map", "tail=Tail"], "END one of"),
+        (
+            vec![walk.as_str(), "--start", "3", "--end", "1"],
+            "must come before the end",
+        ),
+        (vec![&p("missing.bvh")], "missing.bvh"),
+    ] {
+        let mut full = vec![
+            "drawing",
+            photo.to_str().unwrap(),
+            "--json",
+            "/dev/null",
+            "--motion",
+        ];
+        full.extend(args);
+        assert_bad_input(&full, needle);
+    }
+    // animate takes a BVH instead of keys, onto a given rig.
+    let rig = p("walk.rig.json");
+    let o = skelanim(&[
+        "drawing",
+        photo.to_str().unwrap(),
+        "--motion",
+        "walk",
+        "--json",
+        &p("walk.json"),
+    ]);
+    assert!(o.status.success());
+    let o = skelanim(&[
+        "animate",
+        photo.to_str().unwrap(),
+        "--rig",
+        &rig,
+        "--motion",
+        &walk,
+        "--fps",
+        "8",
+        "--json",
+        &p("baked.json"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let baked: Value =
+        serde_json::from_str(&std::fs::read_to_string(p("baked.json")).unwrap()).unwrap();
+    assert_eq!(baked["keys"].as_array().unwrap().len(), 17);
+}

@@ -28,7 +28,7 @@ function median(xs: number[]): number {
 }
 
 async function run(): Promise<void> {
-  const { time_deform, time_model_build, time_track } = await timing();
+  const { time_bvh, time_deform, time_model_build, time_track } = await timing();
   const out = document.getElementById("result");
   if (!out) return;
   const model = [];
@@ -71,7 +71,21 @@ async function run(): Promise<void> {
     const ms = median(t.times_ms);
     track.push({ mode, joints: t.joints, frames: t.frames, median_ms: ms, frames_per_second: Number(((t.frames - 1) / (ms / 1000)).toFixed(0)) });
   }
-  out.textContent = JSON.stringify({ model, deform, track }, null, 2);
+  // A 10,000-frame take (the CMU library's long ones): parsed, then posed and seen flat, then
+  // 30 s of it put on the sample's timeline at 24 fps (issue 32's 200 ms and 1 s).
+  time_bvh(200, 1); // warm-up
+  const b = time_bvh(10_000, 5) as { frames: number; joints: number; bytes: number; keys: number; parse_ms: number[]; project_ms: number[]; apply_ms: number[] };
+  const bvh = {
+    frames: b.frames,
+    joints: b.joints,
+    bytes: b.bytes,
+    parse_ms: median(b.parse_ms),
+    project_ms: median(b.project_ms),
+    parse_and_project_ms: median(b.parse_ms.map((p, i) => p + b.project_ms[i])),
+    apply_30s_ms: median(b.apply_ms),
+    keys: b.keys,
+  };
+  out.textContent = JSON.stringify({ model, deform, track, bvh }, null, 2);
   document.body.dataset.done = "1";
 }
 

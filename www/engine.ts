@@ -46,13 +46,14 @@ export interface Timing {
   time_deform(size: number, density: number, runs: number, slender: boolean): unknown;
   time_model_build(size: number, density: number, runs: number): unknown;
   time_track(frames: number, mode: string, runs: number): unknown;
+  time_bvh(frames: number, runs: number): unknown;
 }
 
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
 export async function timing(): Promise<Timing> {
   await init();
   const t = wasm as unknown as Partial<Timing>;
-  if (!t.time_deform || !t.time_model_build || !t.time_track) {
+  if (!t.time_deform || !t.time_model_build || !t.time_track || !t.time_bvh) {
     throw new Error("this build has no timing functions: make it with `bash scripts/build.sh bench`");
   }
   return t as Timing;
@@ -447,6 +448,20 @@ export class Engine {
   openCapture(files: Uint8Array[]): CaptureHandle {
     const raw = this.guard(() => new Capture(files));
     return new CaptureHandle((f) => this.guard(() => f(raw)));
+  }
+
+  /** Keeps a motion-capture (BVH) file in the project; returns its description (JSON). */
+  openMotion(name: string, bytes: Uint8Array): string {
+    return this.guard((app) => app.open_motion(name, bytes));
+  }
+  /** A motion file described for the Motion panel (JSON, `web::motions::Info`). */
+  motionInfo(name: string): string {
+    return this.guard((app) => app.motion_info(name));
+  }
+  /** Puts a motion file on the character with the panel's choices (JSON, `Choices`); returns
+   * JSON `{summary, resting}`. */
+  applyMotionFile(name: string, choices: string): string {
+    return this.guard((app) => app.apply_motion_file(name, choices));
   }
 
   /** Puts a built-in motion on the character; returns the parts it had nothing for. */

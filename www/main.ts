@@ -6,6 +6,7 @@ import { Engine, EngineBroken, type EngineEvents } from "./engine";
 import { bannerPanel, showBanner } from "./panels/banner";
 import { SavesPanel } from "./panels/saves";
 import { capturePanel } from "./panels/capture";
+import { motionPanel } from "./panels/motions";
 import { byId, errorText, watchdogMs } from "./panels/dom";
 import { exportPanel } from "./panels/export";
 import { files } from "./panels/files";
@@ -240,6 +241,7 @@ let input: Input | null = null;
 let playback: Playback | null = null;
 let autosave: Autosave | null = null;
 let capture: { isOpen(): boolean } | null = null;
+let motions: { opened(name: string): void } | null = null;
 
 function keyboard(): void {
   window.addEventListener("keydown", (e) => {
@@ -347,7 +349,23 @@ function engineEvents(): EngineEvents {
 }
 
 /** Opens a file chosen or dropped: a picture in the model worker, anything else by its kind. */
+/** A BVH motion-capture file, by its name or its first word. */
+function isMotionFile(name: string, bytes: Uint8Array): boolean {
+  if (name.toLowerCase().endsWith(".bvh")) return true;
+  const head = new TextDecoder().decode(bytes.subarray(0, 64)).trimStart();
+  return head.startsWith("HIERARCHY");
+}
+
 async function openDropped(e: Engine, name: string, bytes: Uint8Array): Promise<void> {
+  if (isMotionFile(name, bytes)) {
+    if (attempt(() => e.openMotion(name, bytes), `Could not open the motion “${name}”: `)) {
+      changed();
+      motions?.opened(name);
+    } else {
+      store.set({ message: `${store.state.message ?? ""}. Your work is kept.` });
+    }
+    return;
+  }
   if (isPicture(bytes)) {
     const restarts = modelling.restarts;
     if (await openPicture(name, bytes)) {
@@ -516,14 +534,13 @@ async function main(): Promise<void> {
     },
   });
   exportPanel(store, () => engine, changed);
-  capture = capturePanel(store, {
-    engine: () => engine,
-    applied: (hint) => {
-      pick("pose");
-      changed();
-      store.set({ hint, message: null });
-    },
-  });
+  const applied = (hint: string): void => {
+    pick("pose");
+    changed();
+    store.set({ hint, message: null });
+  };
+  capture = capturePanel(store, { engine: () => engine, applied });
+  motions = motionPanel(store, { engine: () => engine, applied });
   byId("open-sample").addEventListener("click", () => {
     if (attempt(() => e.openSample())) {
       store.set({ label: "Sample character", zoom: 1, pan: [0, 0], message: null });

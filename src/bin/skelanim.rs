@@ -192,8 +192,8 @@ struct AnimateArgs {
     #[command(flatten)]
     bvh: BvhFlags,
     /// What each bone takes from --motion: "turns" or "directions" (as `drawing`).
-    #[arg(long, default_value = "turns", value_parser = parse_follow)]
-    follow: Follow,
+    #[arg(long, value_parser = parse_follow)]
+    follow: Option<Follow>,
     /// Frames between consecutive keys (default: one frame per frame number).
     #[arg(long)]
     inbetweens: Option<usize>,
@@ -261,8 +261,15 @@ struct BvhFlags {
 }
 
 impl BvhFlags {
-    /// The motion `spec` names: a .bvh file, else a built-in motion; BVH resampled to `fps`.
-    fn motion(&self, spec: &str, fps: u32) -> Result<(Motion, String), CliError> {
+    /// The motion `spec` names: a .bvh file, else a built-in motion; BVH resampled to `fps`;
+    /// and what its bones follow unless `follow` says (a BVH its directions, a built-in motion
+    /// its turns).
+    fn motion(
+        &self,
+        spec: &str,
+        fps: u32,
+        follow: Option<Follow>,
+    ) -> Result<(Motion, String, Follow), CliError> {
         let path = Path::new(spec);
         let is_file = path
             .extension()
@@ -270,7 +277,7 @@ impl BvhFlags {
         if !is_file {
             let m = skelanim::capture::library::stored(spec)
                 .map_err(|e| CliError::Input(e.to_string()))?;
-            return Ok((m, spec.to_string()));
+            return Ok((m, spec.to_string(), follow.unwrap_or(Follow::Turns)));
         }
         let mut options = bvh::Choices {
             view: self.view,
@@ -286,7 +293,7 @@ impl BvhFlags {
             .map_or_else(|| spec.to_string(), |s| s.to_string_lossy().into_owned());
         let imported = bvh::open(&read_input(path)?, &name, &options, fps).map_err(bad)?;
         let summary = format!("{spec} ({})", imported.summary());
-        Ok((imported.motion, summary))
+        Ok((imported.motion, summary, follow.unwrap_or(options.follow)))
     }
 }
 
@@ -310,11 +317,11 @@ struct DrawingCommand {
     /// Use this rig.json instead of the automatic rig.
     #[arg(long)]
     rig: Option<PathBuf>,
-    /// What each bone takes from the motion: "turns" (formula 7, the default: the motion's
-    /// angle increments from the drawing's own rest pose) or "directions" (the motion's
-    /// bone directions, whatever the rest pose).
-    #[arg(long, default_value = "turns", value_parser = parse_follow)]
-    follow: Follow,
+    /// What each bone takes from the motion: "turns" (formula 7, the default for a built-in
+    /// motion: the motion's angle increments from the drawing's own rest pose) or "directions"
+    /// (the default for a BVH file: the motion's bone directions, whatever the rest pose).
+    #[arg(long, value_parser = parse_follow)]
+    follow: Option<Follow>,
     #[command(flatten)]
     meshing: Meshing,
     #[command(flatten)]
@@ -1049,7 +1056,8 @@ fn animate(
         }
         (None, motion) => {
             let spec = motion.unwrap_or_default();
-            let (motion, _) = bvh.motion(&spec, fps.map_or(24, |f| f.round() as u32))?;
+            let (motion, _, follow) =
+                bvh.motion(&spec, fps.map_or(24, |f| f.round() as u32), follow)?;
             let (picture, rig, model) = load_rigged(&input, &rig, &meshing, |_, _| Ok(()))?;
             let moved = motion
                 .onto_any(&rig, &exits_of(&model, &rig), follow)
@@ -1120,7 +1128,9 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
         ));
     }
     let fps = a.fps.map(|f| check_fps(f as f32)).transpose()?;
-    let (motion, what) = a.bvh.motion(&a.motion, fps.map_or(24, |f| f as u32))?;
+    let (motion, what, follow) = a
+        .bvh
+        .motion(&a.motion, fps.map_or(24, |f| f as u32), a.follow)?;
     let t = Instant::now();
     let picture = decode_image(&read_input(&a.image)?)?;
     let model = a
@@ -1146,7 +1156,7 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
     };
     let exits = exits_of(&model, &rig);
     let moved = motion
-        .onto_any(&rig, &exits, a.follow)
+        .onto_any(&rig, &exits, follow)
         .map_err(|e| CliError::Input(e.to_string()))?;
     let deformer = Deformer::new(&model, &rig, DeformParams::default())?;
     let animation = deformer.animate(&moved.keys, None)?;
@@ -1181,7 +1191,7 @@ fn drawing(a: DrawingCommand) -> Result<(), CliError> {
     }
     let missing: Vec<&str> = moved.unmatched.iter().map(|r| r.name()).collect();
     // The turn check is formula 7's; following directions makes no claim on the turns.
-    let turns = (a.follow == Follow::Turns)
+    let turns = (follow == Follow::Turns)
         .then(|| motion.turn_error(&rig, &exits, &moved.keys))
         .flatten()
         .map(|e| format!(", bones turning within {e:.1}° of the motion's"))

@@ -4,7 +4,6 @@
 
 use super::{DocError, Document};
 use crate::capture::bvh::{self, Choices, MotionFile};
-use crate::capture::retarget::Follow;
 use crate::rig::body::exits_of;
 use crate::rig::roles::Role;
 
@@ -106,13 +105,9 @@ impl Document {
     }
 
     /// Puts the motion file `name` on the character with `choices` (kept with the file for next
-    /// time), its bones following the motion's `follow`: one undo step.
-    pub fn apply_motion_file(
-        &mut self,
-        name: &str,
-        choices: Choices,
-        follow: Follow,
-    ) -> Result<Applied, DocError> {
+    /// time): one undo step.
+    pub fn apply_motion_file(&mut self, name: &str, choices: Choices) -> Result<Applied, DocError> {
+        let follow = choices.follow;
         let imported = self.read_motion(name, &choices)?;
         let rig = self.rig().ok_or_else(|| {
             DocError::NoRig("rig the character before putting a motion on it".into())
@@ -155,9 +150,7 @@ mod tests {
             travel: true,
             ..Choices::default()
         };
-        let applied = d
-            .apply_motion_file("walk.bvh", choices.clone(), Follow::Turns)
-            .unwrap();
+        let applied = d.apply_motion_file("walk.bvh", choices.clone()).unwrap();
         assert_eq!(applied.imported.view, bvh::View::Side);
         // The take's second at the timeline's rate, and the timeline just as long.
         let fps = d.timeline().fps as usize;

@@ -16,7 +16,7 @@ pub use capture::{Capture, TrackJob};
 pub use modeller::Modeller;
 pub use panic::{on_panic, panicked};
 #[cfg(feature = "bench")]
-pub use timing::{time_deform, time_model_build, time_track};
+pub use timing::{time_bvh, time_deform, time_model_build, time_track};
 pub use viewport::Viewport;
 
 use crate::capture::retarget::Follow;

@@ -3,7 +3,7 @@
 //! joints and which of them are the head, hands and feet — and put on the character with the
 //! panel's choices.
 
-use super::{follow_of, js_err, App, Mode};
+use super::{js_err, App, Mode};
 use crate::capture::bvh::{self, parts::End, Choices};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -86,26 +86,17 @@ impl App {
         .map_err(js_err)
     }
 
-    /// Puts the motion file `name` on the character with `choices` (JSON, `Choices`), its bones
-    /// following the motion's `follow`: one undo step. Returns what was made and the rig's parts
-    /// it had nothing for, as JSON `{"summary": …, "resting": "arm_left, …"}`.
-    pub fn apply_motion_file(
-        &mut self,
-        name: &str,
-        choices: &str,
-        follow: &str,
-    ) -> Result<String, JsError> {
-        let follow = follow_of(follow)?;
+    /// Puts the motion file `name` on the character with `choices` (JSON, `Choices`): one undo
+    /// step. Returns what was made and the rig's parts it had nothing for, as JSON
+    /// `{"summary": …, "resting": "arm_left, …"}`.
+    pub fn apply_motion_file(&mut self, name: &str, choices: &str) -> Result<String, JsError> {
         let choices: Choices = serde_json::from_str(choices)
             .map_err(|e| JsError::new(&format!("the motion's choices: {e}")))?;
         if let Some(bad) = choices.mapping.keys().find(|e| !End::ALL.contains(e)) {
             return Err(JsError::new(&format!("{bad:?} is not an end of a figure")));
         }
         self.cancel_gesture();
-        let applied = self
-            .doc
-            .apply_motion_file(name, choices, follow)
-            .map_err(js_err)?;
+        let applied = self.doc.apply_motion_file(name, choices).map_err(js_err)?;
         self.mode = Mode::Pose;
         self.after_edit();
         let resting: Vec<&str> = applied.unmatched.iter().map(|r| r.name()).collect();

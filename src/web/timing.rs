@@ -163,3 +163,64 @@ pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError
     };
     serde_wasm_bindgen::to_value(&t).map_err(js_err)
 }
+
+/// The wasm timing page's motion-capture measurement (§4.2): a `frames`-frame take at 120 fps
+/// (the CMU library's rate) parsed, then posed and seen flat at 24 fps, then its first 30 s put
+/// on the sample character's timeline (made a motion, retargeted chain by chain, its feet kept on
+/// the ground, and checked in as keys), each `runs` times, in milliseconds.
+#[wasm_bindgen]
+pub fn time_bvh(frames: u32, runs: u32) -> Result<JsValue, JsError> {
+    use crate::capture::bvh::synthetic::{take, Act, Convention};
+    use crate::capture::bvh::{self, Choices};
+    #[derive(serde::Serialize)]
+    struct Timing {
+        frames: usize,
+        joints: usize,
+        bytes: usize,
+        parse_ms: Vec<f64>,
+        project_ms: Vec<f64>,
+        apply_ms: Vec<f64>,
+        keys: usize,
+    }
+    let text = bvh::write::write(&take(
+        Convention::Cmu,
+        Act::Walk,
+        frames.clamp(2, 20_000) as usize,
+        120.0,
+        false,
+    ));
+    let mut doc = crate::doc::Document::sample(ModelParams::default()).map_err(js_err)?;
+    doc.set_rig(Some(crate::sample::rig(512).map_err(js_err)?), "Rig")
+        .map_err(js_err)?;
+    doc.add_motion("take.bvh", text.clone()).map_err(js_err)?;
+    let mut t = Timing {
+        frames: 0,
+        joints: 0,
+        bytes: text.len(),
+        parse_ms: Vec::new(),
+        project_ms: Vec::new(),
+        apply_ms: Vec::new(),
+        keys: 0,
+    };
+    for _ in 0..runs.clamp(1, 20) {
+        let t0 = now_ms();
+        let parsed = bvh::parse(&text).map_err(js_err)?;
+        let t1 = now_ms();
+        let made = bvh::motion::import(&parsed, "take", &Choices::default(), 24).map_err(js_err)?;
+        let t2 = now_ms();
+        let thirty = Choices {
+            end: Some(30.0),
+            ..Choices::default()
+        };
+        doc.apply_motion_file("take.bvh", thirty).map_err(js_err)?;
+        let t3 = now_ms();
+        t.parse_ms.push(t1 - t0);
+        t.project_ms.push(t2 - t1);
+        t.apply_ms.push(t3 - t2);
+        t.frames = parsed.frames.len();
+        t.joints = parsed.joints.len();
+        t.keys = doc.keys().keys.len();
+        drop(made);
+    }
+    serde_wasm_bindgen::to_value(&t).map_err(js_err)
+}

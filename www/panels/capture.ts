@@ -12,9 +12,10 @@ import { drawScene, drawStrip, fitPicture } from "../capture/draw";
 import { rectsFromRig, withoutRect, type Bone } from "../capture/rects";
 import { CaptureTool, type CaptureContext, type CaptureDoc, type CapturePointer } from "../capture/tools";
 import type { TrackReply, TrackRequest } from "../capture/worker";
-import type { CaptureHandle, Engine, Follow } from "../engine";
+import type { CaptureHandle, Engine } from "../engine";
 import type { Store } from "../store";
 import { byId, errorText, watchdogMs } from "./dom";
+import { follow } from "./motions";
 import type { BackdropSeen } from "../api/BackdropSeen";
 import type { Track } from "../api/Track";
 
@@ -36,10 +37,6 @@ const MAX_FILE_BYTES = 64 * 1024 * 1024;
  * decoding the largest sequence accepted and reading its backdrop take some seconds. */
 const SILENT_MS = watchdogMs(60_000);
 
-/** What the character's bones take from a motion: its turns (formula 7) or its directions. */
-function follow(): Follow {
-  return byId<HTMLSelectElement>("motion-follow").value === "directions" ? "directions" : "turns";
-}
 
 export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boolean } {
   const layer = byId<HTMLElement>("capture");
@@ -439,24 +436,6 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
     true,
   );
   new ResizeObserver(() => draw()).observe(canvas);
-
-  // ---- the motion library ----
-  byId("apply-library").addEventListener("click", () => {
-    const e = act.engine();
-    const select = byId<HTMLSelectElement>("library-motion");
-    const name = select.value;
-    const label = (select.selectedOptions[0]?.textContent ?? name).toLowerCase();
-    if (!e) return;
-    let resting = "";
-    try {
-      resting = e.applyLibraryMotion(name, follow());
-    } catch (err) {
-      store.set({ message: `Cannot put the ${label} on this character: ${errorText(err)}. Your work is kept.` });
-      return;
-    }
-    const rest = resting ? ` Nothing in it moves the ${resting.replaceAll("_", " ")}: those stay at rest.` : "";
-    act.applied(`The ${label} is on the character. Press Play (Space) to see it.${rest}`);
-  });
 
   return { isOpen: () => !layer.hidden };
 }

@@ -6,11 +6,12 @@
 
 use super::parse::Bvh;
 use super::parts::{Figure, Mapping};
-use super::pose::{positions, rest};
+use super::pose::{positions, rest, rest_at};
 use super::view::{axes, project, seen_from, View};
 use super::BvhError;
 use crate::capture::ground::Ground;
 use crate::capture::library::Motion;
+use crate::capture::retarget::Follow;
 use crate::capture::TrackedFrame;
 use crate::rig::body::Anatomy;
 use crate::rig::roles::Role;
@@ -29,7 +30,7 @@ pub struct MotionFile {
 
 /// What the user chose for a motion-capture file (the page's Motion panel, the CLI's flags).
 #[cfg_attr(test, derive(ts_rs::TS), ts(export))]
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct Choices {
     pub view: View,
@@ -42,6 +43,27 @@ pub struct Choices {
     #[cfg_attr(test, ts(as = "std::collections::BTreeMap<String, String>"))]
     /// The user's names for ends the file's names do not give.
     pub mapping: Mapping,
+    /// What each bone takes from the motion: by default its directions, since a take's rest
+    /// (a T pose) is seldom the pose a character was drawn in.
+    #[serde(default = "directions")]
+    pub follow: Follow,
+}
+
+fn directions() -> Follow {
+    Follow::Directions
+}
+
+impl Default for Choices {
+    fn default() -> Self {
+        Choices {
+            view: View::default(),
+            travel: false,
+            start: 0.0,
+            end: None,
+            mapping: Mapping::new(),
+            follow: Follow::Directions,
+        }
+    }
 }
 
 /// A take made a motion, with what was found on the way.
@@ -163,7 +185,13 @@ pub fn import(bvh: &Bvh, name: &str, options: &Choices, fps: u32) -> Result<Impo
         tree: &tree,
     };
     let flat = seen.frames(&frames3, view, &axes, options.travel);
-    let rest_flat = seen.rest(&flat[0]);
+    // The performer's own rest (formula 7's increments count from it), standing as in the
+    // first frame used.
+    let rest_seen: Vec<DVec2> = rest_at(bvh, first)
+        .into_iter()
+        .map(|p| DVec2::from(project(p, view, &axes)))
+        .collect();
+    let rest_flat = seen.rest(&rest_seen, &flat[0]);
     let motion = Motion {
         name: name.to_string(),
         fps: rate,
@@ -250,9 +278,11 @@ impl Seen<'_> {
             .collect()
     }
 
-    /// The rest the motion's turns count from: the first frame's directions at the bones' full
-    /// lengths.
-    fn rest(&self, first: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    /// The rest the motion's turns count from: each bone as the performer's rest pose shows it
+    /// (`rest`, the file's joints seen flat), or, where that pose points it at the viewer (a
+    /// T pose's arm seen from the side), as the first frame shows it; never shorter than
+    /// SHORTEST_SEEN of its length, as the frames.
+    fn rest(&self, rest: &[DVec2], first: &[[f32; 2]]) -> Vec<[f32; 2]> {
         let at = |j: usize| DVec2::new(f64::from(first[j][0]), f64::from(first[j][1]));
         crate::capture::chains::lay_out(
             self.tree,
@@ -262,7 +292,14 @@ impl Seen<'_> {
             at(self.root),
             |m| {
                 let [a, b] = self.bones[m];
-                (at(b) - at(a)).try_normalize().unwrap_or(DVec2::Y) * self.length[m]
+                let shortest = SHORTEST_SEEN * self.length[m];
+                let own = rest[self.joints[b]] - rest[self.joints[a]];
+                let v = if own.length() >= shortest {
+                    own
+                } else {
+                    at(b) - at(a)
+                };
+                v.try_normalize().unwrap_or(DVec2::Y) * v.length().max(shortest)
             },
         )
     }

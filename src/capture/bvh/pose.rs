@@ -9,6 +9,17 @@ use glam::{DMat3, DVec3};
 /// Every joint's place (end sites included) in frame `k` of `bvh`; the rest pose (offsets only)
 /// when `k` is past the motion.
 pub fn positions(bvh: &Bvh, k: usize) -> Vec<DVec3> {
+    posed(bvh, k, true)
+}
+
+/// The rest pose (every joint unturned) placed and turned as the root is in frame `k`: the
+/// performer's own rest, standing where and facing the way they do in that frame.
+pub fn rest_at(bvh: &Bvh, k: usize) -> Vec<DVec3> {
+    posed(bvh, k, false)
+}
+
+/// Frame `k` posed, every joint's rotations applied or (`turned` false) only the root's.
+fn posed(bvh: &Bvh, k: usize, turned: bool) -> Vec<DVec3> {
     let row = bvh.frames.get(k).map_or(&[][..], Vec::as_slice);
     let mut place = vec![DVec3::ZERO; bvh.joints.len()];
     let mut turn = vec![DMat3::IDENTITY; bvh.joints.len()];
@@ -22,6 +33,7 @@ pub fn positions(bvh: &Bvh, k: usize) -> Vec<DVec3> {
                 Channel::Xposition => t.x += v,
                 Channel::Yposition => t.y += v,
                 Channel::Zposition => t.z += v,
+                _ if !turned && joint.parent.is_some() => {}
                 Channel::Xrotation => r *= DMat3::from_rotation_x(a),
                 Channel::Yrotation => r *= DMat3::from_rotation_y(a),
                 Channel::Zrotation => r *= DMat3::from_rotation_z(a),
