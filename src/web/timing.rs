@@ -192,6 +192,11 @@ pub fn time_bvh(frames: u32, runs: u32) -> Result<JsValue, JsError> {
     let mut doc = crate::doc::Document::sample(ModelParams::default()).map_err(js_err)?;
     doc.set_rig(Some(crate::sample::rig(512).map_err(js_err)?), "Rig")
         .map_err(js_err)?;
+    doc.set_timeline(crate::doc::Timeline {
+        fps: 24.0,
+        ..doc.timeline()
+    })
+    .map_err(js_err)?;
     doc.add_motion("take.bvh", text.clone()).map_err(js_err)?;
     let mut t = Timing {
         frames: 0,

@@ -5,7 +5,7 @@
 // by its shape and its joints can be named by hand; a broken file changes nothing.
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
-import { difference, openPage, pixels, revision, revisionAbove, savedNow } from "./helpers";
+import { difference, openPage, pencilPhoto, pixels, revision, revisionAbove, savedNow } from "./helpers";
 
 const take = (name: string) => readFileSync(`tests/fixtures/bvh/${name}.bvh`);
 const cell = (page: Page, f: number) => page.locator(`#frames [data-frame="${f}"]`);
@@ -122,6 +122,34 @@ test("a skeleton with no telling names is read by its shape and its joints can b
   await page.locator("#apply-library").click();
   await expect(page.locator("#message")).toContainText("no joint called \"NoSuchJoint\"");
   expect(await revision(page)).toBe(before);
+});
+
+test("a Mixamo, a CMU and a Rokoko take go onto an auto-rigged drawing, from the side and the front", async ({ page }, info) => {
+  await openPage(page);
+  await page.locator("#open-file").setInputFiles({ name: "my-drawing.png", mimeType: "image/png", buffer: pencilPhoto() });
+  await expect(page.locator("#status")).toContainText("drawing on paper");
+  await page.getByRole("button", { name: "Auto rig" }).click();
+  await expect(page.locator("#tool-pose")).toHaveAttribute("aria-pressed", "true");
+  const fps = Number(await page.locator("#fps").inputValue());
+  for (const [name, view] of [
+    ["mixamo_walk", "side"],
+    ["cmu_jacks", "front"],
+    ["rokoko_walk", "side"],
+  ] as const) {
+    await openMotion(page, name);
+    await expect(page.locator("#message")).toBeHidden();
+    await expect(page.locator("#hint")).toContainText(`${name}.bvh is on the character`);
+    await expect(page.locator("#hint")).toContainText(`seen from the ${view}`);
+    await moves(page, Math.round(fps / (view === "front" ? 2 : 4)), (n) => info.outputPath(n), `drawing-${name}`);
+  }
+  // The walk seen from the front too.
+  await page.locator("#library-motion").selectOption("file:mixamo_walk.bvh");
+  await page.locator("#bvh-view").selectOption("front");
+  const rev = await revision(page);
+  await page.locator("#apply-library").click();
+  await revisionAbove(page, rev);
+  await expect(page.locator("#hint")).toContainText("seen from the front");
+  await moves(page, Math.round(fps / 4), (n) => info.outputPath(n), "drawing-mixamo-walk-front");
 });
 
 test("a broken or truncated BVH file gets one message and the work stays", async ({ page }) => {

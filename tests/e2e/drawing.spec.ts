@@ -5,32 +5,7 @@
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { GifReader } from "omggif";
-import { difference, makePng, openPage, pixels, revision, revisionAbove } from "./helpers";
-
-/** Distance from `p` to the capsule from `a` to `b` of radius `r` (negative inside). */
-function capsule(p: [number, number], a: [number, number], b: [number, number], r: number): number {
-  const [abx, aby] = [b[0] - a[0], b[1] - a[1]];
-  const t = Math.max(0, Math.min(1, ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / Math.max(1e-6, abx * abx + aby * aby)));
-  return Math.hypot(p[0] - a[0] - abx * t, p[1] - a[1] - aby * t) - r;
-}
-
-function pencilPhoto(): Buffer {
-  return makePng(900, 700, (x, y) => {
-    if (!(x >= 150 && x < 750 && y >= 40 && y < 680)) return [95, 70, 45, 255];
-    const paper = 246 - (60 * (x - 150)) / 600;
-    const p: [number, number] = [x, y];
-    const d = Math.min(
-      capsule(p, [450, 150], [450, 150], 45),
-      capsule(p, [450, 230], [450, 400], 55),
-      capsule(p, [420, 250], [300, 340], 18),
-      capsule(p, [480, 250], [600, 340], 18),
-      capsule(p, [430, 420], [390, 620], 20),
-      capsule(p, [470, 420], [510, 620], 20),
-    );
-    const v = Math.abs(d) < 2 ? paper * 0.4 : paper;
-    return [v, v, v - 6, 255];
-  });
-}
+import { capsule, difference, makePng, openPage, pencilPhoto, pixels, revision, revisionAbove } from "./helpers";
 
 /** Opens a photographed drawing as a user would and rigs it in one click. */
 async function openAndRig(page: Page, name: string, photo: Buffer): Promise<void> {
