@@ -114,14 +114,19 @@ fn places(
     at
 }
 
-/// A target bone driven by a source chain: the places its two ends sit at, and whether the
-/// chain runs the way the bone is stored.
+/// A target bone driven by a source chain: the places its two ends sit at, whether the chain
+/// runs the way the bone is stored, and whether it turns even when bones follow directions.
 #[derive(Clone, Copy)]
 struct Drive<'a> {
     src: &'a [usize],
     from: Place,
     to: Place,
     forward: bool,
+    /// The first bone of a limb that leaves a hub it shares with its twin (a drawing's legs
+    /// from one point under the body) under a source limb that starts off the hub (a hip
+    /// joint): pointed as the source's, both twins would lie on one line; turned, it keeps the
+    /// splay it was drawn with.
+    turns: bool,
 }
 
 fn point(frame: &[[f32; 2]], chain: &[usize], p: Place) -> DVec2 {
@@ -271,6 +276,14 @@ pub fn retarget_chains(
     let rest_vec =
         |m: usize| vec(target.joints[target.bones[m][1]]) - vec(target.joints[target.bones[m][0]]);
     let mut drive: Vec<Option<Drive>> = vec![None; target.bones.len()];
+    // Limbs that leave the body from one joint with another limb.
+    let shared = |p: &Pair| {
+        let limb = |r: Role| !matches!(r, Role::Spine | Role::Head | Role::Tail);
+        limb(p.role)
+            && pairs
+                .iter()
+                .any(|q| q.role != p.role && limb(q.role) && q.dst[0] == p.dst[0])
+    };
     for p in &pairs {
         let (src, dst) = (p.src, p.dst);
         let at = places(
@@ -288,6 +301,7 @@ pub fn retarget_chains(
                     from: at[k],
                     to: at[k + 1],
                     forward,
+                    turns: k == 0 && p.dst_exit == 0 && p.src_exit > 0 && shared(p),
                 });
             }
         }
@@ -338,8 +352,9 @@ pub fn retarget_chains(
             } else {
                 1.0
             };
+            let turns = drive[m].is_some_and(|d| d.turns);
             *v = match follow {
-                Follow::Directions if now.length() > 1e-9 => {
+                Follow::Directions if now.length() > 1e-9 && !turns => {
                     DVec2::from_angle(now.to_angle()) * v.length() * ratio
                 }
                 _ => DVec2::from_angle(turn[m]).rotate(*v) * ratio,
