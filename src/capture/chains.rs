@@ -211,6 +211,54 @@ fn pairs<'a>(source: &'a Anatomy, target: &'a Anatomy) -> Vec<Pair<'a>> {
         .collect()
 }
 
+/// What drives each target bone: the places on its source chain its two ends sit at (see
+/// `places`), for every target chain `pairs` pairs with a source chain (the source at rest in
+/// `source_rest`).
+fn drives<'a>(
+    pairs: &[Pair<'a>],
+    source_rest: &[[f32; 2]],
+    target: &Rig,
+) -> Vec<Option<Drive<'a>>> {
+    let bone_of = |a: usize, b: usize| {
+        target
+            .bones
+            .iter()
+            .position(|&[x, y]| (x, y) == (a, b) || (x, y) == (b, a))
+    };
+    let mut drive: Vec<Option<Drive>> = vec![None; target.bones.len()];
+    // Limbs that leave the body from one joint with another limb.
+    let shared = |p: &Pair| {
+        let limb = |r: Role| !matches!(r, Role::Spine | Role::Head | Role::Tail);
+        limb(p.role)
+            && pairs
+                .iter()
+                .any(|q| q.role != p.role && limb(q.role) && q.dst[0] == p.dst[0])
+    };
+    for p in pairs {
+        let (src, dst) = (p.src, p.dst);
+        let at = places(
+            source_rest,
+            (src, p.src_exit),
+            &target.joints,
+            (dst, p.dst_exit),
+        );
+        for k in 0..dst.len() - 1 {
+            if let Some(m) = bone_of(dst[k], dst[k + 1]) {
+                // Whether the chord runs the way the bone is stored.
+                let forward = target.bones[m][0] == dst[k];
+                drive[m] = Some(Drive {
+                    src,
+                    from: at[k],
+                    to: at[k + 1],
+                    forward,
+                    turns: k == 0 && p.dst_exit == 0 && p.src_exit > 0 && shared(p),
+                });
+            }
+        }
+    }
+    drive
+}
+
 /// Formulas 7–8 along chains paired by role (see the module's note). `frames[0]` is the pose
 /// the increments are counted from (the source's rest); its key is the target's rest.
 pub fn retarget_chains(
@@ -267,45 +315,9 @@ pub fn retarget_chains(
     let scale = target_size / source_size;
     // Each target bone: its rest angle and length, and, if a chain drives it, the two source
     // places its ends sit at.
-    let bone_of = |a: usize, b: usize| {
-        target
-            .bones
-            .iter()
-            .position(|&[x, y]| (x, y) == (a, b) || (x, y) == (b, a))
-    };
     let rest_vec =
         |m: usize| vec(target.joints[target.bones[m][1]]) - vec(target.joints[target.bones[m][0]]);
-    let mut drive: Vec<Option<Drive>> = vec![None; target.bones.len()];
-    // Limbs that leave the body from one joint with another limb.
-    let shared = |p: &Pair| {
-        let limb = |r: Role| !matches!(r, Role::Spine | Role::Head | Role::Tail);
-        limb(p.role)
-            && pairs
-                .iter()
-                .any(|q| q.role != p.role && limb(q.role) && q.dst[0] == p.dst[0])
-    };
-    for p in &pairs {
-        let (src, dst) = (p.src, p.dst);
-        let at = places(
-            &first.joints,
-            (src, p.src_exit),
-            &target.joints,
-            (dst, p.dst_exit),
-        );
-        for k in 0..dst.len() - 1 {
-            if let Some(m) = bone_of(dst[k], dst[k + 1]) {
-                // Whether the chord runs the way the bone is stored.
-                let forward = target.bones[m][0] == dst[k];
-                drive[m] = Some(Drive {
-                    src,
-                    from: at[k],
-                    to: at[k + 1],
-                    forward,
-                    turns: k == 0 && p.dst_exit == 0 && p.src_exit > 0 && shared(p),
-                });
-            }
-        }
-    }
+    let drive = drives(&pairs, &first.joints, target);
     let chord = |f: &[[f32; 2]], m: usize| {
         drive[m].map(|d| {
             let c = point(f, d.src, d.to) - point(f, d.src, d.from);
