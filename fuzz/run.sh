@@ -15,7 +15,7 @@ for t in "${targets[@]}"; do
   seeds=()
   [ -d seeds/$t ] && seeds=(seeds/$t)
   len=4096
-  case $t in picture|gif) len=65536 ;; esac
+  case $t in picture|gif) len=65536 ;; bvh) len=16384 ;; esac
   cargo fuzz run -O -a -s none "$t" "corpus/$t" "${seeds[@]}" -- \
     -max_total_time="$secs" -max_len="$len" -rss_limit_mb=4096 -timeout=20 -print_final_stats=1 \
     > "logs-$t.txt" 2>&1

@@ -107,15 +107,17 @@ pub fn import(bvh: &Bvh, name: &str, options: &Choices, fps: u32) -> Result<Impo
         )));
     }
     let fps = f64::from(rate);
-    let count = ((end - start) * fps + 1e-9).floor() as usize + 1;
-    if count > crate::rig::MAX_FRAMES {
+    let span = ((end - start) * fps + 1e-9).floor();
+    if span + 1.0 > crate::rig::MAX_FRAMES as f64 {
         return Err(BvhError::Limit(format!(
-            "{:.0} s at {} frames a second is {count} frames, more than a timeline holds ({}): trim the take",
+            "{:.0} s at {} frames a second is {} frames, more than a timeline holds ({}): trim the take",
             end - start,
             rate,
+            span + 1.0,
             crate::rig::MAX_FRAMES
         )));
     }
+    let count = span as usize + 1;
     // The take's frames the stretch needs, posed once each.
     let first = (start / dt).floor() as usize;
     let last = ((end / dt).ceil() as usize).min(bvh.frames.len() - 1);

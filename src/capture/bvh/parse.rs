@@ -131,6 +131,9 @@ impl<'a> Words<'a> {
     }
 }
 
+/// The longest time between frames a take may have, in seconds (takes run at 24 to 240 fps).
+const MAX_FRAME_TIME: f64 = 10.0;
+
 /// Reads a BVH file.
 pub fn parse(text: &str) -> Result<Bvh, BvhError> {
     let mut w = Words::new(text.strip_prefix('\u{feff}').unwrap_or(text));
@@ -161,8 +164,10 @@ pub fn parse(text: &str) -> Result<Bvh, BvhError> {
     w.want("Frame")?;
     w.want("Time:")?;
     let frame_time = w.number()?;
-    if frame_time <= 0.0 {
-        return Err(w.err(format!("the frame time must be above 0, got {frame_time}")));
+    if frame_time <= 0.0 || frame_time > MAX_FRAME_TIME {
+        return Err(w.err(format!(
+            "the frame time must be above 0 and at most {MAX_FRAME_TIME} s, got {frame_time}"
+        )));
     }
     let count = count as usize;
     let mut frames = Vec::with_capacity(count.min(1 << 16));
@@ -323,6 +328,10 @@ Frame Time: 0.0333333
         assert!(err(&SMALL.replace("0 0 45", "0 0 NaN")).contains("expected a number"));
         assert!(err(&SMALL.replace("OFFSET 0 10 0", "OFFSET 0 ten 0")).contains("line 8"));
         assert!(err(&SMALL.replace("Frame Time: 0.0333333", "Frame Time: 0")).contains("above 0"));
+        assert!(
+            err(&SMALL.replace("Frame Time: 0.0333333", "Frame Time: 3e130"))
+                .contains("at most 10 s")
+        );
         assert!(err(&SMALL.replace("CHANNELS 3", "CHANNELS 9")).contains("0 to 6"));
     }
 }

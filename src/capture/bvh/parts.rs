@@ -401,6 +401,17 @@ impl Figure {
             }
             roles.insert(end.role(), c);
         }
+        // Ends whose chains cannot be read (a hand that is not below the chest) are no limbs.
+        if !roles
+            .keys()
+            .any(|r| End::ALL.iter().any(|e| *e != End::Head && e.role() == *r))
+        {
+            return Err(BvhError::Parts(
+                "no arm or leg could be told in the file's skeleton: name its hands and feet \
+                 (the mapping)"
+                    .into(),
+            ));
+        }
         Ok(Figure {
             roles,
             exits,

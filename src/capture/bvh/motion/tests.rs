@@ -146,6 +146,12 @@ fn a_take_is_resampled_trimmed_and_checked() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no arm or leg"), "{e}");
+    // And a frame time of 4e130 s, whose frame count overflowed: refused as it is read.
+    let text = include_str!("../../../../tests/fuzz-regressions/bvh-frame-time-huge.bvh");
+    assert!(parse(text)
+        .unwrap_err()
+        .to_string()
+        .contains("at most 10 s"));
 }
 
 #[test]
@@ -206,4 +212,22 @@ fn on_a_rig_the_standing_feet_stay_on_the_ground_and_do_not_slide() {
         // long against the performer's 86 cm: it goes forward, to the right.
         assert!(travelled > 50.0, "{c:?}: travelled {travelled}");
     }
+}
+
+#[test]
+fn ends_whose_chains_cannot_be_read_are_refused_not_a_panic() {
+    // Found by the fuzzer: names give a hand and a foot, but neither hangs below the joints the
+    // chains run from, so the figure has no chain at all.
+    let text = include_str!("../../../../tests/fuzz-regressions/bvh-ends-without-chains.bvh");
+    let bvh = parse(text).unwrap();
+    let e = import(&bvh, "fuzz", &Choices::default(), 12)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no arm or leg"), "{e}");
+    // And a frame time of 4e130 s, whose frame count overflowed: refused as it is read.
+    let text = include_str!("../../../../tests/fuzz-regressions/bvh-frame-time-huge.bvh");
+    assert!(parse(text)
+        .unwrap_err()
+        .to_string()
+        .contains("at most 10 s"));
 }
