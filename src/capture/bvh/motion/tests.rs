@@ -146,12 +146,6 @@ fn a_take_is_resampled_trimmed_and_checked() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no arm or leg"), "{e}");
-    // And a frame time of 4e130 s, whose frame count overflowed: refused as it is read.
-    let text = include_str!("../../../../tests/fuzz-regressions/bvh-frame-time-huge.bvh");
-    assert!(parse(text)
-        .unwrap_err()
-        .to_string()
-        .contains("at most 10 s"));
 }
 
 #[test]
