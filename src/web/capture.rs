@@ -181,6 +181,8 @@ pub struct TrackJob {
     frames: Frames,
     tracker: Tracker,
     out: Vec<TrackedFrame>,
+    /// The frame tracked from (the reference), and the next to track.
+    start: usize,
     next: usize,
 }
 
@@ -234,6 +236,7 @@ impl TrackJob {
             (t, out)
         };
         Ok(TrackJob {
+            start: from,
             next: from + 1,
             frames,
             tracker,
@@ -248,6 +251,11 @@ impl TrackJob {
             let f = self.tracker.step(&self.frames.images[self.next]);
             self.out.push(f);
             self.next += 1;
+            if self.next == self.frames.images.len() {
+                let from = self.start;
+                self.tracker
+                    .finish(&self.frames.images[from..], &mut self.out[from..]);
+            }
         }
         self.out.len() as f64 / self.frames.images.len().max(1) as f64
     }

@@ -94,6 +94,9 @@ pub(super) struct Canvas {
     pub h: i32,
     pub depth: Vec<f32>,
     pub cost: Vec<f32>,
+    /// While kept (`Some`), every pixel drawn over, with its depth and cost before: `undo`
+    /// puts them back.
+    pub journal: Option<Vec<(usize, f32, f32)>>,
 }
 
 impl Canvas {
@@ -105,6 +108,17 @@ impl Canvas {
             h: 0,
             depth: Vec::new(),
             cost: Vec::new(),
+            journal: None,
+        }
+    }
+
+    /// Puts back every pixel drawn since the journal was started, and stops keeping it.
+    pub fn undo(&mut self) {
+        if let Some(j) = self.journal.take() {
+            for &(at, depth, cost) in j.iter().rev() {
+                self.depth[at] = depth;
+                self.cost[at] = cost;
+            }
         }
     }
 
@@ -184,6 +198,9 @@ impl Canvas {
                 }
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 if let Some(s) = layer.sample_at(&placed, p).filter(|s| s.weight >= 0.0) {
+                    if let Some(j) = self.journal.as_mut() {
+                        j.push((at, self.depth[at], self.cost[at]));
+                    }
                     self.depth[at] = depth;
                     self.cost[at] = layer.cost(raw, (y as usize * fw + x as usize) * 4, s, cap);
                 }

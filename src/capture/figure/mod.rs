@@ -14,9 +14,11 @@
 //! front, and a limb behind the body, matched only where it shows, keeps to its predicted swing
 //! where it does not. Which chain is in front is tried again each frame where two overlap. Where
 //! two alike limbs overlap, nothing in the picture tells them apart: they keep their sides by
-//! their motion, and their joints are marked unsure.
+//! their motion, and their joints are marked unsure. With every frame tracked, each limb's path
+//! can also be chosen over the whole clip at once (`clip`, off unless asked for).
 
 mod canvas;
+mod clip;
 mod depth;
 mod model;
 mod params;
@@ -55,6 +57,8 @@ pub struct FigureTracker {
     seen: Vec<f32>,
     /// Every bone turned now is sought all round (`recover`).
     all_round: bool,
+    /// Each frame's depth order, the reference's first.
+    depth_log: Vec<Vec<f32>>,
 }
 
 /// What the figure tracker took the backdrop to be.
@@ -229,6 +233,7 @@ impl FigureTracker {
             .map(|s| s.iter().filter_map(|&j| figure.layer_of[j]).collect())
             .collect();
         let layer_count = figure.layers.len();
+        let depth_log = vec![figure.depth.clone()];
         Ok(FigureTracker {
             params,
             figure,
@@ -246,6 +251,7 @@ impl FigureTracker {
             ground: Vec::new(),
             seen: vec![1.0; layer_count],
             all_round: false,
+            depth_log,
         })
     }
 
@@ -304,6 +310,7 @@ impl FigureTracker {
         }
         let pose = self.recover(frame, pose, &last);
         self.reorder(frame, &pose);
+        self.depth_log.push(self.figure.depth.clone());
         let confidence = self.confidence(frame, &pose);
         self.history.push(pose.clone());
         if self.history.len() > 3 {

@@ -76,6 +76,14 @@ pub struct Params {
     pub recover_area: f32,
     /// The share of the pull towards where it was a limb sought again so keeps.
     pub recover_pull: f32,
+    /// The whole-clip pass (`clip`): each limb's angles on a grid of `whole` cells all round
+    /// (0: no pass, the default: it gains on the tuning clips but not on the held-out ones, at
+    /// 1.6 times the time; BENCHMARKS.md, eighth round), and what turning a bone by a radian
+    /// between frames costs, in caps.
+    pub whole: usize,
+    pub smooth: f32,
+    /// What a limb's path costs a radian² off the frame-by-frame track, a frame, in caps.
+    pub anchor: f32,
 }
 
 impl Default for Params {
@@ -112,6 +120,9 @@ impl Default for Params {
             recover: 0.5,
             recover_area: 0.25,
             recover_pull: 0.1,
+            whole: 0,
+            smooth: 20.0,
+            anchor: 2.0,
         }
     }
 }
@@ -151,6 +162,9 @@ impl Params {
             "recover" => self.recover = v,
             "recover_area" => self.recover_area = v,
             "recover_pull" => self.recover_pull = v,
+            "whole" => self.whole = v as usize,
+            "smooth" => self.smooth = v,
+            "anchor" => self.anchor = v,
             _ => return Err(setting_error(setting)),
         }
         Ok(())

@@ -278,6 +278,31 @@ fn an_arm_left_behind_the_body_is_sought_again_where_its_pixels_are_unexplained(
 }
 
 #[test]
+fn the_whole_clip_pass_finds_an_arm_where_it_shows_that_the_frame_by_frame_fit_left_behind() {
+    let (frames, truth) = swung_out_from_behind(10, 3);
+    let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);
+    let hand = |whole: usize| {
+        let mut params = figure_mode();
+        // The second look off: frame by frame the hand is left behind the body.
+        params.figure.recover = 0.0;
+        params.figure.whole = whole;
+        let t = track(&frames, &init, params).unwrap();
+        (4..10)
+            .map(|f| {
+                Vec2::new(t.frames[f].joints[3][0], t.frames[f].joints[3][1]).distance(truth[f][3])
+            })
+            .fold(0.0, f32::max)
+    };
+    let left = hand(0);
+    assert!(left > 20.0, "frame by frame the hand is {left:.1} px off");
+    let found = hand(48);
+    assert!(
+        found < 4.0,
+        "over the whole clip the hand is {found:.1} px off once out"
+    );
+}
+
+#[test]
 fn a_still_backdrop_is_taken_from_the_frames_and_a_plain_one_from_the_border() {
     let (mut frames, truth) = swinging(12, 0.1);
     let init = squares(&truth[0], &[[0, 1], [0, 2], [2, 3]]);

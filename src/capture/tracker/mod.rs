@@ -188,6 +188,14 @@ impl Tracker {
             Tracker::Figure(t) => t.step(img),
         }
     }
+
+    /// Once every frame is tracked (`frames`, from the reference on, tracked as `track`): the
+    /// figure mode chooses each limb's path over the whole clip (`figure::clip`).
+    pub fn finish(&mut self, frames: &[RgbaImage], track: &mut [TrackedFrame]) {
+        if let Tracker::Figure(t) = self {
+            t.settle_clip(frames, track);
+        }
+    }
 }
 
 /// Checks the radius, and the joints a tracker starts from against the reference frame.
@@ -274,6 +282,7 @@ pub fn track(
     let mut tracker = Tracker::new(frames, init, params)?;
     let mut out = vec![tracker.reference()];
     out.extend(frames[1..].iter().map(|img| tracker.step(img)));
+    tracker.finish(frames, &mut out);
     Ok(Track {
         frames: out,
         backdrop: tracker.backdrop(),
@@ -302,6 +311,7 @@ pub fn track_from(
     let mut out = kept.to_vec();
     out.push(tracker.reference());
     out.extend(frames[from + 1..].iter().map(|img| tracker.step(img)));
+    tracker.finish(&frames[from..], &mut out[from..]);
     Ok(Track {
         frames: out,
         backdrop: tracker.backdrop(),
