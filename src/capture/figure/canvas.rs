@@ -244,5 +244,6 @@ fn corner(along: f32, side: f32, layer: &Layer) -> Sample {
         across: side * layer.half_width,
         colour: [0.0; 3],
         weight: 0.0,
+        ceiling: f32::INFINITY,
     }
 }

@@ -14,8 +14,8 @@
 //! front, and a limb behind the body, matched only where it shows, keeps to its predicted swing
 //! where it does not. Which chain is in front is tried again each frame where two overlap. Where
 //! two alike limbs overlap, nothing in the picture tells them apart: they keep their sides by
-//! their motion, and their joints are marked unsure. With every frame tracked, each limb's path
-//! can also be chosen over the whole clip at once (`clip`, off unless asked for).
+//! their motion, and their joints are marked unsure. Once every frame is tracked, each limb's
+//! path is chosen again over the whole clip at once (`clip`).
 
 mod canvas;
 mod clip;

@@ -23,6 +23,10 @@ pub(super) struct Sample {
     /// How much the sample counts: 0 where another layer covered it in the reference frame
     /// and its colour is the chain's own, guessed.
     pub weight: f32,
+    /// The most it costs (squared RGB levels): the cap, or less in the whole-clip pass for a
+    /// sample whose colour was guessed, so that a limb cut where it hid is still drawn to the
+    /// figure's pixels.
+    pub ceiling: f32,
 }
 
 /// A bone's strip (or a joint's patch, for a joint with no bone), as seen in the reference.
@@ -80,7 +84,7 @@ impl Layer {
     pub fn cost(&self, img: &[u8], i: usize, s: &Sample, cap: f32) -> f32 {
         match self.blind {
             Some(c) => c,
-            None => canvas::cost(img, i, &s.colour, cap),
+            None => canvas::cost(img, i, &s.colour, cap.min(s.ceiling)),
         }
     }
 
@@ -676,6 +680,7 @@ fn strip(
                 across,
                 colour: [0.0; 3],
                 weight: 1.0,
+                ceiling: f32::INFINITY,
             };
             let p = placed.at(&s);
             // Where the backdrop is known, what shows it is not the limb's.
@@ -699,6 +704,7 @@ fn push_sample(layer: &mut Layer, along: f32, past: f32, across: f32, colour: Op
         across,
         colour: colour.unwrap_or([0.0; 3]),
         weight: if colour.is_some() { 1.0 } else { -1.0 },
+        ceiling: f32::INFINITY,
     });
 }
 

@@ -77,13 +77,16 @@ pub struct Params {
     /// The share of the pull towards where it was a limb sought again so keeps.
     pub recover_pull: f32,
     /// The whole-clip pass (`clip`): each limb's angles on a grid of `whole` cells all round
-    /// (0: no pass, the default: it gains on the tuning clips but not on the held-out ones, at
-    /// 1.6 times the time; BENCHMARKS.md, eighth round), and what turning a bone by a radian
-    /// between frames costs, in caps.
+    /// (0: no pass), and what turning a bone by a radian between frames costs, in caps.
     pub whole: usize,
     pub smooth: f32,
     /// What a limb's path costs a radian² off the frame-by-frame track, a frame, in caps.
     pub anchor: f32,
+    /// What a sample hidden in the reference counts for in the whole-clip pass.
+    pub guess: f32,
+    /// The most a sample costs in the whole-clip pass, a share of the cap, where the backdrop
+    /// is known.
+    pub ceiling: f32,
 }
 
 impl Default for Params {
@@ -120,9 +123,11 @@ impl Default for Params {
             recover: 0.5,
             recover_area: 0.25,
             recover_pull: 0.1,
-            whole: 0,
+            whole: 48,
             smooth: 20.0,
             anchor: 2.0,
+            guess: 0.5,
+            ceiling: 0.3,
         }
     }
 }
@@ -165,6 +170,8 @@ impl Params {
             "whole" => self.whole = v as usize,
             "smooth" => self.smooth = v,
             "anchor" => self.anchor = v,
+            "guess" => self.guess = v,
+            "ceiling" => self.ceiling = v.max(0.01),
             _ => return Err(setting_error(setting)),
         }
         Ok(())

@@ -270,9 +270,11 @@ fn an_arm_left_behind_the_body_is_sought_again_where_its_pixels_are_unexplained(
     };
     let found = hand(figure_mode());
     assert!(found < 4.0, "the hand {found:.1} px off once out");
-    // Without the second look it stays behind the body, where it costs nothing.
+    // Without the second look (and the whole-clip pass) it stays behind the body, where it
+    // costs nothing.
     let mut params = figure_mode();
     params.figure.recover = 0.0;
+    params.figure.whole = 0;
     let left = hand(params);
     assert!(left > 20.0, "without it the hand is {left:.1} px off");
 }
