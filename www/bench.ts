@@ -65,7 +65,8 @@ async function run(): Promise<void> {
     });
   }
   const track = [];
-  for (const mode of ["paper", "robust", "figure"]) {
+  // "figure-frames": the figure mode without its whole-clip pass, beside it in the same run.
+  for (const mode of ["paper", "robust", "figure", "figure-frames"]) {
     time_track(10, mode, 1); // warm-up
     const t = time_track(30, mode, 5) as { frames: number; joints: number; times_ms: number[] };
     const ms = median(t.times_ms);

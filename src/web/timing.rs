@@ -122,6 +122,7 @@ pub fn time_deform(size: u32, density: f32, runs: u32, slender: bool) -> Result<
 /// are per run (frames a second = (frames − 1) / time).
 #[wasm_bindgen]
 pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError> {
+    use crate::capture::figure::Params as FigureParams;
     use crate::capture::tracker::{track, Mode, TrackParams};
     #[derive(serde::Serialize)]
     struct Timing {
@@ -129,9 +130,15 @@ pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError
         joints: usize,
         times_ms: Vec<f64>,
     }
+    // "figure-frames": the figure mode without its whole-clip pass, timed beside it.
+    let whole = if mode == "figure-frames" {
+        0
+    } else {
+        FigureParams::default().whole
+    };
     let mode = match mode {
         "paper" => Mode::Paper,
-        "figure" => Mode::Figure,
+        "figure" | "figure-frames" => Mode::Figure,
         _ => Mode::Robust,
     };
     // The figure mode on a walking figure of 15 joints at 512 px, the joint modes on ten discs.
@@ -150,6 +157,10 @@ pub fn time_track(frames: u32, mode: &str, runs: u32) -> Result<JsValue, JsError
             TrackParams {
                 radius: if mode == Mode::Figure { 24 } else { 16 },
                 mode,
+                figure: FigureParams {
+                    whole,
+                    ..FigureParams::default()
+                },
                 ..TrackParams::default()
             },
         )
