@@ -284,7 +284,7 @@ impl FigureTracker {
         let w = self.params.smooth * self.params.cap;
         let anchor = self.params.anchor * self.params.cap;
         let cell = |s: usize| [(s / n) as f32 * step, (s % n) as f32 * step];
-        let offsets: Vec<f32> = (-4..=4).map(|i| i as f32 * step / 4.0).collect();
+        let offsets: Vec<f32> = (-2..=2).map(|i| i as f32 * step / 4.0).collect();
         let mut angles = vec![Self::limb_angles(limb, &poses[0])];
         let (mut new, mut old) = (0.0, 0.0);
         for t in 1..poses.len() {
