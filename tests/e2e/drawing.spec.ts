@@ -5,7 +5,7 @@
 import { expect, test, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { GifReader } from "omggif";
-import { capsule, difference, makePng, openPage, pencilPhoto, pixels, revision, revisionAbove } from "./helpers";
+import { difference, openPage, pencilPhoto, pixels, revision, revisionAbove, sheetPhoto } from "./helpers";
 
 /** Opens a photographed drawing as a user would and rigs it in one click. */
 async function openAndRig(page: Page, name: string, photo: Buffer): Promise<void> {
@@ -56,20 +56,19 @@ test("a photographed pencil drawing opens as a drawing on paper, rigs in one cli
 });
 
 function animalPhoto(): Buffer {
-  return makePng(900, 700, (x, y) => {
-    if (!(x >= 80 && x < 820 && y >= 60 && y < 660)) return [95, 70, 45, 255];
-    const paper = 244 - (50 * (y - 60)) / 600;
-    const p: [number, number] = [x, y];
-    const d = Math.min(
-      capsule(p, [300, 330], [580, 330], 55),
-      capsule(p, [640, 230], [640, 230], 45),
-      capsule(p, [580, 310], [630, 250], 22),
-      capsule(p, [250, 310], [170, 260], 12),
-      ...[310, 380, 500, 570].map((fx) => capsule(p, [fx, 370], [fx + 5, 540], 18)),
-    );
-    const v = Math.abs(d) < 2.5 ? paper * 0.35 : paper;
-    return [v, v, v - 6, 255];
-  });
+  return sheetPhoto(
+    [80, 60, 820, 660],
+    (_x, y) => 244 - (50 * (y - 60)) / 600,
+    [
+      [[300, 330], [580, 330], 55],
+      [[640, 230], [640, 230], 45],
+      [[580, 310], [630, 250], 22],
+      [[250, 310], [170, 260], 12],
+      ...[310, 380, 500, 570].map((fx): [[number, number], [number, number], number] => [[fx, 370], [fx + 5, 540], 18]),
+    ],
+    2.5,
+    0.35,
+  );
 }
 
 test("a photographed four-legged animal rigs in one click and takes the four-legged walk", async ({ page }, info) => {

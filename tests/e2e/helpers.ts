@@ -203,21 +203,37 @@ export function capsule(p: [number, number], a: [number, number], b: [number, nu
   return Math.hypot(p[0] - a[0] - abx * t, p[1] - a[1] - aby * t) - r;
 }
 
-/** A phone photo of a pencil figure on a sheet of paper lying on a table, lit unevenly. */
-export function pencilPhoto(): Buffer {
+type Pt = [number, number];
+
+/** A 900×700 phone photo of a pencil drawing on a sheet of paper (`sheet`: x0, y0, x1, y1)
+ * lying on a table: the paper's shade at each pixel is `paper`, and the pencil lines, `line` px
+ * wide each side and `ink` of the paper's shade, outline the capsules `[a, b, radius]`. */
+export function sheetPhoto(sheet: [number, number, number, number], paper: (x: number, y: number) => number, capsules: [Pt, Pt, number][], line: number, ink: number): Buffer {
+  const [x0, y0, x1, y1] = sheet;
   return makePng(900, 700, (x, y) => {
-    if (!(x >= 150 && x < 750 && y >= 40 && y < 680)) return [95, 70, 45, 255];
-    const paper = 246 - (60 * (x - 150)) / 600;
-    const p: [number, number] = [x, y];
-    const d = Math.min(
-      capsule(p, [450, 150], [450, 150], 45),
-      capsule(p, [450, 230], [450, 400], 55),
-      capsule(p, [420, 250], [300, 340], 18),
-      capsule(p, [480, 250], [600, 340], 18),
-      capsule(p, [430, 420], [390, 620], 20),
-      capsule(p, [470, 420], [510, 620], 20),
-    );
-    const v = Math.abs(d) < 2 ? paper * 0.4 : paper;
+    if (!(x >= x0 && x < x1 && y >= y0 && y < y1)) return [95, 70, 45, 255];
+    const shade = paper(x, y);
+    const p: Pt = [x, y];
+    const d = Math.min(...capsules.map(([a, b, r]) => capsule(p, a, b, r)));
+    const v = Math.abs(d) < line ? shade * ink : shade;
     return [v, v, v - 6, 255];
   });
+}
+
+/** A phone photo of a pencil figure on a sheet of paper lying on a table, lit unevenly. */
+export function pencilPhoto(): Buffer {
+  return sheetPhoto(
+    [150, 40, 750, 680],
+    (x) => 246 - (60 * (x - 150)) / 600,
+    [
+      [[450, 150], [450, 150], 45],
+      [[450, 230], [450, 400], 55],
+      [[420, 250], [300, 340], 18],
+      [[480, 250], [600, 340], 18],
+      [[430, 420], [390, 620], 20],
+      [[470, 420], [510, 620], 20],
+    ],
+    2,
+    0.4,
+  );
 }
