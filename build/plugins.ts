@@ -29,20 +29,23 @@ export function contentSecurityPolicy(): Plugin {
   };
 }
 
-/** Emits sw.js: build/sw.js with this build's files to precache. */
+/** Emits sw.js: build/sw.js with this build's files to precache, and its wasm files apart. */
 export function offline(publicDir: string): Plugin {
   return {
     name: "skelanim-offline",
     apply: "build",
     generateBundle(_options, bundle) {
-      const files = ["./", ...Object.keys(bundle).filter((f) => f !== "bench.html"), ...readdirSync(publicDir)].sort();
+      const all = ["./", ...Object.keys(bundle).filter((f) => f !== "bench.html"), ...readdirSync(publicDir)].sort();
+      // The wasm packages are cached when the page has loaded one (build/sw.js).
+      const files = all.filter((f) => !f.endsWith(".wasm"));
+      const wasm = all.filter((f) => f.endsWith(".wasm"));
       const hash = createHash("sha256");
       for (const [name, item] of Object.entries(bundle).sort(([a], [b]) => a.localeCompare(b))) {
         hash.update(name);
         hash.update(item.type === "chunk" ? item.code : typeof item.source === "string" ? item.source : Buffer.from(item.source));
       }
       for (const f of readdirSync(publicDir).sort()) hash.update(readFileSync(`${publicDir}/${f}`));
-      const head = `const BUILD = ${JSON.stringify(hash.digest("hex").slice(0, 16))};\nconst FILES = ${JSON.stringify(files.map((f) => (f === "./" ? f : `./${f}`)))};\n`;
+      const head = `const BUILD = ${JSON.stringify(hash.digest("hex").slice(0, 16))};\nconst FILES = ${JSON.stringify(files.map((f) => (f === "./" ? f : `./${f}`)))};\nconst WASM = ${JSON.stringify(wasm.map((f) => `./${f}`))};\n`;
       this.emitFile({ type: "asset", fileName: "sw.js", source: head + readFileSync("build/sw.js", "utf8") });
     },
   };

@@ -1,11 +1,30 @@
 // The page offline (issue 30): precaches every file of one build on install and answers from
 // that cache first, so after one visit the page opens, edits and exports with no network. The
-// build prepends BUILD (a hash of its files) and FILES; a new build is a new service worker, which
-// takes over once no tab runs the old one, so a page never mixes two builds' files.
+// build prepends BUILD (a hash of its files), FILES and WASM; a new build is a new service
+// worker, which takes over once no tab runs the old one, so a page never mixes two builds' files.
+// Of the two wasm packages (www/wasm.ts) only the one the page loaded is kept, when the page asks:
+// the other is never downloaded for nothing.
 const CACHE = `skelanim-${BUILD}`;
 
 self.addEventListener("install", (event) => {
   event.waitUntil(caches.open(CACHE).then((cache) => cache.addAll(FILES)));
+});
+
+// { keep: [urls] }: the wasm files the page loaded, cached; answered on the message's port.
+self.addEventListener("message", (event) => {
+  const keep = (event.data && event.data.keep) || [];
+  const port = event.ports[0];
+  const known = new Set(WASM.map((f) => new URL(f, self.location.href).href));
+  const wanted = keep.map((u) => new URL(u, self.location.href)).map((u) => u.origin + u.pathname).filter((u) => known.has(u));
+  event.waitUntil(
+    caches
+      .open(CACHE)
+      .then((cache) => cache.addAll(wanted))
+      .then(
+        () => port && port.postMessage({ kept: wanted.length }),
+        (e) => port && port.postMessage({ error: String(e) }),
+      ),
+  );
 });
 
 self.addEventListener("activate", (event) => {

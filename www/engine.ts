@@ -4,12 +4,15 @@
 //   frame and by a watchdog, and a lost WebGL2 context by its canvas's event; a new viewport is
 //   attached — the same backend on the same canvas (a fresh one after a lost WebGL2 context,
 //   which that canvas keeps), else WebGL2 on a fresh canvas — while the document is untouched;
+// - the page starts on the WebGPU-only package where it can (`wasm.ts`); should it need WebGL2,
+//   the document moves to the package that has it, as it is saved (the undo history stays
+//   behind), and the view settings the page gave are given again;
 // - a Rust panic is recorded by the wasm's own hook, which tells the engine at once: the handle is
 //   marked broken, no call reaches it (or a capture sharing its instance) again, and the page is
 //   told once so it can show its banner. A trap that is not a panic (a stack overflow) is taken
 //   the same way.
-import * as wasm from "../pkg/skelanim.js";
-import init, { App, Capture, Viewport, on_panic } from "../pkg/skelanim.js";
+import type { App, Capture } from "../pkg/skelanim.js";
+import { choose, load, type Flavour, type Wasm } from "./wasm";
 import type { MaskMode } from "./api/MaskMode";
 import type { ModelParams } from "./api/ModelParams";
 import type { ModelStats } from "./api/ModelStats";
@@ -51,8 +54,7 @@ export interface Timing {
 
 /** The wasm timing page's measurements (bench.html), loaded on their own. */
 export async function timing(): Promise<Timing> {
-  await init();
-  const t = wasm as unknown as Partial<Timing>;
+  const t = (await load("full")) as unknown as Partial<Timing>;
   if (!t.time_deform || !t.time_model_build || !t.time_track || !t.time_bvh) {
     throw new Error("this build has no timing functions: make it with `bash scripts/build.sh bench`");
   }
@@ -86,8 +88,9 @@ export interface EngineEvents {
   /** The handle panicked: show the banner; nothing more can be done without a reload. */
   broken(reason: string): void;
   /** The renderer was replaced after a lost device (the pointer is read off the stage, so a
-   * replaced canvas needs nothing more). */
-  recovered(backend: string, reason: string): void;
+   * replaced canvas needs nothing more); `moved`: the document went to the other package, and
+   * its undo history starts again. */
+  recovered(backend: string, reason: string, moved: boolean): void;
 }
 
 export class Engine {
@@ -97,9 +100,16 @@ export class Engine {
   /** Why the WebGL2 context went, once its canvas said so. */
   private glLost: string | null = null;
   backend = "";
+  /** The document moved to the package with WebGL2 at the last recovery. */
+  private moved = false;
+  /** The last view settings given, which are not part of the document: given again after a move. */
+  private settings = new Map<string, (app: App) => void>();
 
   private constructor(
-    private readonly app: App,
+    private wasm: Wasm,
+    /** Which package `wasm` is: the workers load the same one. */
+    public flavour: Flavour,
+    private app: App,
     public canvas: HTMLCanvasElement,
     private readonly events: EngineEvents,
   ) {
@@ -108,13 +118,41 @@ export class Engine {
   }
 
   static async start(canvas: HTMLCanvasElement, events: EngineEvents): Promise<Engine> {
-    await init();
+    const flavour = await choose();
+    const wasm = await load(flavour);
     let engine: Engine | null = null;
     // Called from inside the panicking call, before its trap: nothing here may call the wasm.
-    on_panic((message: string) => engine?.markBroken(message));
-    engine = new Engine(new App(), canvas, events);
+    wasm.on_panic((message: string) => engine?.markBroken(message));
+    engine = new Engine(wasm, flavour, new wasm.App(), canvas, events);
     await engine.attachViewport(false);
     return engine;
+  }
+
+  /** A view setting: given now, and again to the document after a move. */
+  private setting(name: string, f: (app: App) => void): void {
+    this.guard(f);
+    this.settings.set(name, f);
+  }
+
+  /** Moves the document to the package that draws with WebGL2, as a reload would bring it back
+   * (its project state and picture); on failure the document stays where it was. */
+  private async moveToFull(): Promise<void> {
+    const wasm = await load("full");
+    // From here on nothing waits, so no edit made meanwhile is left behind.
+    const state = this.guard((app) => app.project_state());
+    const picture = this.guard((app) => app.picture_file());
+    wasm.on_panic((message: string) => this.markBroken(message));
+    const app = new wasm.App();
+    try {
+      app.restore(state, picture);
+      for (const f of this.settings.values()) f(app);
+    } catch (e) {
+      app.free();
+      throw e;
+    }
+    const old = this.app;
+    [this.wasm, this.flavour, this.app, this.moved] = [wasm, "full", app, true];
+    this.guard(() => old.free());
   }
 
   get isBroken(): boolean {
@@ -150,11 +188,12 @@ export class Engine {
     let lastError: unknown = null;
     for (const backend of tries) {
       try {
+        if (backend === "webgl" && this.flavour === "webgpu") await this.moveToFull();
         // A canvas that held a WebGPU context, or a WebGL2 context now lost, takes no other.
         if (backend === "webgl" && (this.canvas.dataset.context === "webgpu" || this.canvas.dataset.context === "lost")) {
           this.canvas = freshCanvas(this.canvas);
         }
-        const vp = await Viewport.create(this.canvas, backend);
+        const vp = await this.wasm.Viewport.create(this.canvas, backend);
         this.canvas.dataset.context = backend;
         this.backend = vp.backend;
         this.guard((app) => app.attach(vp));
@@ -203,8 +242,9 @@ export class Engine {
       const now = performance.now();
       this.lostAt = [...this.lostAt.filter((t) => now - t < 10_000), now];
       this.guard((app) => app.detach());
+      this.moved = false;
       await this.attachViewport(this.lostAt.length >= 2);
-      this.events.recovered(this.backend, reason);
+      this.events.recovered(this.backend, reason, this.moved);
       return true;
     } catch (e) {
       if (!(e instanceof EngineBroken)) this.events.broken(`the renderer could not be restarted: ${errorText(e)}`);
@@ -226,10 +266,10 @@ export class Engine {
   }
 
   resize(width: number, height: number, dpr: number): void {
-    this.guard((app) => app.resize(width, height, dpr));
+    this.setting("size", (app) => app.resize(width, height, dpr));
   }
   setCamera(zoom: number, panX: number, panY: number): void {
-    this.guard((app) => app.set_camera(zoom, panX, panY));
+    this.setting("camera", (app) => app.set_camera(zoom, panX, panY));
   }
   toImage(x: number, y: number): [number, number] {
     const p = this.guard((app) => app.to_image(x, y));
@@ -300,13 +340,13 @@ export class Engine {
     return c ? [c[0], c[1], c[2]] : null;
   }
   setView(view: ViewOptions): void {
-    this.guard((app) => app.set_view(view));
+    this.setting("view", (app) => app.set_view(view));
   }
   setPreserveArea(on: boolean): void {
     this.guard((app) => app.set_preserve_area(on));
   }
   setMode(mode: "rig" | "pose"): void {
-    this.guard((app) => app.set_mode(mode));
+    this.setting("mode", (app) => app.set_mode(mode));
   }
 
   // reading
@@ -446,7 +486,7 @@ export class Engine {
 
   /** Opens a sequence to capture motion from (one GIF, or several images in order). */
   openCapture(files: Uint8Array[]): CaptureHandle {
-    const raw = this.guard(() => new Capture(files));
+    const raw = this.guard(() => new this.wasm.Capture(files));
     return new CaptureHandle((f) => this.guard(() => f(raw)));
   }
 
@@ -487,7 +527,7 @@ export class Engine {
     this.guard((app) => app.set_timeline(fps, length, playback));
   }
   setOnion(count: number): void {
-    this.guard((app) => app.set_onion(count));
+    this.setting("onion", (app) => app.set_onion(count));
   }
 
   // the project

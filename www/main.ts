@@ -17,7 +17,7 @@ import { toolbar } from "./panels/toolbar";
 import { viewPanel } from "./panels/view";
 import { Input } from "./input";
 import { Modelling, Superseded, type Remesh } from "./model/client";
-import { keepOffline } from "./offline";
+import { keepOffline, keepWasm } from "./offline";
 import { SketchLayer } from "./sketch-layer";
 import { defaultView, Store, type ToolId } from "./store";
 import { tool, tools } from "./tools";
@@ -336,9 +336,14 @@ function engineEvents(): EngineEvents {
           "Your work as last saved is kept in this browser: reload the page to go on from it.",
       );
     },
-    recovered: (backend, reason) => {
+    recovered: (backend, reason, moved) => {
       console.info(`renderer restarted on ${backend} after: ${reason}`);
       store.set({ backend, message: null });
+      if (moved) {
+        changed();
+        store.set({ hint: `The GPU stopped answering, so skelanim now draws with ${backend}. Your work is kept; undo starts again from here.` });
+        void keepWasm().catch(() => undefined);
+      }
       document.body.dataset.renderer = backend;
       document.body.dataset.recoveries = String(Number(document.body.dataset.recoveries ?? "0") + 1);
       const [w2, h2, d2] = sizeCanvases();

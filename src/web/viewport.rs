@@ -21,12 +21,14 @@ pub struct Viewport {
 
 #[wasm_bindgen]
 impl Viewport {
-    /// Opens `backend` ("webgpu" or "webgl") on `canvas`. Fails if that backend has no adapter;
-    /// the page then tries WebGL2 on a fresh canvas.
+    /// Opens `backend` ("webgpu" or "webgl") on `canvas`. Fails if that backend has no adapter
+    /// (or, for WebGL2, is not in this build: the `webgl` feature); the page then tries WebGL2 on a
+    /// fresh canvas, in the package that has it.
     pub async fn create(canvas: HtmlCanvasElement, backend: String) -> Result<Viewport, JsError> {
         let backends = match backend.as_str() {
             "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
-            "webgl" => wgpu::Backends::GL,
+            "webgl" if cfg!(feature = "webgl") => wgpu::Backends::GL,
+            "webgl" => return Err(JsError::new("this build draws with WebGPU only")),
             other => return Err(JsError::new(&format!("unknown backend {other}"))),
         };
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();

@@ -237,9 +237,8 @@ async function raisedHand(page: Page): Promise<PNG> {
   return pixels(page);
 }
 
-test("a destroyed GPU device is replaced and the character is drawn again, work intact", async ({ page }, info) => {
-  test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
-  // Keep every WebGPU device the page asks for, so the test can destroy it as a driver would.
+/** Keeps every WebGPU device the page asks for, so the test can destroy them as a driver would. */
+async function keepDevices(page: Page): Promise<void> {
   await page.addInitScript({
     content: `
       window.__devices = [];
@@ -250,20 +249,83 @@ test("a destroyed GPU device is replaced and the character is drawn again, work 
         return d;
       };`,
   });
+}
+
+/** Destroys every WebGPU device the page has made so far; returns how many. */
+function destroyDevices(page: Page): Promise<number> {
+  return page.evaluate(() => {
+    const devices = (window as unknown as { __devices: { destroy(): void }[] }).__devices;
+    const gone = devices.splice(0);
+    gone.forEach((d) => d.destroy());
+    return gone.length;
+  });
+}
+
+/** The sizes of the wasm files the page itself has loaded. */
+function wasmLoaded(page: Page): Promise<number[]> {
+  return page.evaluate(() =>
+    (performance.getEntriesByType("resource") as PerformanceResourceTiming[])
+      .filter((e) => new URL(e.name).pathname.endsWith(".wasm"))
+      .map((e) => e.decodedBodySize),
+  );
+}
+
+/** pkg-webgpu/ is about 2.3 MB, pkg/ (with WebGL2) about 4.2 MB, before compression. */
+const SMALL_WASM = 3_200_000;
+
+test("the page loads one wasm package: the smaller WebGPU-only one where WebGPU works, else the one with WebGL2", async ({ page }, info) => {
+  await openPage(page);
+  const sizes = await wasmLoaded(page);
+  expect(sizes).toHaveLength(1);
+  if (info.project.name === "webgpu") expect(sizes[0]).toBeLessThan(SMALL_WASM);
+  else expect(sizes[0]).toBeGreaterThan(SMALL_WASM);
+});
+
+test("a destroyed GPU device is replaced and the character is drawn again, work intact", async ({ page }, info) => {
+  test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
+  await keepDevices(page);
   await openPage(page);
   const posed = await raisedHand(page);
-  const destroyed = await page.evaluate(() => {
-    const devices = (window as unknown as { __devices: { destroy(): void }[] }).__devices;
-    devices.forEach((d) => d.destroy());
-    return devices.length;
-  });
-  expect(destroyed).toBeGreaterThan(0);
+  expect(await destroyDevices(page)).toBeGreaterThan(0);
   await expect(page.locator("body")).toHaveAttribute("data-recoveries", /[1-9]/, { timeout: 15_000 });
   await expect.poll(async () => difference(posed, await pixels(page))).toBeLessThan(0.002);
   await expect(page.locator("#undo")).toBeEnabled();
   // Still a working editor.
   await page.keyboard.press("Control+z");
   await expect.poll(async () => difference(posed, await pixels(page))).toBeGreaterThan(0.003);
+});
+
+test("a GPU device lost twice moves the work to the package that draws with WebGL2: the pose kept, still an editor", async ({ page }, info) => {
+  test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
+  await keepDevices(page);
+  await openPage(page);
+  expect(await wasmLoaded(page)).toHaveLength(1);
+  await raisedHand(page);
+  const joints = () =>
+    page.evaluate(() => (window as unknown as { skelanim: { engine: { joints(): number[][] } } }).skelanim.engine.joints());
+  const posed = await joints();
+  // Twice within 10 s: the page gives up on WebGPU, as after a GPU that keeps failing.
+  expect(await destroyDevices(page)).toBeGreaterThan(0);
+  await expect(page.locator("body")).toHaveAttribute("data-recoveries", "1", { timeout: 15_000 });
+  expect(await destroyDevices(page)).toBeGreaterThan(0);
+  await expect(page.locator("body")).toHaveAttribute("data-renderer", "WebGL2", { timeout: 20_000 });
+  await expect(page.locator("#renderer")).toHaveText("WebGL2");
+  await expect(page.locator("#hint")).toContainText("Your work is kept");
+  const sizes = await wasmLoaded(page);
+  expect(sizes).toHaveLength(2);
+  expect(Math.max(...sizes)).toBeGreaterThan(SMALL_WASM);
+  // The pose as it was, drawn (the stage may be a little taller: the hint line is shorter).
+  expect(closeJoints(await joints(), posed)).toBe(true);
+  await expect.poll(async () => (await look(page)).skin).toBeGreaterThan(0.002);
+  await page.screenshot({ path: test.info().outputPath("moved-to-webgl.png") });
+  // Still an editor, in the other package: a pose, undone.
+  const hand = await jointOnPage(page, RIGHT_HAND);
+  const rev = await revision(page);
+  await drag(page, hand, [hand[0] + 30, hand[1] + 40]);
+  await revisionAbove(page, rev);
+  expect(closeJoints(await joints(), posed)).toBe(false);
+  await page.keyboard.press("Control+z");
+  await expect.poll(async () => closeJoints(await joints(), posed)).toBe(true);
 });
 
 test("a lost WebGL2 context is recovered like a lost device: drawn again, work intact", async ({ page }, info) => {

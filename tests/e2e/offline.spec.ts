@@ -31,6 +31,13 @@ async function controlled(page: Page): Promise<void> {
   await expect(page.locator("body")).toHaveAttribute("data-offline", "1");
   await page.evaluate(() => navigator.serviceWorker.ready);
   await expect.poll(() => page.evaluate(() => navigator.serviceWorker.controller !== null)).toBe(true);
+  // Of the two wasm packages only the one the page runs is downloaded and kept.
+  const kept = await page.evaluate(async () => {
+    const urls: string[] = [];
+    for (const key of await caches.keys()) for (const r of await (await caches.open(key)).keys()) urls.push(r.url);
+    return urls.filter((u) => u.endsWith(".wasm")).length;
+  });
+  expect(kept).toBe(1);
 }
 
 test("a whole session asks nothing of another origin and keeps the page's security policy", async ({ page, context, baseURL }) => {

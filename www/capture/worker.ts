@@ -2,7 +2,7 @@
 // with the wasm TrackJob and posts the share done after each slice (the page's watchdog takes a
 // worker silent for long for dead), then the track. The page cancels by ending the worker; a
 // failure (or a panic in the wasm) comes back as a message.
-import init, { TrackJob } from "../../pkg/skelanim.js";
+import { load, type Flavour } from "../wasm";
 
 export interface TrackRequest {
   files: Uint8Array[];
@@ -13,6 +13,8 @@ export interface TrackRequest {
   from: number;
   joints: number[];
   track: string;
+  /** The wasm package the page has (any draws no frames here). */
+  flavour: Flavour;
 }
 
 export type TrackReply = { progress: number } | { done: string } | { error: string };
@@ -25,8 +27,8 @@ const SLICE_MS = 150;
 self.onmessage = async (ev: MessageEvent<TrackRequest>) => {
   const r = ev.data;
   try {
-    await init();
-    const job = new TrackJob(r.files, r.init, r.mode, r.radius, r.from, new Float32Array(r.joints), r.track);
+    const wasm = await load(r.flavour);
+    const job = new wasm.TrackJob(r.files, r.init, r.mode, r.radius, r.from, new Float32Array(r.joints), r.track);
     let done = 0;
     while (done < 1) {
       const slice = performance.now();

@@ -10,6 +10,7 @@
 //   watchdog: it is replaced and the job asked once more of the new one, or the caller told.
 import type { Engine, ModelParams } from "../engine";
 import type { ModelReply, ModelRequest } from "./worker";
+import { choose } from "../wasm";
 
 /** A job the worker gave up because a newer one took its place. */
 export class Superseded extends Error {
@@ -81,6 +82,7 @@ export class Modelling {
     if (this.worker) return this.worker;
     try {
       const w = new Worker(new URL("./worker.ts", import.meta.url), { type: "module" });
+      void choose().then((flavour) => w.postMessage({ kind: "load", flavour } satisfies ModelRequest));
       w.onmessage = (ev: MessageEvent<ModelReply>) => {
         const r = this.running;
         this.running = null;

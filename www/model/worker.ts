@@ -2,10 +2,13 @@
 // (mask, silhouette, mesh, curve skeleton) with the wasm Modeller, and answers with the model as
 // JSON (and, for a newly opened picture, its pixels). The page supersedes a job by ending the
 // worker; a failure, or a panic in the wasm, comes back as an error message.
-import init, { Modeller, panicked } from "../../pkg/skelanim.js";
+import type { Modeller } from "../../pkg/skelanim.js";
 import type { ModelParams } from "../api/ModelParams";
+import { load, type Flavour, type Wasm } from "../wasm";
 
 export type ModelRequest =
+  /** Which wasm package to load: the page's (sent first, as soon as the worker starts). */
+  | { kind: "load"; flavour: Flavour }
   | { kind: "open"; bytes: Uint8Array }
   | { kind: "picture"; rgba: Uint8Array; width: number; height: number }
   | { kind: "build"; params: ModelParams; strokes: string };
@@ -18,10 +21,18 @@ export type ModelReply =
 
 // Loaded as soon as the worker starts (the page starts it early), so the first picture does
 // not wait for the wasm to compile.
-const ready: Promise<Modeller> = init().then(() => new Modeller());
+let loadAs: (flavour: Flavour) => void = () => {};
+let wasm: Wasm | null = null;
+const ready: Promise<Modeller> = new Promise<Flavour>((go) => (loadAs = go))
+  .then(load)
+  .then((m) => {
+    wasm = m;
+    return new m.Modeller();
+  });
 
 self.onmessage = async (ev: MessageEvent<ModelRequest>) => {
   const r = ev.data;
+  if (r.kind === "load") return loadAs(r.flavour);
   const reply = (m: ModelReply, transfer: Transferable[] = []) => postMessage(m, { transfer });
   try {
     const modeller = await ready;
@@ -38,7 +49,7 @@ self.onmessage = async (ev: MessageEvent<ModelRequest>) => {
   } catch (e) {
     // A panic (recorded by the wasm's hook) or any other trap leaves the instance unusable: the
     // page starts a fresh worker.
-    const fatal = e instanceof WebAssembly.RuntimeError || panicked() !== undefined;
+    const fatal = e instanceof WebAssembly.RuntimeError || wasm?.panicked() !== undefined;
     reply({ error: e instanceof Error ? e.message : String(e), fatal });
   }
 };

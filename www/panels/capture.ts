@@ -293,6 +293,7 @@ export function capturePanel(store: Store, act: CaptureActions): { isOpen(): boo
       from,
       joints: joints.flat(),
       track: from > 0 && doc.track ? JSON.stringify({ frames: doc.track.frames.slice(0, from) }) : "",
+      flavour: act.engine()?.flavour ?? "full",
     };
     worker = new Worker(new URL("../capture/worker.ts", import.meta.url), { type: "module" });
     progress.hidden = false;
