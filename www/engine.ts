@@ -124,7 +124,9 @@ export class Engine {
     // Called from inside the panicking call, before its trap: nothing here may call the wasm.
     wasm.on_panic((message: string) => engine?.markBroken(message));
     engine = new Engine(wasm, flavour, new wasm.App(), canvas, events);
-    await engine.attachViewport(false);
+    // `pkg/` is chosen where the browser gave no WebGPU adapter: asking again would fail as well
+    // (or wait as long).
+    await engine.attachViewport(flavour === "full");
     return engine;
   }
 

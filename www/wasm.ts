@@ -34,13 +34,19 @@ interface Gpu {
 
 let chosen: Promise<Flavour> | null = null;
 
+/** How long the page waits for the browser to say whether it has a WebGPU adapter (ms): a
+ * browser that does not answer gets the package that can draw either way. */
+const ADAPTER_MS = 3000;
+
 /** The page's package: the WebGPU-only one where the browser offers an adapter. Asked once; the
  * renderer asks for its own adapter again, and falls back to `pkg/` if that one fails. */
 export function choose(): Promise<Flavour> {
   chosen ??= (async (): Promise<Flavour> => {
     const gpu = (navigator as Navigator & { gpu?: Gpu }).gpu;
+    if (!gpu) return "full";
+    const silent = new Promise<null>((done) => setTimeout(() => done(null), ADAPTER_MS));
     try {
-      if (gpu && (await gpu.requestAdapter())) return "webgpu";
+      if (await Promise.race([gpu.requestAdapter(), silent])) return "webgpu";
     } catch {
       // A browser that throws instead of answering null has no adapter to give either.
     }

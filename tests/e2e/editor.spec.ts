@@ -281,6 +281,16 @@ test("the page loads one wasm package: the smaller WebGPU-only one where WebGPU 
   else expect(sizes[0]).toBeGreaterThan(SMALL_WASM);
 });
 
+test("a browser that never says whether it has a WebGPU adapter still gets a page, drawn with WebGL2", async ({ page }, info) => {
+  test.skip(info.project.name !== "webgpu", "needs a browser with WebGPU");
+  await page.addInitScript({ content: `navigator.gpu.requestAdapter = () => new Promise(() => {});` });
+  await openPage(page);
+  await expect(page.locator("#renderer")).toHaveText("WebGL2");
+  const sizes = await wasmLoaded(page);
+  expect(sizes).toHaveLength(1);
+  expect(sizes[0]).toBeGreaterThan(SMALL_WASM);
+});
+
 test("a destroyed GPU device is replaced and the character is drawn again, work intact", async ({ page }, info) => {
   test.skip(info.project.name !== "webgpu", "only WebGPU devices can be destroyed from the page");
   await keepDevices(page);
