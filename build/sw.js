@@ -2,8 +2,8 @@
 // that cache first, so after one visit the page opens, edits and exports with no network. The
 // build prepends BUILD (a hash of its files), FILES and WASM; a new build is a new service
 // worker, which takes over once no tab runs the old one, so a page never mixes two builds' files.
-// Of the two wasm packages (www/wasm.ts) only the one the page loaded is kept, when the page asks:
-// the other is never downloaded for nothing.
+// Of the two wasm packages (www/wasm.ts) only the one the page loaded is kept (when the page asks,
+// or when it is fetched through this worker): the other is never downloaded for nothing.
 const CACHE = `skelanim-${BUILD}`;
 
 self.addEventListener("install", (event) => {
@@ -50,7 +50,13 @@ self.addEventListener("fetch", (event) => {
       // A server may answer with Vary: Origin, and module scripts are asked for with an Origin
       // the precaching did not send: one build's files are the same whoever asks.
       const hit = await cache.match(key, { ignoreSearch: request.mode === "navigate", ignoreVary: true });
-      return hit ?? fetch(request);
+      if (hit) return hit;
+      const answer = await fetch(request);
+      // A wasm package the page (or a worker) loads is kept too, as when the page asks.
+      if (answer.ok && WASM.some((f) => new URL(f, self.location.href).pathname === url.pathname)) {
+        await cache.put(url.origin + url.pathname, answer.clone());
+      }
+      return answer;
     })(),
   );
 });
