@@ -15,6 +15,8 @@ step "cargo clippy (native)"
 cargo clippy --all-targets -- -D warnings
 step "cargo clippy (wasm32)"
 cargo clippy --lib --target wasm32-unknown-unknown --all-features -- -D warnings
+step "cargo clippy (wasm32, WebGPU only: pkg-webgpu/)"
+cargo clippy --lib --target wasm32-unknown-unknown -- -D warnings
 
 step "cargo test"
 cargo test
