@@ -5,6 +5,8 @@
 // Of the two wasm packages (www/wasm.ts) only the one the page loaded is kept (when the page asks,
 // or when it is fetched through this worker): the other is never downloaded for nothing.
 const CACHE = `skelanim-${BUILD}`;
+/** The wasm packages' addresses, without a query. */
+const WASM_URLS = new Set(WASM.map((f) => new URL(f, self.location.href).href));
 
 self.addEventListener("install", (event) => {
   event.waitUntil(caches.open(CACHE).then((cache) => cache.addAll(FILES)));
@@ -14,8 +16,7 @@ self.addEventListener("install", (event) => {
 self.addEventListener("message", (event) => {
   const keep = (event.data && event.data.keep) || [];
   const port = event.ports[0];
-  const known = new Set(WASM.map((f) => new URL(f, self.location.href).href));
-  const wanted = keep.map((u) => new URL(u, self.location.href)).map((u) => u.origin + u.pathname).filter((u) => known.has(u));
+  const wanted = keep.map((u) => new URL(u, self.location.href)).map((u) => u.origin + u.pathname).filter((u) => WASM_URLS.has(u));
   event.waitUntil(
     caches
       .open(CACHE)
@@ -53,7 +54,7 @@ self.addEventListener("fetch", (event) => {
       if (hit) return hit;
       const answer = await fetch(request);
       // A wasm package the page (or a worker) loads is kept too, as when the page asks.
-      if (answer.ok && WASM.some((f) => new URL(f, self.location.href).pathname === url.pathname)) {
+      if (answer.ok && WASM_URLS.has(url.origin + url.pathname)) {
         await cache.put(url.origin + url.pathname, answer.clone());
       }
       return answer;

@@ -100,8 +100,6 @@ export class Engine {
   /** Why the WebGL2 context went, once its canvas said so. */
   private glLost: string | null = null;
   backend = "";
-  /** The document moved to the package with WebGL2 at the last recovery. */
-  private moved = false;
   /** The last view settings given, which are not part of the document: given again after a move. */
   private settings = new Map<string, (app: App) => void>();
 
@@ -153,7 +151,7 @@ export class Engine {
       throw e;
     }
     const old = this.app;
-    [this.wasm, this.flavour, this.app, this.moved] = [wasm, "full", app, true];
+    [this.wasm, this.flavour, this.app] = [wasm, "full", app];
     this.guard(() => old.free());
   }
 
@@ -244,9 +242,9 @@ export class Engine {
       const now = performance.now();
       this.lostAt = [...this.lostAt.filter((t) => now - t < 10_000), now];
       this.guard((app) => app.detach());
-      this.moved = false;
+      const was = this.flavour;
       await this.attachViewport(this.lostAt.length >= 2);
-      this.events.recovered(this.backend, reason, this.moved);
+      this.events.recovered(this.backend, reason, this.flavour !== was);
       return true;
     } catch (e) {
       if (!(e instanceof EngineBroken)) this.events.broken(`the renderer could not be restarted: ${errorText(e)}`);
